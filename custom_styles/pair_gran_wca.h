@@ -1,0 +1,66 @@
+/* silo-lmp: pair style gran/wca -- Hirshfeld, Radzyner & Rapaport,
+   Phys. Rev. E 56, 4404 (1997), Eqs. (3)-(6).
+   Copyright (C) 2026 the silo-lmp developers.  GPL-2.0-or-later.      */
+
+#ifndef SILO_PAIR_GRAN_WCA_H
+#define SILO_PAIR_GRAN_WCA_H
+
+#include "pair.h"
+
+namespace LAMMPS_NS {
+
+// Purely repulsive Lennard-Jones (WCA) disks with normal viscous damping and
+// Coulomb-capped transverse (sliding) damping.  No history, no static springs.
+//
+//   pair_style gran/wca
+//   pair_coeff I J epsilon sigma gamma_n gamma_s mu
+//
+// Units: epsilon energy, sigma length, gamma_n and gamma_s force/velocity,
+// mu dimensionless.  The cutoff is r_c = 2^(1/6) sigma (the paper's grain
+// diameter).  See custom_styles/README.md for the exact force law.
+class PairGranWCA : public Pair {
+ public:
+  PairGranWCA(class LAMMPS *);
+  ~PairGranWCA() override;
+
+  void compute(int, int) override;
+  void settings(int, char **) override;
+  void coeff(int, char **) override;
+  void init_style() override;
+  double init_one(int, int) override;
+  double single(int, int, int, int, double, double, double, double &) override;
+
+  void write_restart(FILE *) override;
+  void read_restart(FILE *) override;
+  void write_restart_settings(FILE *) override;
+  void read_restart_settings(FILE *) override;
+  void write_data(FILE *) override;
+  void write_data_all(FILE *) override;
+  void *extract(const char *, int &) override;
+
+ protected:
+  double **epsilon, **sigma, **gamma_n, **gamma_s, **mu;
+  double **cut;    // per-type-pair cutoff 2^(1/6) sigma (cutsq lives in Pair)
+  int need_spin;            // 1 if any pair has gamma_s > 0 and mu > 0
+
+  void allocate();
+
+  // One pair interaction.  del = x_i - x_j, vrel = v_i - v_j.
+  // Returns the total force on i (fi) and the torque on EACH of i and j
+  // (they are equal for this law), plus the force components for single().
+  struct Contact {
+    double fwca;      // Eq. (3) magnitude along r_hat (positive = repulsive)
+    double fdamp;     // Eq. (4) signed component along r_hat
+    double ft[3];     // Eq. (5) transverse force on i
+    double vt;        // |tangential surface velocity|, Eq. (6)
+    double fi[3];     // total force on i
+    double tor[3];    // torque on i (equal to torque on j)
+    double evdwl;     // WCA energy, shifted to zero at the cutoff
+  };
+  void contact(int itype, int jtype, double rsq, const double *del, const double *vrel,
+               const double *omegai, const double *omegaj, Contact &c) const;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

@@ -1,0 +1,34 @@
+/* silo-lmp: registration of our styles with the LAMMPS plugin loader.
+   Copyright (C) 2026 the silo-lmp developers.  GPL-2.0-or-later.
+
+   The wheel does not ship lammpsplugin.h, so the loader's ABI is declared in
+   silo_plugin_abi.h.  The plugin records the LAMMPS version it was compiled
+   against (SILO_LAMMPS_VERSION); LAMMPS warns if that differs from the running
+   version, and C++ classes cross this boundary, so rebuild on any mismatch.    */
+
+#include "silo_plugin_abi.h"
+
+#include "lammps.h"
+#include "pair_gran_wca.h"
+
+using namespace LAMMPS_NS;
+
+namespace {
+void *pair_gran_wca_creator(LAMMPS *lmp) { return new PairGranWCA(lmp); }
+}    // namespace
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  auto reg = (silo_lammpsplugin_regfunc) regfunc;
+  silo_lammpsplugin_t plugin;
+
+  plugin.version = SILO_LAMMPS_VERSION;
+  plugin.style = "pair";
+  plugin.name = "gran/wca";
+  plugin.info = "silo-lmp WCA disks with normal and Coulomb-capped transverse damping "
+                "(Hirshfeld, Radzyner & Rapaport 1997, Eqs. 3-6)";
+  plugin.author = "silo-lmp developers";
+  plugin.creator.v1 = (silo_lammpsplugin_factory1 *) &pair_gran_wca_creator;
+  plugin.handle = handle;
+  (*reg)(&plugin, lmp);
+}

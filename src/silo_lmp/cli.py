@@ -1,0 +1,44 @@
+"""``silo-lmp`` command line: one sub-command per module in ``silo_lmp.commands``.
+
+Each command module defines ``register(subparsers)`` which adds its parser and
+sets ``func`` (called with the parsed arguments, returns an exit code).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from . import commands as _commands
+
+
+def command_modules() -> list[str]:
+    """Names of the modules in ``silo_lmp.commands``, sorted (each is one sub-command)."""
+    return sorted(m.name for m in pkgutil.iter_modules(_commands.__path__) if not m.name.startswith("_"))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="silo-lmp",
+        description="2D granular silo discharge with LAMMPS (Hirshfeld, Radzyner & Rapaport 1997)",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in command_modules():
+        importlib.import_module(f"silo_lmp.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+        print(f"silo-lmp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Sub-commands of the ``silo-lmp`` command line (see ``silo_lmp.cli``)."""
