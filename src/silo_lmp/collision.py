@@ -2,6 +2,10 @@
 
 Reduced LJ units throughout: epsilon = sigma = disk mass = 1, time in
 sigma*sqrt(m/epsilon), velocities in sigma/time.
+
+Only the normal force acts in a head-on collision (no tangential velocity, so
+Eqs. 5-6 vanish): the relative coordinate obeys
+``(m/2) r'' = F_wca(r) - gamma_n r'`` while r < r_c.
 """
 
 from __future__ import annotations
@@ -14,6 +18,12 @@ from .lmp import new_lammps
 WCA_CUT = 2.0 ** (1.0 / 6.0)
 #: initial surface gap between the disks (sigma); small so the contact starts at once
 START_GAP = 0.02
+#: a contact counts as overdamped (restitution reported as 0) once even turning
+#: all remaining relative kinetic + WCA energy into outward motion could not
+#: give a separation speed above OVERDAMPED_E times the impact speed
+OVERDAMPED_E = 1.0e-3
+#: reduced mass of two unit-mass disks (m/2)
+REDUCED_MASS = 0.5
 
 
 @dataclass(frozen=True)
@@ -21,11 +31,11 @@ class Collision:
     """Outcome of one head-on collision.
 
     impact_speed: approach speed |v_1 - v_2| before contact (sigma/time).
-    restitution: separation speed / impact speed; 0 when the disks never
-        separate within the time limit (overdamped contact).
-    separated: whether the centres reached r_c again before the time limit.
-    contact_time: time spent with r < r_c (time units); the limit if not separated.
-    min_distance: closest approach of the centres (sigma).
+    restitution: separation speed / impact speed; 0 when the disks do not
+        separate (overdamped contact, see OVERDAMPED_E) or not within max_time.
+    separated: whether the centres reached r_c again.
+    contact_time: time spent with r < r_c, to one time step (time units).
+    min_distance: closest approach of the centres over the sampled steps (sigma).
     """
 
     impact_speed: float
@@ -35,22 +45,32 @@ class Collision:
     min_distance: float
 
 
+def wca_energy(r: float, epsilon: float = 1.0) -> float:
+    """WCA pair energy at centre distance r (sigma = 1), shifted to 0 at r_c (energy)."""
+    if r >= WCA_CUT:
+        return 0.0
+    x6 = r ** -6
+    return 4.0 * epsilon * (x6 * x6 - x6) + epsilon
+
+
 def head_on(
     impact_speed: float,
     gamma_n: float,
     epsilon: float = 1.0,
     dt: float = 1.0e-3,
     max_time: float = 20.0,
-    chunk: int = 20,
 ) -> Collision:
     """Collide two unit-mass disks head-on in LAMMPS and measure the restitution.
 
-    The disks approach along x with relative speed ``impact_speed``; only the
-    normal force acts (no tangential velocity, so Eqs. 5-6 vanish). The run
-    stops when the centres are back at r_c (separated) or after ``max_time``.
+    The disks approach along x with relative speed ``impact_speed`` (sigma/time),
+    one step at a time with time step ``dt``. The run stops when the centres
+    are back at r_c (separated), when the contact is provably overdamped
+    (OVERDAMPED_E), or after ``max_time`` time units.
     """
     if impact_speed <= 0:
         raise ValueError(f"impact_speed must be > 0, got {impact_speed}")
+    if gamma_n < 0:
+        raise ValueError(f"gamma_n must be >= 0, got {gamma_n}")
     lmp = new_lammps()
     try:
         x0 = 0.5 * (WCA_CUT + START_GAP)
@@ -79,20 +99,22 @@ def head_on(
                 "run 0 post no",
             ]
         )
-        t = 0.0
         rmin = lmp.extract_variable("r")
-        touched = False
-        t_in = None
-        while t < max_time:
-            lmp.command(f"run {chunk} pre no post no")
-            t += chunk * dt
+        steps_in = 0
+        n_max = int(round(max_time / dt))
+        floor2 = (OVERDAMPED_E * impact_speed) ** 2
+        for _ in range(n_max):
+            lmp.command("run 1 pre no post no")
             r = lmp.extract_variable("r")
             rmin = min(rmin, r)
-            if r < WCA_CUT and not touched:
-                touched, t_in = True, t
-            if touched and r >= WCA_CUT:
+            if r < WCA_CUT:
+                steps_in += 1
+                vrel = lmp.extract_variable("vrel")
+                if vrel > 0 and vrel**2 + 2.0 * wca_energy(r, epsilon) / REDUCED_MASS < floor2:
+                    return Collision(impact_speed, 0.0, False, steps_in * dt, rmin)
+            elif steps_in:
                 v_out = lmp.extract_variable("vrel")
-                return Collision(impact_speed, v_out / impact_speed, True, t - t_in, rmin)
-        return Collision(impact_speed, 0.0, False, t - (t_in or 0.0), rmin)
+                return Collision(impact_speed, v_out / impact_speed, True, steps_in * dt, rmin)
+        return Collision(impact_speed, 0.0, False, steps_in * dt, rmin)
     finally:
         lmp.close()
