@@ -1,0 +1,164 @@
+"""Deck lines for the continuous feed: ``fix silo/recycle`` and its chunked ``run``.
+
+One object renders one LAMMPS command (syntax: docs/recycler.md):
+
+* :class:`RecycleFix` -> ``fix ID group silo/recycle base_y ... [keywords]``
+* :class:`RecycleRun` -> ``run N pre yes every M "silo_recycle ID"`` (or a plain
+  ``run N`` in periodic mode, which needs no relocation).
+
+All lengths are in the deck's length unit (sigma); speeds in sigma / tau.
+Bad values raise ValueError naming the field and what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+MODES = ("recycle", "periodic", "single")
+ORIENTS = ("keep", "random")
+
+#: default number of grain diameters below the base before recycling (paper Sec. III C)
+PAPER_DROP_DIAMETERS = 2.0
+
+
+def _num(x: float) -> str:
+    """Shortest exact-enough text for a float in a deck."""
+    return repr(float(x))
+
+
+def _check_name(field: str, value: str) -> None:
+    if not value or any(c.isspace() for c in value) or '"' in value:
+        raise ValueError(f"RecycleFix.{field}: expected a LAMMPS ID without spaces or quotes, got {value!r}")
+
+
+@dataclass(frozen=True)
+class RecycleFix:
+    """``fix silo/recycle``: exit detection, exit log, recycling decisions.
+
+    Required: ``base_y`` (y of the base), ``x_lo``/``x_hi`` (inner faces of the side
+    walls), ``diameter`` (grain diameter d). ``rigid_fix`` set -> grains are the bodies
+    of that ``fix rigid/small`` (grain id = molecule id); otherwise each atom is a grain.
+    ``vin=None`` means measured (mean abs(vy) of the last ``vin_window`` exits, starting at
+    ``vin_initial``); a number means a constant inlet speed.
+    """
+
+    base_y: float
+    x_lo: float
+    x_hi: float
+    diameter: float
+    fix_id: str = "recycle"
+    group: str = "grains"
+    mode: str = "recycle"
+    rigid_fix: str | None = None
+    drop: float = PAPER_DROP_DIAMETERS
+    strip: float | None = None
+    vin: float | None = None
+    vin_window: int = 50
+    vin_initial: float = 1.0
+    gap: float | None = None
+    contact: float | None = None
+    orient: str = "random"
+    jitter: float = 0.5
+    seed: int = 5871
+    log: str | None = "exits.log"
+    append: bool = False
+    park: float | None = None
+    rearm: float | None = None
+
+    def __post_init__(self) -> None:
+        _check_name("fix_id", self.fix_id)
+        _check_name("group", self.group)
+        if self.rigid_fix is not None:
+            _check_name("rigid_fix", self.rigid_fix)
+        for f in ("base_y", "x_lo", "x_hi", "diameter"):
+            v = getattr(self, f)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"RecycleFix.{f}: expected a finite number, got {v!r}")
+        if self.x_hi <= self.x_lo:
+            raise ValueError(f"RecycleFix.x_hi: expected x_hi > x_lo, got x_lo={self.x_lo}, x_hi={self.x_hi}")
+        if self.diameter <= 0:
+            raise ValueError(f"RecycleFix.diameter: expected > 0, got {self.diameter}")
+        if self.mode not in MODES:
+            raise ValueError(f"RecycleFix.mode: expected one of {MODES}, got {self.mode!r}")
+        if self.orient not in ORIENTS:
+            raise ValueError(f"RecycleFix.orient: expected one of {ORIENTS}, got {self.orient!r}")
+        if self.drop < 0:
+            raise ValueError(f"RecycleFix.drop: expected >= 0 grain diameters, got {self.drop}")
+        for f in ("strip", "gap", "vin"):
+            v = getattr(self, f)
+            if v is not None and not v > 0:
+                raise ValueError(f"RecycleFix.{f}: expected a positive number or None, got {v!r}")
+        if self.contact is not None and self.contact < 0:
+            raise ValueError(f"RecycleFix.contact: expected >= 0 (0 = from radii), got {self.contact}")
+        if self.vin_window < 1:
+            raise ValueError(f"RecycleFix.vin_window: expected >= 1 exits, got {self.vin_window}")
+        if self.vin_initial < 0:
+            raise ValueError(f"RecycleFix.vin_initial: expected >= 0, got {self.vin_initial}")
+        if not 0 <= self.jitter <= 1:
+            raise ValueError(f"RecycleFix.jitter: expected a fraction in [0, 1], got {self.jitter}")
+        if self.seed <= 0:
+            raise ValueError(f"RecycleFix.seed: expected a positive integer, got {self.seed}")
+        if self.log is not None and (not self.log or any(c.isspace() for c in self.log)):
+            raise ValueError(f"RecycleFix.log: expected a file name without spaces or None, got {self.log!r}")
+        if self.rearm is not None and self.rearm <= 0:
+            raise ValueError(f"RecycleFix.rearm: expected > 0, got {self.rearm}")
+        if self.park is not None and self.park >= self.base_y:
+            raise ValueError(f"RecycleFix.park: expected below base_y={self.base_y}, got {self.park}")
+
+    @property
+    def needs_command(self) -> bool:
+        """True if runs must be chunked with ``silo_recycle`` between chunks."""
+        return self.mode != "periodic"
+
+    def render(self) -> str:
+        parts = [
+            "fix", self.fix_id, self.group, "silo/recycle",
+            "base_y", _num(self.base_y), "x_lo", _num(self.x_lo), "x_hi", _num(self.x_hi),
+            "diameter", _num(self.diameter), "mode", self.mode,
+        ]
+        if self.rigid_fix is not None:
+            parts += ["grain", "rigid", self.rigid_fix]
+        parts += ["drop", _num(self.drop)]
+        if self.strip is not None:
+            parts += ["strip", _num(self.strip)]
+        if self.vin is None:
+            parts += ["vin", "measured", str(int(self.vin_window)), _num(self.vin_initial)]
+        else:
+            parts += ["vin", "constant", _num(self.vin)]
+        if self.gap is not None:
+            parts += ["gap", _num(self.gap)]
+        if self.contact is not None:
+            parts += ["contact", _num(self.contact)]
+        parts += ["orient", self.orient, "jitter", _num(self.jitter), "seed", str(int(self.seed))]
+        parts += ["log", self.log if self.log is not None else "none"]
+        parts += ["append", "yes" if self.append else "no"]
+        if self.park is not None:
+            parts += ["park", _num(self.park)]
+        if self.rearm is not None:
+            parts += ["rearm", _num(self.rearm)]
+        return " ".join(parts)
+
+
+@dataclass(frozen=True)
+class RecycleRun:
+    """The ``run`` line of a recycling stage: ``steps`` steps, relocation every ``every`` steps.
+
+    The box must leave room below the hole for grains that fall for up to ``every``
+    steps after reaching the drop depth (docs/recycler.md).
+    """
+
+    fix: RecycleFix
+    steps: int
+    every: int = 200
+
+    def __post_init__(self) -> None:
+        if int(self.steps) != self.steps or self.steps < 0:
+            raise ValueError(f"RecycleRun.steps: expected a non-negative integer, got {self.steps!r}")
+        if int(self.every) != self.every or self.every < 1:
+            raise ValueError(f"RecycleRun.every: expected a positive integer, got {self.every!r}")
+
+    def render(self) -> str:
+        if not self.fix.needs_command:
+            return f"run {int(self.steps)}"
+        return f'run {int(self.steps)} pre yes every {int(self.every)} "silo_recycle {self.fix.fix_id}"'
