@@ -128,9 +128,14 @@ def all_pairs_2d(x, v, w, box, epsilon, sigma, gamma_n, gamma_s, mu, periodic=(T
     np.add.at(e, i_idx, 0.5 * res["energy"])
     np.add.at(e, j_idx, 0.5 * res["energy"])
     fi = res["fi"]
+    # per-atom force scale: sum over its pairs of |f_pair| (for relative tolerances)
+    fscale = np.zeros(n_atoms)
+    mag = np.hypot(fi[:, 0], fi[:, 1])
+    np.add.at(fscale, i_idx, mag)
+    np.add.at(fscale, j_idx, mag)
     virial = np.array([np.sum(d[:, 0] * fi[:, 0]), np.sum(d[:, 1] * fi[:, 1]),
                        np.sum(d[:, 0] * fi[:, 1]), np.sum(d[:, 1] * fi[:, 0])])
-    return dict(f=f, tau=tau, energy=e, virial=virial, npairs=len(i_idx),
+    return dict(f=f, tau=tau, energy=e, virial=virial, npairs=len(i_idx), fscale=fscale,
                 ncapped=int(res["capped"].sum()))
 
 
