@@ -25,6 +25,8 @@ option(SILO_USE_WHEEL "Build against the PyPI lammps wheel found by Python" ${_s
 
 set(SILO_STYLES
   pair_gran_wca.cpp
+  fix_silo_recycle.cpp
+  command_silo_recycle.cpp
   silo_plugin.cpp)
 
 add_library(silolmpplugin MODULE ${SILO_STYLES})

@@ -9,12 +9,19 @@
 #include "silo_plugin_abi.h"
 
 #include "lammps.h"
+#include "command_silo_recycle.h"
+#include "fix_silo_recycle.h"
 #include "pair_gran_wca.h"
 
 using namespace LAMMPS_NS;
 
 namespace {
 void *pair_gran_wca_creator(LAMMPS *lmp) { return new PairGranWCA(lmp); }
+void *fix_silo_recycle_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSiloRecycle(lmp, argc, argv);
+}
+void *command_silo_recycle_creator(LAMMPS *lmp) { return new CommandSiloRecycle(lmp); }
 }    // namespace
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -30,5 +37,17 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.author = "silo-lmp developers";
   plugin.creator.v1 = (silo_lammpsplugin_factory1 *) &pair_gran_wca_creator;
   plugin.handle = handle;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "silo/recycle";
+  plugin.info = "silo-lmp continuous feed: exit log, recycling decisions (Hirshfeld et al. 1997, Sec. III C)";
+  plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &fix_silo_recycle_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "command";
+  plugin.name = "silo_recycle";
+  plugin.info = "silo-lmp: relocate grains prepared by fix silo/recycle (run between chunks)";
+  plugin.creator.v1 = (silo_lammpsplugin_factory1 *) &command_silo_recycle_creator;
   (*reg)(&plugin, lmp);
 }
