@@ -1,0 +1,69 @@
+"""The three pair styles the benchmark times, each rendering its own pair commands.
+
+All three act on the same disks (diameter r_c, mass 1) with the same
+cutoff r_c (gran/wca: 2^(1/6) sigma from pair_coeff; the granular styles:
+the sum of the two radii), so with the same skin every style builds its
+neighbour list over the same pairs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from silo_state import SiloSpec
+from stiffness import ContactMatch
+
+
+@dataclass(frozen=True)
+class GranWCA:
+    """The paper's force, our plugin: pair_style gran/wca."""
+
+    name: str = "gran/wca"
+
+    def commands(self, spec: SiloSpec, match: ContactMatch) -> list[str]:
+        return [
+            "pair_style gran/wca",
+            f"pair_coeff * * {spec.eps} {spec.sigma} {spec.gamma_n} {spec.gamma_s} {spec.mu}",
+        ]
+
+
+@dataclass(frozen=True)
+class Granular:
+    """LAMMPS pair granular: hooke normal, velocity damping, linear_nohistory tangential.
+
+    "damping velocity" makes eta_n a plain force-per-velocity coefficient, like
+    gran/wca's gamma_n; linear_nohistory gives F_t = -min(mu |F_n|, eta_t |v_t|)
+    with eta_t = x_gamma_t eta_n, like gran/wca's Eq. (5).
+    """
+
+    name: str = "granular"
+
+    def commands(self, spec: SiloSpec, match: ContactMatch) -> list[str]:
+        return [
+            "pair_style granular",
+            f"pair_coeff * * hooke {match.k_n:.6g} {match.eta_n:.6g} "
+            f"tangential linear_nohistory {match.x_gamma_t:.6g} {match.mu:.6g} damping velocity",
+        ]
+
+
+@dataclass(frozen=True)
+class GranHooke:
+    """LAMMPS pair gran/hooke (no history): linear overlap using the atom diameters.
+
+    gran/hooke's gamma_n and gamma_t are per unit mass (it multiplies them by
+    m_eff); Kt only enters gran/hooke/history, so it is given as NULL;
+    dampflag 1 keeps the tangential damping.
+    """
+
+    name: str = "gran/hooke"
+
+    def commands(self, spec: SiloSpec, match: ContactMatch) -> list[str]:
+        return [
+            f"pair_style gran/hooke {match.k_n:.6g} NULL {match.gamma_n_per_mass:.6g} "
+            f"{match.gamma_t_per_mass:.6g} {match.mu:.6g} 1",
+            "pair_coeff * *",
+        ]
+
+
+#: timing order of the first repeat; later repeats rotate it so no style is always first
+VARIANTS = (GranWCA(), Granular(), GranHooke())
