@@ -1,0 +1,23 @@
+"""Exceptions raised by the analysis package.
+
+All derive from ValueError so the ``silo-lmp`` CLI reports them as clean
+errors; each message names the file (and frame) and what was expected.
+"""
+
+from __future__ import annotations
+
+
+class DumpFormatError(ValueError):
+    """A dump file is malformed: truncated or corrupt frame, changing atom count, bad header."""
+
+
+class MissingColumnError(DumpFormatError):
+    """A per-atom column needed by an analysis is not in the dump."""
+
+
+class GeometryError(ValueError):
+    """Silo geometry is missing, incomplete or inconsistent with the trajectory (units?)."""
+
+
+class ExitLogError(ValueError):
+    """An exit log does not follow the ``# silo-lmp exit log v1`` format."""

@@ -1,0 +1,210 @@
+"""Exit events: from the recycler's exit log, or reconstructed from dumps alone.
+
+An exit is the moment a grain's centre of mass first falls below the base
+(``base_y``). ``read_exit_log`` reads the ``# silo-lmp exit log v1`` file written
+by ``fix silo/recycle`` (columns ``step id x vx vy``, docs/CONTRACTS.md).
+``ExitsFromDump`` finds the same events in any dump (ours or another program's):
+
+* a **base crossing**: y >= base_y in one frame and y < base_y in the next; the
+  crossing time and the velocity are interpolated linearly between the frames;
+* a **recycling jump**: y rises by more than ``jump`` between frames (the grain
+  was moved back to the top, or wrapped through a periodic y boundary). If the
+  grain was still above the base in the earlier frame, its crossing happened
+  unseen between the frames: its time and velocity are estimated from the earlier
+  frame by free fall under ``gravity`` (or the earlier frame's velocity if no
+  gravity is given). A jump after an observed crossing is not counted again.
+
+The one assumption: a grain exits at most once between two consecutive frames
+(true for any sensible dump interval: a recycled grain has to fall through the
+whole pile again).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .base import FrameAnalysis
+from .errors import ExitLogError
+
+#: first line of an exit log (docs/CONTRACTS.md)
+EXIT_LOG_MAGIC = "# silo-lmp exit log v1"
+#: column names of an exit log, in order
+EXIT_LOG_COLUMNS = ("step", "id", "x", "vx", "vy")
+#: default upward jump (in grain diameters) between two frames that means "recycled"
+JUMP_DIAMETERS = 5.0
+
+
+@dataclass(frozen=True)
+class ExitEvents:
+    """Exit events sorted by time. time in time units; step may be fractional (interpolated).
+
+    Arrays: step, time, id (grain id), x (crossing abscissa), vx, vy (COM velocity at the crossing).
+    source: "log" or "dump".
+    """
+
+    step: np.ndarray
+    time: np.ndarray
+    id: np.ndarray
+    x: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    source: str = "log"
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def window(self, t0: float, t1: float) -> "ExitEvents":
+        """Events with t0 <= time < t1."""
+        m = (self.time >= t0) & (self.time < t1)
+        return ExitEvents(self.step[m], self.time[m], self.id[m], self.x[m], self.vx[m], self.vy[m], self.source)
+
+    def to_columns(self) -> dict:
+        return {"step": self.step, "time": self.time, "id": self.id, "x": self.x, "vx": self.vx, "vy": self.vy}
+
+
+def _sorted(step, time, ids, x, vx, vy, source) -> ExitEvents:
+    o = np.argsort(time, kind="stable")
+    return ExitEvents(np.asarray(step, float)[o], np.asarray(time, float)[o], np.asarray(ids, np.int64)[o],
+                      np.asarray(x, float)[o], np.asarray(vx, float)[o], np.asarray(vy, float)[o], source)
+
+
+def read_exit_log(path, dt: float) -> ExitEvents:
+    """Read an exit log; ``dt`` is the time per step (time = step * dt).
+
+    Raises FileNotFoundError, or ExitLogError naming the line for a wrong header,
+    wrong column count or non-numeric field.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: exit log not found")
+    rows = []
+    with open(p) as f:
+        first = f.readline().rstrip("\n")
+        if first.strip() != EXIT_LOG_MAGIC:
+            raise ExitLogError(f"{p}: line 1 is {first[:60]!r}, expected {EXIT_LOG_MAGIC!r}")
+        for ln, line in enumerate(f, start=2):
+            s = line.strip()
+            if not s:
+                continue
+            if s.startswith("#"):
+                if s.startswith("# columns:"):
+                    cols = tuple(s.split(":", 1)[1].split())
+                    if cols != EXIT_LOG_COLUMNS:
+                        raise ExitLogError(f"{p}: line {ln}: columns {cols}, expected {EXIT_LOG_COLUMNS}")
+                continue
+            parts = s.split()
+            if len(parts) != len(EXIT_LOG_COLUMNS):
+                raise ExitLogError(f"{p}: line {ln}: {len(parts)} fields, expected {len(EXIT_LOG_COLUMNS)} "
+                                   f"({' '.join(EXIT_LOG_COLUMNS)}); truncated file?")
+            try:
+                rows.append((int(parts[0]), int(parts[1]), float(parts[2]), float(parts[3]), float(parts[4])))
+            except ValueError:
+                raise ExitLogError(f"{p}: line {ln}: non-numeric field in {s[:60]!r}") from None
+    a = np.array(rows, dtype=float).reshape(-1, 5)
+    return _sorted(a[:, 0], a[:, 0] * dt, a[:, 1], a[:, 2], a[:, 3], a[:, 4], "log")
+
+
+def write_exit_log(path, events: ExitEvents) -> None:
+    """Write ``events`` in exit-log v1 format (steps rounded to integers)."""
+    with open(path, "w") as f:
+        f.write(EXIT_LOG_MAGIC + "\n# columns: " + " ".join(EXIT_LOG_COLUMNS) + "\n")
+        for s, i, x, vx, vy in zip(events.step, events.id, events.x, events.vx, events.vy):
+            f.write(f"{int(round(s))} {int(i)} {x!r} {vx!r} {vy!r}\n")
+
+
+def _free_fall_crossing(y0, vy0, base, g, dt_frames):
+    """Time after the earlier frame at which y0 + vy0 t - g t^2/2 reaches ``base`` (vectorised).
+
+    Falls back to half the frame interval where no crossing in (0, dt_frames] exists.
+    """
+    h = y0 - base  # >= 0
+    if g and g > 0:
+        # g/2 t^2 - vy0 t - h = 0 -> t = (vy0 + sqrt(vy0^2 + 2 g h)) / g
+        t = (vy0 + np.sqrt(vy0 * vy0 + 2.0 * g * h)) / g
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(vy0 < 0, h / -vy0, np.nan)
+    bad = ~np.isfinite(t) | (t <= 0) | (t > dt_frames)
+    return np.where(bad, 0.5 * dt_frames, t)
+
+
+class ExitsFromDump(FrameAnalysis):
+    """Reconstruct exit events from a dump (no exit log needed).
+
+    base_y: base height; gravity: g (length/time^2) for crossings hidden by a
+    recycling jump (None: use the velocity of the earlier frame); jump: upward
+    displacement between frames that means "recycled" (default
+    ``JUMP_DIAMETERS`` * grain_diameter).
+
+    results.events: ExitEvents (source "dump"); results.n_crossings,
+    results.n_jump_exits: how many came from each rule.
+    """
+
+    def __init__(self, trajectory, base_y: float, grain_diameter: float, gravity: float | None = None,
+                 jump: float | None = None):
+        super().__init__(trajectory)
+        self.base_y = float(base_y)
+        self.gravity = gravity
+        self.jump = float(jump) if jump is not None else JUMP_DIAMETERS * float(grain_diameter)
+        if not self.jump > 0:
+            raise ValueError(f"jump must be > 0, got {self.jump}")
+
+    def _prepare(self):
+        self._prev = None
+        self._ev = {k: [] for k in ("step", "time", "id", "x", "vx", "vy")}
+        self._n_cross = 0
+        self._n_jump = 0
+
+    def _add(self, step, time, ids, x, vx, vy):
+        for k, v in zip(("step", "time", "id", "x", "vx", "vy"), (step, time, ids, x, vx, vy)):
+            self._ev[k].append(np.asarray(v))
+
+    def _single_frame(self, fr):
+        if self._prev is None:
+            self._prev = fr
+            return
+        p = self._prev
+        if p.ids.shape != fr.ids.shape or not np.array_equal(p.ids, fr.ids):
+            raise ValueError(f"{self._trajectory.path}: grain ids differ between frames {p.frame} and {fr.frame}")
+        b = self.base_y
+        dy = fr.y - p.y
+        jump = dy > self.jump
+        above0 = p.y >= b
+        cross = above0 & (fr.y < b) & ~jump
+        dtf = fr.time - p.time
+        dsf = fr.step - p.step
+        if cross.any():
+            w = (p.y[cross] - b) / (p.y[cross] - fr.y[cross])  # fraction of the interval
+            lerp = lambda a0, a1: a0[cross] + w * (a1[cross] - a0[cross])  # noqa: E731
+            self._add(p.step + w * dsf, p.time + w * dtf, fr.ids[cross], lerp(p.x, fr.x),
+                      lerp(p.vx, fr.vx), lerp(p.vy, fr.vy))
+            self._n_cross += int(cross.sum())
+        hidden = jump & above0
+        if hidden.any():
+            t = _free_fall_crossing(p.y[hidden], p.vy[hidden], b, self.gravity, dtf)
+            g = self.gravity or 0.0
+            self._add(p.step + t / dtf * dsf, p.time + t, fr.ids[hidden], p.x[hidden] + p.vx[hidden] * t,
+                      p.vx[hidden], p.vy[hidden] - g * t)
+            self._n_jump += int(hidden.sum())
+        self._prev = fr
+
+    def _conclude(self):
+        ev = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in self._ev.items()}
+        self.results.events = _sorted(ev["step"], ev["time"], ev["id"], ev["x"], ev["vx"], ev["vy"], "dump")
+        self.results.n_crossings = self._n_cross
+        self.results.n_jump_exits = self._n_jump
+        self.results.t_start = float(self.times[0])
+        self.results.t_end = float(self.times[-1])
+        del self._prev
+
+
+def dump_interval_ok(trajectory, gravity: float | None, base_drop: float) -> bool:
+    """Rough check that dumps are frequent enough: free fall through ``base_drop`` takes longer than a frame."""
+    if gravity is None or trajectory.n_frames < 2:
+        return True
+    dt_frame = float(np.min(np.diff(trajectory.times)))
+    return dt_frame < math.sqrt(2.0 * base_drop / gravity)

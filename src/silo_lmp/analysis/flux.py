@@ -1,0 +1,142 @@
+"""Discharge rate (flux) and exit velocities from exit events.
+
+Flux dN/dt is in grains per unit time; velocities in length/time. The protocol
+follows the paper (Sec. III D): after the steady state is reached, the run is cut
+into blocks of ``block_steps`` steps (default 1e4) and the mean, the sample
+standard deviation over the blocks (default ten) and the standard error are
+reported. The start of steady state is found automatically on a finer flux
+series (bins of ``sample_steps``) with ``statistics.detect_equilibration``
+(documented there), unless given.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exits import ExitEvents
+from .statistics import (PAPER_BLOCK_STEPS, PAPER_N_BLOCKS, BlockStats, Equilibration, ErrorCurve, block_stats,
+                         detect_equilibration, error_vs_length)
+
+#: default fine-series bin (steps) for steady-state detection and the error curve
+SAMPLE_STEPS = 1000
+#: fewest blocks that give a standard deviation
+MIN_BLOCKS = 2
+
+
+@dataclass(frozen=True)
+class FluxSeries:
+    """Flux binned in time: edges (time), counts, flux = counts / width, mean vy and mean |vx| per bin (NaN if empty)."""
+
+    edges: np.ndarray
+    counts: np.ndarray
+    flux: np.ndarray
+    vy: np.ndarray
+    abs_vx: np.ndarray
+
+    @property
+    def centres(self) -> np.ndarray:
+        return 0.5 * (self.edges[1:] + self.edges[:-1])
+
+    def to_columns(self) -> dict:
+        return {"t_lo": self.edges[:-1], "t_hi": self.edges[1:], "count": self.counts, "flux": self.flux,
+                "vy": self.vy, "abs_vx": self.abs_vx}
+
+
+def flux_series(events: ExitEvents, edges) -> FluxSeries:
+    """Bin ``events`` by time on ``edges`` (time units, increasing)."""
+    e = np.asarray(edges, dtype=float)
+    if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0):
+        raise ValueError("flux_series: edges must be an increasing 1-D array of >= 2 times")
+    k = np.searchsorted(e, events.time, side="right") - 1
+    ok = (k >= 0) & (k < e.size - 1)
+    k = k[ok]
+    nb = e.size - 1
+    counts = np.bincount(k, minlength=nb).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vy = np.bincount(k, events.vy[ok], nb) / counts
+        avx = np.bincount(k, np.abs(events.vx[ok]), nb) / counts
+    return FluxSeries(e, counts, counts / np.diff(e), vy, avx)
+
+
+@dataclass(frozen=True)
+class FluxResult:
+    """Steady flux measurement of one run.
+
+    flux, vy, abs_vx: BlockStats over the blocks (grains/time, length/time);
+    t_steady: start of the measured window (time); t_end; block_time; n_exits
+    in the window; mean_vy, mean_abs_vx: means over all exits in the window;
+    equilibration: how t_steady was found (None if given); error: standard
+    error against run length; series: the fine flux series of the whole run.
+    """
+
+    flux: BlockStats
+    vy: BlockStats
+    abs_vx: BlockStats
+    t_steady: float
+    t_end: float
+    block_time: float
+    n_exits: int
+    mean_vy: float
+    mean_abs_vx: float
+    equilibration: Equilibration | None
+    error: ErrorCurve | None
+    series: FluxSeries
+
+    def to_dict(self) -> dict:
+        d = {"flux": self.flux.to_dict(), "vy": self.vy.to_dict(), "abs_vx": self.abs_vx.to_dict(),
+             "t_steady": self.t_steady, "t_end": self.t_end, "block_time": self.block_time,
+             "n_exits": self.n_exits, "mean_vy": self.mean_vy, "mean_abs_vx": self.mean_abs_vx}
+        if self.equilibration is not None:
+            eq = self.equilibration
+            d["equilibration"] = {"method": eq.method, "t0_index": eq.t0, "g": eq.g, "n_eff": eq.n_eff}
+        if self.error is not None:
+            d["statistical_inefficiency"] = self.error.g
+        return d
+
+
+def measure_flux(events: ExitEvents, t_start: float, t_end: float, dt: float,
+                 block_steps: int = PAPER_BLOCK_STEPS, n_blocks: int = PAPER_N_BLOCKS, steady="auto",
+                 sample_steps: int = SAMPLE_STEPS, method: str = "chodera",
+                 wall_per_time: float | None = None) -> FluxResult:
+    """Measure the steady flux of one run from its exit events.
+
+    t_start, t_end: time span covered by the events (e.g. hole opening and last
+    step); dt: time per step; steady: "auto" (detect), a start time, or None (=
+    t_start); at most ``n_blocks`` blocks of ``block_steps`` that fit after the
+    start are used (at least ``MIN_BLOCKS``, else ValueError).
+    """
+    if not t_end > t_start:
+        raise ValueError(f"measure_flux: t_end ({t_end}) must exceed t_start ({t_start})")
+    width = sample_steps * dt
+    nfine = int(np.floor((t_end - t_start) / width + 1e-9))
+    if nfine < 1:
+        raise ValueError(f"measure_flux: run of {(t_end - t_start) / dt:.0f} steps is shorter than one sample "
+                         f"of {sample_steps} steps")
+    fine = flux_series(events, t_start + width * np.arange(nfine + 1))
+    eq = None
+    if steady == "auto":
+        eq = detect_equilibration(fine.flux, method=method)
+        t_steady = t_start + eq.t0 * width
+    elif steady is None:
+        t_steady = t_start
+    else:
+        t_steady = float(steady)
+    block_time = block_steps * dt
+    nfit = int(np.floor((t_end - t_steady) / block_time + 1e-9))
+    nb = min(n_blocks, nfit)
+    if nb < MIN_BLOCKS:
+        raise ValueError(
+            f"measure_flux: steady part lasts {(t_end - t_steady) / dt:.0f} steps (from t = {t_steady:g}), "
+            f"too short for {MIN_BLOCKS} blocks of {block_steps} steps: run longer or use fewer block steps"
+        )
+    blocks = flux_series(events, t_steady + block_time * np.arange(nb + 1))
+    t_stop = t_steady + nb * block_time
+    win = events.window(t_steady, t_stop)
+    i0 = int(round((t_steady - t_start) / width))
+    steady_fine = fine.flux[i0:]
+    err = error_vs_length(steady_fine, width, wall_per_time) if steady_fine.size >= 4 else None
+    return FluxResult(block_stats(blocks.flux), block_stats(blocks.vy), block_stats(blocks.abs_vx), t_steady,
+                      t_stop, block_time, len(win), float(np.mean(win.vy)) if len(win) else float("nan"),
+                      float(np.mean(np.abs(win.vx))) if len(win) else float("nan"), eq, err, fine)

@@ -1,0 +1,79 @@
+"""Atomic writers for analysis outputs: JSON, CSV and figures.
+
+Each file is written to a temporary name in the same folder and renamed into
+place, so a reader never sees a half-written table or image.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def _tmp(path: Path) -> Path:
+    return path.with_name(f".{path.name}.tmp{os.getpid()}")
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _jsonable(o.tolist())
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating, float)):
+        v = float(o)
+        return v if math.isfinite(v) else None
+    if isinstance(o, (np.bool_,)):
+        return bool(o)
+    return o
+
+
+def write_json(path, data) -> Path:
+    """Write ``data`` (dicts, lists, numpy arrays/scalars; NaN -> null) as indented JSON, atomically."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    t = _tmp(p)
+    t.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    os.replace(t, p)
+    return p
+
+
+def write_csv(path, columns: dict) -> Path:
+    """Write equal-length 1-D columns (name -> array) as CSV with a header row, atomically."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    names = list(columns)
+    arrs = [np.asarray(columns[n]).ravel() for n in names]
+    n = {a.size for a in arrs}
+    if len(n) > 1:
+        raise ValueError(f"write_csv {p}: columns have different lengths {sorted(n)}")
+    t = _tmp(p)
+    with open(t, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        for row in zip(*arrs):
+            w.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
+    os.replace(t, p)
+    return p
+
+
+def save_figure(fig, path, formats=("png",), dpi: int = 150) -> list[Path]:
+    """Save a matplotlib figure as ``path`` with each extension in ``formats``, atomically; returns the paths."""
+    out = []
+    base = Path(path)
+    base.parent.mkdir(parents=True, exist_ok=True)
+    for ext in formats:
+        p = base.with_suffix("." + ext)
+        t = _tmp(p)
+        fig.savefig(t, format=ext, dpi=dpi, bbox_inches="tight")
+        os.replace(t, p)
+        out.append(p)
+    return out

@@ -1,0 +1,138 @@
+"""Pressure against depth in a container at rest (Figs. 10-11): virial and side-wall estimates.
+
+Virial estimate: the container between the side walls is cut into horizontal
+strips of height ``dy``; P(y) = [sum_i -(S_xx,i + S_yy,i)/2 + sum_i m (v_i - u)^2 / 2] / (W dy)
+over the grains in the strip (S = per-atom stress*volume of ``compute stress/atom
+NULL virial``, summed per grain; W = x_hi - x_lo).
+
+Side-wall estimate: the horizontal force on the wall atoms (their ``fx`` column:
+the walls must be in the dump with ``fx`` and must not be zeroed by ``fix
+setforce``) summed per strip and divided by the strip height: P_wall(y) =
+sum |f_x| / dy on each wall, averaged over the two walls. This is the normal
+stress on the wall (sigma_xx), the paper's "direct sidewall measurement".
+
+Depth h = y_surface - y, with y_surface the mean over vertical strips (width
+``SURFACE_STRIP_DIAMETERS`` d) of the highest grain centre, averaged over frames.
+Pressures are force per length (2D).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import FrameAnalysis
+
+#: width (grain diameters) of the vertical strips used to find the free surface
+SURFACE_STRIP_DIAMETERS = 2.0
+#: a wall atom belongs to a side wall if within this many grain diameters of x_lo or x_hi
+WALL_TOLERANCE_DIAMETERS = 0.75
+
+
+def free_surface_height(x, y, x_lo, x_hi, strip: float) -> float:
+    """Mean over vertical strips of width ``strip`` of the highest y among the points (empty strips skipped)."""
+    nb = max(1, int(round((x_hi - x_lo) / strip)))
+    k = np.clip(((x - x_lo) / (x_hi - x_lo) * nb).astype(int), 0, nb - 1)
+    top = np.full(nb, -np.inf)
+    np.maximum.at(top, k, y)
+    ok = np.isfinite(top)
+    if not ok.any():
+        raise ValueError("free_surface_height: no grains between the walls")
+    return float(top[ok].mean())
+
+
+def _strip_sum(edges, y, w) -> np.ndarray:
+    """Sum of ``w`` over the strips [edges[k], edges[k+1]) containing ``y`` (outside points dropped)."""
+    k = np.searchsorted(edges, y, side="right") - 1
+    ok = (k >= 0) & (k < edges.size - 1)
+    return np.bincount(k[ok], np.asarray(w, float)[ok], edges.size - 1)
+
+
+class PressureProfile(FrameAnalysis):
+    """Pressure against height/depth; see module docstring.
+
+    geometry: SiloGeometry (needs x_lo, x_hi); dy: strip height; wall_types:
+    dump atom types of wall atoms (for the side-wall estimate; None: skip);
+    y_lo/y_hi: strip range (default base_y .. top of the box).
+    results: y (strip centres), depth (y_surface - y), p_virial, p_kinetic,
+    p_total, p_wall (or None), p_wall_left, p_wall_right, y_surface.
+    """
+
+    def __init__(self, trajectory, geometry, dy: float = 1.0, wall_types=None, y_lo=None, y_hi=None):
+        super().__init__(trajectory)
+        if geometry.x_lo is None or geometry.x_hi is None:
+            raise ValueError("PressureProfile: the geometry needs x_lo and x_hi (side walls)")
+        if not dy > 0:
+            raise ValueError(f"PressureProfile: dy must be > 0, got {dy}")
+        trajectory.require(["sxx", "syy"], "the virial pressure profile")
+        self.geometry, self.dy = geometry, float(dy)
+        self.wall_types = None if wall_types is None else {str(t) for t in wall_types}
+        if self.wall_types is not None:
+            trajectory.require(["fx"], "the side-wall pressure (dump the wall atoms with fx)")
+        self._ylim = (y_lo, y_hi)
+
+    def _prepare(self):
+        g = self.geometry
+        lo = g.base_y if self._ylim[0] is None else self._ylim[0]
+        hi = self._trajectory.index.box_hi[:, 1].max() if self._ylim[1] is None else self._ylim[1]
+        n = max(1, int(np.ceil((hi - lo) / self.dy)))
+        self._edges = lo + self.dy * np.arange(n + 1)
+        z = np.zeros(n)
+        self._acc = {k: z.copy() for k in ("vir", "m", "px", "py", "mv2", "wl", "wr")}
+        self._surf = []
+
+    def _single_frame(self, fr):
+        g = self.geometry
+        e = self._edges
+        inside = (fr.x >= g.x_lo) & (fr.x <= g.x_hi)
+        y = fr.y[inside]
+        m = fr.mass[inside]
+        s = fr.stress[inside]
+        def add(key, w, yy=y):
+            self._acc[key] += _strip_sum(e, yy, w)
+
+        vx, vy = fr.vx[inside], fr.vy[inside]
+        add("vir", -(s[:, 0] + s[:, 1]) / 2.0)
+        add("m", m)
+        add("px", m * vx)
+        add("py", m * vy)
+        add("mv2", m * (vx * vx + vy * vy))
+        self._surf.append(free_surface_height(fr.x[inside], y, g.x_lo, g.x_hi,
+                                              SURFACE_STRIP_DIAMETERS * g.grain_diameter))
+        if self.wall_types is not None:
+            at = fr.atoms
+            wall = np.isin(at["type"].astype(str), list(self.wall_types)) & (at["y"] > g.base_y)
+            tol = WALL_TOLERANCE_DIAMETERS * g.grain_diameter
+            left = wall & (np.abs(at["x"] - g.x_lo) < tol)
+            right = wall & (np.abs(at["x"] - g.x_hi) < tol)
+            if not left.any() and not right.any():
+                raise ValueError(f"{self._trajectory.path}: no wall atoms of types {sorted(self.wall_types)} "
+                                 f"near x_lo={g.x_lo} or x_hi={g.x_hi}")
+            add("wl", np.abs(at["fx"][left]), at["y"][left])
+            add("wr", np.abs(at["fx"][right]), at["y"][right])
+
+    def _conclude(self):
+        nf = self.n_frames
+        a = {k: v / nf for k, v in self._acc.items()}
+        area = self.geometry.width * self.dy
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u2 = np.where(a["m"] > 0, (a["px"] ** 2 + a["py"] ** 2) / a["m"], 0.0)
+        r = self.results
+        r.y = 0.5 * (self._edges[1:] + self._edges[:-1])
+        r.y_surface = float(np.mean(self._surf))
+        r.depth = r.y_surface - r.y
+        r.p_virial = a["vir"] / area
+        r.p_kinetic = 0.5 * (a["mv2"] - u2) / area
+        r.p_total = r.p_virial + r.p_kinetic
+        if self.wall_types is not None:
+            r.p_wall_left = a["wl"] / self.dy
+            r.p_wall_right = a["wr"] / self.dy
+            r.p_wall = 0.5 * (r.p_wall_left + r.p_wall_right)
+        else:
+            r.p_wall = None
+
+    def table(self) -> dict:
+        r = self.results
+        cols = {"y": r.y, "depth": r.depth, "p_virial": r.p_virial, "p_kinetic": r.p_kinetic, "p_total": r.p_total}
+        if r.p_wall is not None:
+            cols.update(p_wall=r.p_wall, p_wall_left=r.p_wall_left, p_wall_right=r.p_wall_right)
+        return cols

@@ -1,0 +1,49 @@
+"""Single-pass discharge (Figs. 16-17): flux(t) and exit vy(t) for several hole sizes.
+
+The paper scales the flux by D^(-3/2) and the time by D^(3/2), which keeps the
+area under each curve (the number of grains that left) unchanged: scaled flux =
+flux * D^(-3/2), scaled time = (t - t_open) * D^(3/2). D is in the length unit
+of the run (sigma), so both scaled quantities are in mixed units
+(grains/time/length^1.5 and time*length^1.5).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exits import ExitEvents
+from .flux import FluxSeries, flux_series
+
+#: the Beverloo exponent used for the scaling
+SCALING_EXPONENT = 1.5
+
+
+@dataclass(frozen=True)
+class SinglePassCurve:
+    """One run: hole D, time since opening (bin centres), flux, scaled time and flux, mean exit vy per bin."""
+
+    hole: float
+    time: np.ndarray
+    flux: np.ndarray
+    scaled_time: np.ndarray
+    scaled_flux: np.ndarray
+    vy: np.ndarray
+    series: FluxSeries
+
+    def to_columns(self) -> dict:
+        return {"time": self.time, "flux": self.flux, "scaled_time": self.scaled_time,
+                "scaled_flux": self.scaled_flux, "vy": self.vy}
+
+
+def single_pass_curve(events: ExitEvents, hole: float, t_open: float, t_end: float, bin_time: float) -> SinglePassCurve:
+    """Bin the exits of one single-pass run (bin width ``bin_time``) and scale by the hole size ``hole`` = D."""
+    if not hole > 0:
+        raise ValueError(f"single_pass_curve: hole must be > 0, got {hole}")
+    if not bin_time > 0 or not t_end > t_open:
+        raise ValueError("single_pass_curve: need bin_time > 0 and t_end > t_open")
+    nb = max(1, int(np.ceil((t_end - t_open) / bin_time - 1e-9)))
+    s = flux_series(events, t_open + bin_time * np.arange(nb + 1))
+    t = s.centres - t_open
+    return SinglePassCurve(hole, t, s.flux, t * hole**SCALING_EXPONENT, s.flux * hole**-SCALING_EXPONENT, s.vy, s)

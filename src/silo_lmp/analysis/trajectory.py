@@ -1,0 +1,330 @@
+"""Grain trajectories from LAMMPS dumps, read with MDAnalysis.
+
+``GrainTrajectory`` opens a dump with MDAnalysis's LAMMPS DumpReader (positions,
+velocities, and the extra columns ``mol``, spin, per-atom stress through
+``additional_columns``), validates the file first with ``scan_dump``, and yields
+``GrainFrame`` objects in the simulation's coordinates:
+
+* positions are converted to float64 and the reader's shift is undone by adding
+  the box lower bound of that frame (read from the dump header), so heights are
+  absolute (compare them with ``base_y``);
+* atoms are sorted by id (the reader does this) and grouped into grains: one atom
+  per grain for disks, one molecule per grain for rigid triangles (centre of
+  mass, COM velocity, and the rigid-body spin omega = sum m (r x v) / sum m r^2
+  from the member disks; minimum image across periodic boundaries);
+* the per-atom stress columns (``compute stress/atom``: stress*volume, LAMMPS
+  sign, i.e. minus the virial) are summed per grain.
+
+Column names follow docs/CONTRACTS.md by default; dumps from other programs can
+map them with ``columns={"omegaz": "c_spin", "sxx": "c_s[1]", ...}``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .dumpfile import DumpIndex, scan_dump
+from .errors import DumpFormatError, GeometryError, MissingColumnError
+
+#: logical name -> default dump column (docs/CONTRACTS.md)
+DEFAULT_COLUMNS = {
+    "mol": "mol",
+    "type": "type",
+    "omegaz": "omegaz",
+    "sxx": "c_sa[1]",
+    "syy": "c_sa[2]",
+    "sxy": "c_sa[4]",
+    "fx": "fx",
+    "fy": "fy",
+}
+#: fraction of grains that must lie inside the side walls for the geometry to be believed
+INSIDE_FRACTION_MIN = 0.9
+
+
+@dataclass
+class GrainFrame:
+    """One frame reduced to grains (centres of mass). Units are those of the dump.
+
+    ids: grain ids (atom ids for disks, molecule ids for triangles);
+    x, y, vx, vy: centre of mass and its velocity; omega: spin about z (None if
+    not available); stress: (n, 3) per-grain sum of stress*volume xx, yy, xy
+    (LAMMPS sign: the virial pressure contribution is -(sxx+syy)/2 / area), or
+    None; mass: grain masses; atoms: per-atom arrays of all atoms in the dump
+    (keys id, type, x, y, vx, vy and the logical extra names present).
+    """
+
+    frame: int
+    step: int
+    time: float
+    ids: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    omega: np.ndarray | None
+    stress: np.ndarray | None
+    mass: np.ndarray
+    box_lo: np.ndarray
+    box_hi: np.ndarray
+    atoms: dict = field(repr=False, default_factory=dict)
+    #: mask (over all dumped atoms) of the atoms that belong to grains
+    member_mask: np.ndarray | None = field(repr=False, default=None)
+    #: for each grain atom (in member_mask order) the index of its grain in ``ids``
+    member_index: np.ndarray | None = field(repr=False, default=None)
+
+    @property
+    def n_grains(self) -> int:
+        return len(self.ids)
+
+
+class GrainTrajectory:
+    """A LAMMPS text dump seen as a sequence of grain frames.
+
+    path: dump file; dt: time per step (time = step * dt); grouping: "atom"
+    (disks) or "mol" (rigid triangles); grain_types: atom types (as in the dump)
+    that are grains, None = all atoms; columns: logical -> dump column map
+    overriding ``DEFAULT_COLUMNS``; mass: mass of one atom (reduced units: 1).
+    """
+
+    def __init__(self, path, dt: float = 1.0e-3, grouping: str = "atom", grain_types=None,
+                 columns: dict | None = None, mass: float = 1.0):
+        import MDAnalysis as mda
+
+        if grouping not in ("atom", "mol"):
+            raise ValueError(f"grouping must be 'atom' or 'mol', got {grouping!r}")
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0 (time per step), got {dt}")
+        self.path = str(path)
+        self.index: DumpIndex = scan_dump(path)
+        self.dt = float(dt)
+        self.grouping = grouping
+        self.mass = float(mass)
+        self.columns = dict(DEFAULT_COLUMNS)
+        self.columns.update(columns or {})
+        cols = self.index.columns
+        if not ({"x", "y", "z"} <= set(cols) or {"xs", "ys", "zs"} <= set(cols)
+                or {"xu", "yu", "zu"} <= set(cols) or {"xsu", "ysu", "zsu"} <= set(cols)):
+            raise MissingColumnError(
+                f"{self.path}: positions need x y z (or xs ys zs / xu yu zu) columns including z, even in 2D "
+                f"(MDAnalysis's DumpReader requires them); columns: {' '.join(cols)}"
+            )
+        self.index.require(["id"], "sorting atoms by id")
+        self.index.require(["vx", "vy", "vz"], "velocities (MDAnalysis needs all three of vx vy vz)")
+        if grouping == "mol":
+            self.index.require([self.columns["mol"]], "grouping atoms into rigid grains by molecule")
+        self._extra = {name: col for name, col in self.columns.items()
+                       if col in cols and name not in ("type",)}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                self.universe = mda.Universe(self.path, format="LAMMPSDUMP",
+                                             additional_columns=sorted(set(self._extra.values())))
+            except Exception as exc:  # noqa: BLE001 - re-raised with the file named
+                raise DumpFormatError(f"{self.path}: MDAnalysis could not open the dump: {exc}") from exc
+        if self.universe.trajectory.n_frames != self.index.n_frames:
+            raise DumpFormatError(
+                f"{self.path}: MDAnalysis sees {self.universe.trajectory.n_frames} frames but the file has "
+                f"{self.index.n_frames}: trailing garbage?"
+            )
+        ids = np.asarray(self.universe.atoms.ids)
+        self.atom_ids = np.sort(ids)
+        types = np.asarray(self.universe.atoms.types)[np.argsort(ids)]
+        self.atom_types = types
+        if grain_types is None:
+            self.grain_mask = np.ones(len(ids), bool)
+        else:
+            want = {str(t) for t in grain_types}
+            self.grain_mask = np.isin(types.astype(str), list(want))
+            if not self.grain_mask.any():
+                raise ValueError(f"{self.path}: no atoms of grain types {sorted(want)} (types present: "
+                                 f"{sorted(set(types.astype(str)))})")
+        self._mol_index = None
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def n_frames(self) -> int:
+        return self.index.n_frames
+
+    @property
+    def steps(self) -> np.ndarray:
+        return self.index.steps
+
+    @property
+    def times(self) -> np.ndarray:
+        return self.index.steps * self.dt
+
+    def has(self, name: str) -> bool:
+        """Whether the logical column ``name`` (e.g. "omegaz", "sxx") is in the dump."""
+        return name in self._extra
+
+    def require(self, names, why: str) -> None:
+        self.index.require([self.columns[n] for n in names], why)
+
+    # ------------------------------------------------------------------ frames
+    def _read(self, frame: int):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # "no dt information": we use our own dt
+                ts = self.universe.trajectory[frame]
+        except Exception as exc:  # noqa: BLE001
+            raise DumpFormatError(
+                f"{self.path}: frame {frame} (step {self.index.steps[frame]}) is corrupt: {exc}"
+            ) from None
+        return ts
+
+    def frame(self, frame: int) -> GrainFrame:
+        """Read frame ``frame`` (0-based, negative counts from the end) as a ``GrainFrame``."""
+        n = self.n_frames
+        if frame < 0:
+            frame += n
+        if not 0 <= frame < n:
+            raise IndexError(f"{self.path}: frame {frame} out of range (0..{n - 1})")
+        ts = self._read(frame)
+        lo = self.index.box_lo[frame]
+        hi = self.index.box_hi[frame]
+        pos = ts.positions.astype(np.float64)
+        x = pos[:, 0] + lo[0]
+        y = pos[:, 1] + lo[1]
+        vel = ts.velocities.astype(np.float64)
+        atoms = {"id": self.atom_ids, "type": self.atom_types, "x": x, "y": y, "vx": vel[:, 0], "vy": vel[:, 1]}
+        for name, col in self._extra.items():
+            a = np.asarray(ts.data[col], dtype=np.float64)
+            if not np.all(np.isfinite(a)):
+                bad = int(np.nonzero(~np.isfinite(a))[0][0])
+                raise DumpFormatError(f"{self.path}: frame {frame} (step {self.index.steps[frame]}): "
+                                      f"non-finite {col} for atom id {self.atom_ids[bad]}")
+            atoms[name] = a
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(np.isfinite(vel))):
+            raise DumpFormatError(f"{self.path}: frame {frame} (step {self.index.steps[frame]}): "
+                                  "non-finite positions or velocities")
+        return self._grains(frame, atoms, lo, hi)
+
+    def _grains(self, frame, atoms, lo, hi) -> GrainFrame:
+        m = self.grain_mask
+        step = int(self.index.steps[frame])
+        stress = None
+        if all(k in atoms for k in ("sxx", "syy", "sxy")):
+            stress = np.column_stack([atoms["sxx"][m], atoms["syy"][m], atoms["sxy"][m]])
+        if self.grouping == "atom":
+            n = int(m.sum())
+            omega = atoms["omegaz"][m] if "omegaz" in atoms else None
+            return GrainFrame(frame, step, step * self.dt, self.atom_ids[m], atoms["x"][m], atoms["y"][m],
+                              atoms["vx"][m], atoms["vy"][m], omega, stress, np.full(n, self.mass), lo, hi, atoms,
+                              m, np.arange(n))
+        mol = atoms["mol"][m].astype(np.int64)
+        if self._mol_index is None:
+            uniq, inv = np.unique(mol, return_inverse=True)
+            self._mol_index = (mol.copy(), uniq, inv)
+        elif not np.array_equal(self._mol_index[0], mol):
+            raise DumpFormatError(f"{self.path}: frame {frame} (step {step}): molecule ids of atoms changed")
+        _, uniq, inv = self._mol_index
+        ng = len(uniq)
+        count = np.bincount(inv, minlength=ng).astype(float)
+        x, y = atoms["x"][m], atoms["y"][m]
+        # minimum image relative to the first member of each grain
+        first = np.zeros(ng, dtype=np.int64)
+        first[inv[::-1]] = np.arange(len(inv))[::-1]
+        dx = x - x[first][inv]
+        dy = y - y[first][inv]
+        per = self.index.periodic()
+        L = hi - lo
+        if per[0]:
+            dx -= L[0] * np.round(dx / L[0])
+        if per[1]:
+            dy -= L[1] * np.round(dy / L[1])
+        mass = count * self.mass
+        cx = x[first] + np.bincount(inv, dx, ng) / count
+        cy = y[first] + np.bincount(inv, dy, ng) / count
+        if per[0]:
+            cx = lo[0] + np.mod(cx - lo[0], L[0])
+        if per[1]:
+            cy = lo[1] + np.mod(cy - lo[1], L[1])
+        vxa, vya = atoms["vx"][m], atoms["vy"][m]
+        cvx = np.bincount(inv, vxa, ng) / count
+        cvy = np.bincount(inv, vya, ng) / count
+        rx = dx - (np.bincount(inv, dx, ng) / count)[inv]
+        ry = dy - (np.bincount(inv, dy, ng) / count)[inv]
+        ux, uy = vxa - cvx[inv], vya - cvy[inv]
+        r2 = np.bincount(inv, rx * rx + ry * ry, ng)
+        lz = np.bincount(inv, rx * uy - ry * ux, ng)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            omega = np.where(r2 > 0, lz / np.where(r2 > 0, r2, 1.0), 0.0)
+        if stress is not None:
+            stress = np.column_stack([np.bincount(inv, stress[:, k], ng) for k in range(3)])
+        return GrainFrame(frame, step, step * self.dt, uniq, cx, cy, cvx, cvy, omega, stress, mass, lo, hi, atoms,
+                          m, inv)
+
+    def iter_frames(self, frames=None, progress=False):
+        """Yield ``GrainFrame`` for the frame indices ``frames`` (default: all).
+
+        progress: False, True (a line on stderr about every 10% and at the end), or
+        a callable ``progress(done, total)``.
+        """
+        frames = range(self.n_frames) if frames is None else list(frames)
+        total = len(frames)
+        report = _progress_reporter(progress, total, self.path)
+        for k, fr in enumerate(frames):
+            yield self.frame(fr)
+            report(k + 1)
+
+    def check_geometry(self, geometry, frame: int = 0) -> None:
+        """Raise GeometryError if ``geometry`` does not fit the grains of ``frame`` (wrong units or base?).
+
+        Checks that the base lies inside the box height, that most grains are above
+        the base and between the side walls (if known), and that the hole lies between the walls.
+        """
+        g = self.frame(frame)
+        lo, hi = g.box_lo, g.box_hi
+        where = f"{self.path} frame {frame}"
+        if not lo[1] <= geometry.base_y <= hi[1]:
+            raise GeometryError(f"{where}: base_y = {geometry.base_y} is outside the box height "
+                                f"[{lo[1]}, {hi[1]}]: wrong base height or length units?")
+        if geometry.x_lo is not None and geometry.x_hi is not None:
+            d = geometry.grain_diameter
+            inside = np.mean((g.x > geometry.x_lo - d) & (g.x < geometry.x_hi + d))
+            if inside < INSIDE_FRACTION_MIN:
+                raise GeometryError(f"{where}: only {inside:.0%} of grains lie between the side walls "
+                                    f"[{geometry.x_lo}, {geometry.x_hi}]: wrong geometry or length units?")
+            if geometry.hole_lo < geometry.x_lo - d or geometry.hole_hi > geometry.x_hi + d:
+                raise GeometryError(f"{where}: hole [{geometry.hole_lo}, {geometry.hole_hi}] is not between "
+                                    f"the walls [{geometry.x_lo}, {geometry.x_hi}]")
+        if not lo[0] - geometry.grain_diameter <= geometry.hole_lo <= hi[0]:
+            raise GeometryError(f"{where}: hole_lo = {geometry.hole_lo} is outside the box width "
+                                f"[{lo[0]}, {hi[0]}]: wrong hole position or units?")
+        span = hi[0] - lo[0]
+        if geometry.grain_diameter > span / 2:
+            raise GeometryError(f"{where}: grain diameter {geometry.grain_diameter} exceeds half the box "
+                                f"width {span}: wrong length units?")
+
+
+def _progress_reporter(progress, total, label):
+    if callable(progress):
+        return lambda done: progress(done, total)
+    if not progress or total == 0:
+        return lambda done: None
+    t0 = time.perf_counter()
+    every = max(1, total // 10)
+
+    def report(done):
+        if done % every == 0 or done == total:
+            el = time.perf_counter() - t0
+            print(f"[analyze] {label}: {done}/{total} frames ({done / max(el, 1e-9):.1f} frames/s)",
+                  file=sys.stderr, flush=True)
+
+    return report
+
+
+def open_trajectory(path, geometry=None, dt=None, grain_types=None, columns=None, check=True) -> GrainTrajectory:
+    """Open ``path`` as a GrainTrajectory using ``geometry`` (SiloGeometry) for dt, grouping and mass."""
+    if geometry is None:
+        return GrainTrajectory(path, dt=dt or 1.0e-3, grain_types=grain_types, columns=columns)
+    traj = GrainTrajectory(path, dt=dt or geometry.dt, grouping=geometry.grouping, grain_types=grain_types,
+                           columns=columns, mass=geometry.mass)
+    if check:
+        traj.check_geometry(geometry)
+    return traj

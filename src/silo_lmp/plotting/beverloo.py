@@ -1,0 +1,67 @@
+"""Figs. 2-6: flux, exit v_y and exit |v_x| against hole size with their fits."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._axes import get_axes
+
+
+def _curve(D, fit):
+    lo = max(np.min(D), fit.params.get("k", 0.0) * fit.d) if "k" in fit.params else np.min(D)
+    return np.linspace(lo, np.max(D), 200)
+
+
+def _points(ax, D, y, err, fit):
+    D, y = np.asarray(D, float), np.asarray(y, float)
+    inc = fit.included if fit is not None else np.ones(D.size, bool)
+    ax.errorbar(D[inc], y[inc], yerr=None if err is None else np.asarray(err)[inc], fmt="o", color="C0",
+                label="runs (fitted)")
+    if (~inc).any():
+        ax.errorbar(D[~inc], y[~inc], yerr=None if err is None else np.asarray(err)[~inc], fmt="o", mfc="none",
+                    color="C0", label="runs (excluded)")
+
+
+def plot_flux_vs_hole(D, flux, err=None, fit=None, free_fit=None, ax=None, scale_by_d: bool = False):
+    """Flux against D (or D/d) with the 3/2 fit (and the free-exponent fit, dashed)."""
+    ax = get_axes(ax)
+    s = fit.d if (scale_by_d and fit is not None) else 1.0
+    _points(ax, np.asarray(D) / s, flux, err, fit)
+    if fit is not None:
+        Dc = _curve(D, fit)
+        p = fit.params
+        ax.plot(Dc / s, fit.predict(Dc), "C1-",
+                label=f"C (D - k d)^{p['beta']:g}: C={p['C']:.3g}, k={p['k']:.3g}±{fit.errors['k']:.2g}")
+    if free_fit is not None:
+        Dc = _curve(D, free_fit)
+        ax.plot(Dc / s, free_fit.predict(Dc), "C2--", label=f"free exponent {free_fit.params['beta']:.2f}")
+    ax.set_xlabel("D / d" if scale_by_d else "hole size D")
+    ax.set_ylabel("flux dN/dt")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_exit_vy(D, vy, err=None, fit=None, ax=None):
+    """Mean exit v_y against D with the fit A (D - k d)^(1/2) (k from the flux fit)."""
+    ax = get_axes(ax)
+    _points(ax, D, vy, err, fit)
+    if fit is not None:
+        Dc = _curve(D, fit)
+        ax.plot(Dc, fit.predict(Dc), "C1-", label=f"A (D - k d)^1/2, k={fit.params['k']:.3g}")
+    ax.set_xlabel("hole size D")
+    ax.set_ylabel("exit velocity $v_y$")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_exit_vx(D, vx, err=None, fit=None, ax=None):
+    """Mean exit |v_x| against D with a straight-line fit."""
+    ax = get_axes(ax)
+    _points(ax, D, vx, err, fit)
+    if fit is not None:
+        Dc = np.linspace(np.min(D), np.max(D), 50)
+        ax.plot(Dc, fit.predict(Dc), "C1-", label=f"linear: {fit.params['a']:.3g} + {fit.params['b']:.3g} D")
+    ax.set_xlabel("hole size D")
+    ax.set_ylabel(r"exit $\langle|v_x|\rangle$")
+    ax.legend(fontsize="small")
+    return ax
