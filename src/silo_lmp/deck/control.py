@@ -1,0 +1,94 @@
+"""Deck sections: monitoring and run-time guards, settling loop, opening the hole."""
+
+from __future__ import annotations
+
+from ..scene.geometry import SiloGeometry
+from .commands import (
+    Blank, Command, Compute, Fix, If, Jump, Label, NeighExclude, Print, Run, Setting, Unfix, Variable,
+)
+from .datafile import GRAIN_TYPE, PLUG_TYPE
+from .stability import analyse
+
+#: the energy guard halts when the KE per grain exceeds this multiple of m g (box height)
+ENERGY_GUARD_FACTOR = 10.0
+#: marker printed by the deck; the runner parses lines starting with it
+MARK = "silo-lmp:"
+
+
+def monitor(geom: SiloGeometry) -> list[Command]:
+    """KE per grain, closest pair distance, thermo columns and the halt guards."""
+    s = geom.scene
+    n = s.grains.n
+    st = analyse(geom)
+    ylo, yhi = geom.box[2], geom.box[3]
+    ke_max = ENERGY_GUARD_FACTOR * s.grains.grain_mass * s.gravity * (yhi - ylo)
+    every = s.protocol.guards.every
+    cmds: list[Command] = [
+        Blank(comment="monitoring: kinetic energy per grain (rest criterion, Sec. III D) and closest pair"),
+        Compute("ke_grains", "grains", "ke"),
+        Variable("ke_grain", "equal", f"c_ke_grains/{n}"),
+        Compute("pair_dist", "all", "pair/local", ("dist",)),
+        Compute("dmin", "all", "reduce", ("min", "c_pair_dist", "inputs", "local")),
+        Variable("dmin", "equal", "c_dmin"),
+        Variable("ke_finite", "equal", "v_ke_grain == v_ke_grain", comment="0 when the energy is NaN"),
+        Setting("thermo_style", ("custom", "step", "atoms", "ke", "v_ke_grain", "v_dmin")),
+        Setting("thermo_modify", ("lost", "error", "norm", "no", "flush", "yes"),
+                comment="guard: a lost atom is an error"),
+    ]
+    if s.outputs.thermo is not None:
+        cmds.append(Setting("thermo", (s.outputs.thermo,)))
+    cmds += [
+        Blank(comment=f"guards (docs/scenes.md): closest pair below {st.guard_distance:.4g} sigma = excessive "
+              "overlap;\nNaN kinetic energy; kinetic energy per grain above "
+              f"{ENERGY_GUARD_FACTOR:g} m g (box height)"),
+        Fix("guard_overlap", "all", "halt", (every, "v_dmin", "<", st.guard_distance, "error", "hard",
+                                              "message", "yes")),
+        Fix("guard_nan", "all", "halt", (every, "v_ke_finite", "==", 0, "error", "hard", "message", "yes")),
+        Fix("guard_energy", "all", "halt", (every, "v_ke_grain", ">", ke_max, "error", "hard",
+                                             "message", "yes")),
+    ]
+    return cmds
+
+
+def settle(geom: SiloGeometry) -> list[Command]:
+    """Fall with the hole plugged until KE per grain < rest_ke, in chunks (Sec. III D)."""
+    s = geom.scene
+    st = s.protocol.settle
+    rest = st.rest_ke
+    cmds: list[Command] = [
+        Blank(comment=f"settle with the hole plugged (Sec. III D) until at rest: KE per grain < {rest:.6g} "
+              "epsilon,\nchecked every ${settle_chunk} steps, at most ${settle_max_chunks} times"),
+    ]
+    if st.damping > 0:
+        cmds.append(Fix("settle_damp", "grains", "viscous", (st.damping,),
+                        comment="temporary viscous damping while settling (Sec. III D)"))
+    cmds += [
+        Variable("settle_i", "loop", "${settle_max_chunks}"),
+        Label("settle_loop"),
+        Run("${settle_chunk}"),
+        Print(f"{MARK} settle step $(step) KE/grain $(v_ke_grain:%.6e)"),
+        If(f"${{ke_grain}} < {rest:.6g}", ("jump SELF settle_done",)),
+        Setting("next", ("settle_i",)),
+        Jump("SELF", "settle_loop"),
+        Label("settle_done"),
+        Variable("at_rest", "equal", f"v_ke_grain < {rest:.6g}"),
+        If("${at_rest} == 1",
+           (f"print '{MARK} settled at step $(step) KE/grain $(v_ke_grain:%.6e)'",),
+           (f"print '{MARK} NOT at rest after settling: KE/grain $(v_ke_grain:%.6e) >= {rest:.6g}'",)),
+        If("${at_rest} == 0 && ${settle_strict} == 1",
+           ("fix not_at_rest all halt 1 v_at_rest == 0 error hard message yes", "run 1"),
+           comment="not at rest and strict: stop with an error (fix not_at_rest) instead of flowing"),
+    ]
+    if st.damping > 0:
+        cmds.append(Unfix("settle_damp"))
+    return cmds
+
+
+def open_hole(geom: SiloGeometry) -> list[Command]:
+    """Remove the plug without changing N or atom ids: plug disks stop interacting."""
+    return [
+        Blank(comment="open the hole (Sec. III B, D): the plug disks stay in place but no longer interact\n"
+              "with anything (N and atom ids unchanged, as MDAnalysis needs)"),
+        NeighExclude("type", (GRAIN_TYPE, PLUG_TYPE)),
+        Print(f"{MARK} hole opened at step $(step) with $(atoms) atoms"),
+    ]

@@ -1,0 +1,55 @@
+"""Deck sections: equations of motion, gravity and side walls."""
+
+from __future__ import annotations
+
+from ..scene.geometry import SiloGeometry
+from .commands import Blank, Command, Fix, Setting
+from .system import MOLECULE_FILE
+
+
+def integration(geom: SiloGeometry) -> list[Command]:
+    """Grains integrate (walls and plug never do); gravity acts on grains only."""
+    s = geom.scene
+    g = s.grains
+    cmds: list[Command] = [Blank(comment="equations of motion (velocity Verlet; the paper uses leapfrog / "
+                                       "predictor-corrector), gravity g (Sec. III A)")]
+    if g.model == "triangle":
+        cmds.append(Setting("molecule", ("tri", "${deck_dir}/" + MOLECULE_FILE),
+                            comment="template of one triangular grain: 3 corners at spacing "
+                            f"{g.spacing:g} r_c + centre disk"))
+        cmds.append(Fix("integrate", "grains", "rigid/small", ("molecule", "mol", "tri"),
+                        comment="rigid bodies, Eq. (7); rigid/small gives each member disk a sphere's "
+                        "inertia 0.4 m (r_c/2)^2"))
+    elif g.rotation:
+        cmds.append(Fix("integrate", "grains", "nve/sphere", ("disc",),
+                        comment="translation + rotation, disc inertia 0.5 m (r_c/2)^2"))
+    else:
+        cmds.append(Fix("integrate", "grains", "nve", comment="no rotation (Fig. 7 't' variant)"))
+    cmds.append(Fix("gravity", "grains", "gravity", (s.gravity, "vector", 0, -1, 0)))
+    return cmds
+
+
+def side_walls(geom: SiloGeometry) -> list[Command]:
+    """Reflecting side walls (rough / elastic, Sec. III B); granular walls are atoms, periodic none."""
+    s = geom.scene
+    w = s.container.walls
+    lo, hi = geom.reflect_lo, geom.reflect_hi
+    if w.type == "elastic":
+        return [Fix("side_walls", "grains", "wall/reflect", ("xlo", lo, "xhi", hi, "units", "box"),
+                    comment="elastic side walls: specular reflection, spin unchanged (Sec. III B)")]
+    if w.type == "rough":
+        t = w.rough_temperature
+        return [Fix("side_walls", "grains", "wall/reflect/stochastic",
+                    ("diffusive", s.seed + ROUGH_SEED_OFFSET, "xlo", lo, t, 0, 0, 0, "xhi", hi, t, 0, 0, 0,
+                     "units", "box"),
+                    comment="randomly rough side walls: grains leave in a random direction with a much "
+                    f"reduced speed\n(diffusive reflection at temperature {t:g}; Sec. III B)")]
+    return []
+
+
+def enforce2d() -> list[Command]:
+    return [Fix("2d", "all", "enforce2d")]
+
+
+#: seed offset of the stochastic walls' random stream (distinct from the fill seed)
+ROUGH_SEED_OFFSET = 7

@@ -1,0 +1,84 @@
+"""Deck sections: run-length knobs, system set-up, interactions (Eqs. 3-6)."""
+
+from __future__ import annotations
+
+from ..scene.geometry import SiloGeometry
+from .commands import Blank, Command, Fix, Group, NeighExclude, PairCoeff, Setting, Variable
+from .datafile import GRAIN_TYPE, PLUG_TYPE, WALL_TYPE
+
+DATA_FILE = "silo.data"
+MOLECULE_FILE = "triangle.mol"
+#: neighbour skin (sigma)
+SKIN = 0.3
+
+
+def knobs(geom: SiloGeometry) -> list[Command]:
+    """index variables a user (or test) may override with ``lmp -var NAME VALUE``."""
+    s = geom.scene
+    st, fl = s.protocol.settle, s.protocol.flow
+    return [
+        Blank(comment="run-length knobs (override with: lmp -var NAME VALUE -in in.silo)"),
+        Variable("deck_dir", "index", "."),
+        Variable("settle_chunk", "index", st.chunk),
+        Variable("settle_max_chunks", "index", st.max_chunks),
+        Variable("settle_strict", "index", 1),
+        Variable("flow_steps", "index", fl.steps),
+    ]
+
+
+def system(geom: SiloGeometry) -> list[Command]:
+    s = geom.scene
+    g = s.grains
+    bx = "p" if geom.periodic_x else "f"
+    by = "p" if geom.periodic_y else "f"
+    cmds: list[Command] = [
+        Blank(comment="system: 2D, reduced LJ units (epsilon = sigma = m = 1), Sec. III A"),
+        Setting("units", ("lj",)),
+        Setting("dimension", (2,)),
+        Setting("atom_style", ("sphere",)),
+        Setting("atom_modify", ("map", "array")),
+        Setting("boundary", (bx, by, "p")),
+        Setting("processors", ("*", 1, 1), comment="split along x only: grains sit at the bottom of a silo"),
+    ]
+    if g.model == "triangle":
+        cmds.append(Fix("mol", "all", "property/atom", ("mol", "ghost", "yes"),
+                        comment="molecule id = triangular grain id (ghosts need it for the exclusion)"))
+        cmds.append(Setting("read_data", ("${deck_dir}/" + DATA_FILE, "fix", "mol", "NULL", "Molecules")))
+    else:
+        cmds.append(Setting("read_data", ("${deck_dir}/" + DATA_FILE,)))
+    cmds += [
+        Setting("set", ("type", "*", "mass", g.mass), comment="unit disk mass for grains and walls"),
+        Group("grains", ("type", GRAIN_TYPE)),
+        Group("walls", ("type", WALL_TYPE)),
+        Group("plug", ("type", PLUG_TYPE)),
+        Setting("timestep", (s.dt,)),
+    ]
+    return cmds
+
+
+def interactions(geom: SiloGeometry) -> list[Command]:
+    s = geom.scene
+    g = s.grains
+    gamma_s = g.gamma_s if g.transverse else 0.0
+    mu = g.mu if g.transverse else 0.0
+    skin = SKIN
+    cmds: list[Command] = [
+        Blank(comment="interactions: Eq. (3) WCA repulsion, Eq. (4) normal damping, "
+              "Eqs. (5)-(6) transverse damping;\nwall disks are identical to grain disks (Sec. III B)"),
+        Setting("pair_style", ("gran/wca",)),
+        PairCoeff("*", "*", (g.epsilon, g.sigma, g.gamma_n, gamma_s, mu)),
+        Setting("neighbor", (skin, "bin")),
+        Setting("neigh_modify", ("delay", 0, "every", 1, "check", "yes")),
+        NeighExclude("type", (WALL_TYPE, WALL_TYPE), comment="walls never interact with each other"),
+        NeighExclude("type", (WALL_TYPE, PLUG_TYPE)),
+        NeighExclude("type", (PLUG_TYPE, PLUG_TYPE)),
+    ]
+    if g.model == "triangle":
+        cmds.append(NeighExclude("molecule/intra", ("grains",),
+                                 comment="disks of one rigid grain do not interact (Sec. III A)"))
+        cut = g.diameter + g.r_c + skin
+        cmds.append(Setting("comm_modify", ("vel", "yes", "cutoff", cut),
+                            comment="ghosts carry velocities (Eq. 4); cutoff >= body extent + r_c + skin"))
+    else:
+        cmds.append(Setting("comm_modify", ("vel", "yes"), comment="ghosts carry velocities (Eqs. 4-6)"))
+    return cmds

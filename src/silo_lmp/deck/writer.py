@@ -1,0 +1,85 @@
+"""Assemble a scene's deck from the section renderers and write it with its files.
+
+``build(scene)`` returns a ``Deck`` (command objects + data/molecule texts);
+``write_deck(scene, dir)`` writes ``in.silo``, ``silo.data`` and, for
+triangles, ``triangle.mol``. The same scene (and seed) always gives the same text.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..scene.geometry import SiloGeometry
+from ..scene.model import Scene
+from . import control, flow, motion, outputs, system
+from .commands import Blank, Command, render
+from .datafile import SiloData, molecule_text
+
+DECK_FILE = "in.silo"
+
+
+@dataclass(frozen=True)
+class Deck:
+    scene: Scene
+    commands: tuple[Command, ...]
+    files: dict  # file name -> text (data file, molecule template)
+
+    @property
+    def text(self) -> str:
+        return render(self.commands)
+
+
+def header(geom: SiloGeometry) -> list[Command]:
+    s = geom.scene
+    g = s.grains
+    return [Blank(comment=(
+        f"silo-lmp deck for scene '{s.name}' (seed {s.seed}); generated, do not edit\n"
+        "Hirshfeld, Radzyner & Rapaport, Phys. Rev. E 56, 4404 (1997): 2D granular flow through an aperture\n"
+        f"grains: {g.n} {g.model}s; container W = {s.container.width:g}, hole D = {s.container.hole:g} sigma, "
+        f"{s.container.walls.type} side walls; flow: {s.protocol.flow.mode}\n"
+        "run: lmp -in in.silo   (or mpirun -np N lmp -in in.silo), from this folder"
+    ))]
+
+
+def build(scene: Scene) -> Deck:
+    """The deck of a scene (normalised first if needed)."""
+    scene = scene.normalised()
+    geom = SiloGeometry(scene)
+    cmds: list[Command] = []
+    cmds += header(geom)
+    cmds += system.knobs(geom)
+    cmds += system.system(geom)
+    cmds += system.interactions(geom)
+    cmds += motion.integration(geom)
+    cmds += motion.side_walls(geom)
+    cmds += motion.enforce2d()
+    cmds += control.monitor(geom)
+    cmds += outputs.dumps_before_settle(geom)
+    cmds += control.settle(geom)
+    cmds += control.open_hole(geom)
+    cmds += outputs.dumps_before_flow(geom)
+    cmds += flow.flow(geom)
+    files = {system.DATA_FILE: SiloData(geom).text()}
+    if scene.grains.model == "triangle":
+        files[system.MOLECULE_FILE] = molecule_text(geom)
+    return Deck(scene, tuple(cmds), files)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_deck(scene: Scene, directory: str | os.PathLike) -> Path:
+    """Write the deck and its files into ``directory``; returns the deck path."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    deck = build(scene)
+    for name, text in deck.files.items():
+        _atomic_write(d / name, text)
+    path = d / DECK_FILE
+    _atomic_write(path, deck.text)
+    return path

@@ -1,0 +1,180 @@
+"""Derived geometry of a silo scene: wall and plug disk positions, fill region, box.
+
+Conventions (all lengths in sigma, origin at the hole centre on the base):
+- base_y = 0 is the line of the base-disk centres; a grain has exited when its
+  centre of mass falls below it (Sec. III C).
+- x_lo = -W/2, x_hi = W/2: the clear width W between the side walls. Side-wall
+  disk centres sit one wall-disk radius outside (x_lo - a, x_hi + a), so their
+  surfaces are at x_lo and x_hi; reflecting walls act on grain centres at
+  x_lo + a_g and x_hi - a_g (a_g = outer radius of a grain disk), the same
+  place a grain centre touching a wall surface would be.
+- hole_lo = -D/2, hole_hi = D/2: D is the clear gap between the surfaces of the
+  two base disks bounding the hole (centres at hole_lo - a and hole_hi + a).
+- the plug fills the hole with disks on the base line at a spacing no larger
+  than the base spacing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+from .model import FILL_PACKING_MAX, Scene, grain_area, settled_height
+
+#: the base level (sigma)
+BASE_Y = 0.0
+#: extra box margin beyond the outermost wall disks, in wall-disk diameters
+BOX_MARGIN_DIAMETERS = 2.0
+#: side walls and box reach this many grain diameters above the top of the fill
+TOP_MARGIN_DIAMETERS = 3.0
+#: tolerance for lattice end points (sigma)
+EPS = 1.0e-9
+
+
+def _row(start: float, stop: float, step: float) -> list[float]:
+    """Points start, start+step, ... up to stop (inclusive within EPS); step may be < 0."""
+    n = int(math.floor((stop - start) / step + EPS))
+    return [start + k * step for k in range(n + 1)]
+
+
+@dataclass(frozen=True)
+class SiloGeometry:
+    """Geometry of a normalised scene; see the module docstring for conventions."""
+
+    scene: Scene
+
+    @property
+    def wall_radius(self) -> float:
+        """Wall disks are identical to bulk disks (Sec. III B): radius r_c/2."""
+        return 0.5 * self.scene.grains.r_c
+
+    @property
+    def periodic_x(self) -> bool:
+        return self.scene.container.walls.type == "periodic"
+
+    @property
+    def periodic_y(self) -> bool:
+        return self.scene.protocol.flow.mode == "periodic"
+
+    @property
+    def x_lo(self) -> float:
+        return -0.5 * self.scene.container.width
+
+    @property
+    def x_hi(self) -> float:
+        return 0.5 * self.scene.container.width
+
+    @property
+    def hole_lo(self) -> float:
+        return -0.5 * self.scene.container.hole
+
+    @property
+    def hole_hi(self) -> float:
+        return 0.5 * self.scene.container.hole
+
+    @cached_property
+    def base(self) -> list[tuple[float, float]]:
+        """Base disk centres (x, base_y), from the hole edges outwards."""
+        a, s = self.wall_radius, self.scene.container.walls.base_spacing
+        if self.periodic_x:
+            left = _row(self.hole_lo - a, self.x_lo, -s)
+            # close the base across the periodic boundary: gap 2 (x_last - x_lo)
+            if 2.0 * (left[-1] - self.x_lo) > s + EPS:
+                left.append(self.x_lo)
+            right = [-x for x in left if x != self.x_lo]
+        else:
+            left = _row(self.hole_lo - a, self.x_lo - a, -s)
+            if left[-1] > self.x_lo - a + EPS:
+                left.append(self.x_lo - a)  # the corner disk, shared with the side wall
+            right = [-x for x in left]
+        xs = sorted(left + right)
+        return [(x, BASE_Y) for x in xs]
+
+    @cached_property
+    def plug(self) -> list[tuple[float, float]]:
+        """Plug disk centres filling the hole on the base line (removed when flow starts)."""
+        a, s = self.wall_radius, self.scene.container.walls.base_spacing
+        span = self.hole_hi - self.hole_lo + 2.0 * a  # centre distance of the hole-edge disks
+        m = max(1, int(math.ceil(span / s - EPS)))
+        step = span / m
+        return [(self.hole_lo - a + k * step, BASE_Y) for k in range(1, m)]
+
+    @cached_property
+    def fill_region(self) -> tuple[float, float, float, float]:
+        """(xlo, xhi, ylo, yhi) of grain-centre positions for the random fill."""
+        g = self.scene.grains
+        half = 0.5 * g.diameter
+        margin = 0.0 if self.periodic_x else half
+        xlo, xhi = self.x_lo + margin, self.x_hi - margin
+        ylo = BASE_Y + self.wall_radius + half
+        width = self.scene.container.width
+        height = g.n * grain_area(g) / (self.scene.protocol.fill.packing * width)
+        return (xlo, xhi, ylo, ylo + max(height, g.diameter))
+
+    @property
+    def wall_top(self) -> float:
+        """y of the top side-wall disk: the container height, or above the fill."""
+        h = self.scene.container.height
+        fill_top = self.fill_region[3] + TOP_MARGIN_DIAMETERS * self.scene.grains.diameter
+        return max(h, fill_top) if h is not None else fill_top
+
+    @cached_property
+    def sides(self) -> list[tuple[float, float]]:
+        """Side-wall disk centres (granular walls only), excluding the corner disks."""
+        if self.scene.container.walls.type != "granular":
+            return []
+        a, s = self.wall_radius, self.scene.container.walls.side_spacing
+        ys = _row(BASE_Y + s, self.wall_top, s)
+        return [(self.x_lo - a, y) for y in ys] + [(self.x_hi + a, y) for y in ys]
+
+    @property
+    def reflect_lo(self) -> float:
+        """x where reflecting side walls act on grain centres (disk radius inside x_lo)."""
+        return self.x_lo + self.wall_radius
+
+    @property
+    def reflect_hi(self) -> float:
+        return self.x_hi - self.wall_radius
+
+    @property
+    def box(self) -> tuple[float, float, float, float]:
+        """(xlo, xhi, ylo, yhi) of the simulation box."""
+        g = self.scene.grains
+        m = BOX_MARGIN_DIAMETERS * g.r_c
+        if self.periodic_x:
+            xlo, xhi = self.x_lo, self.x_hi
+        else:
+            xlo, xhi = self.x_lo - self.wall_radius - m, self.x_hi + self.wall_radius + m
+        top = self.wall_top + m
+        if self.periodic_y:
+            ylo = BASE_Y - self.wall_radius - g.r_c
+        else:
+            ylo = BASE_Y - self.scene.protocol.flow.drop_depth - m - g.diameter
+        return (xlo, xhi, ylo, top)
+
+    @property
+    def settled_height(self) -> float:
+        return settled_height(self.scene)
+
+    def contract(self) -> dict:
+        """The "geometry" block of docs/CONTRACTS.md for summary.json."""
+        s, g = self.scene, self.scene.grains
+        return {
+            "grain_model": g.model,
+            "grain_diameter": g.diameter,
+            "base_y": BASE_Y,
+            "hole_lo": self.hole_lo,
+            "hole_hi": self.hole_hi,
+            "x_lo": self.x_lo,
+            "x_hi": self.x_hi,
+            "width": s.container.width,
+            "hole": s.container.hole,
+            "gravity": s.gravity,
+            "dt": s.dt,
+            "disk_diameter": g.r_c,
+            "moment_of_inertia": g.moment_of_inertia,
+        }
+
+
+__all__ = ["SiloGeometry", "BASE_Y", "FILL_PACKING_MAX"]

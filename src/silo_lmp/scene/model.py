@@ -1,0 +1,428 @@
+"""Typed scene objects: grains, container, walls, protocol, outputs.
+
+Build them from Python (``Scene(grains=Grains(n=500), ...)``) or from a dict /
+YAML (``scene_from_dict``); both go through ``Scene.normalised()``, which fills
+model-dependent defaults (the paper's values, ``defaults.py``) and validates.
+All lengths are in sigma, times in LJ time units, energies in epsilon.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from . import defaults as D
+from .errors import SceneError
+
+GRAIN_MODELS = ("disk", "triangle")
+WALL_TYPES = ("granular", "rough", "elastic", "periodic")
+FLOW_MODES = ("recycle", "periodic", "single", "none")
+DUMP_COLUMNS = (
+    "id", "type", "mol", "x", "y", "z", "vx", "vy", "vz", "omegaz", "fx", "fy",
+    "stress",  # per-atom stress*volume xx yy xy (compute stress/atom)
+)
+DUMP_PHASES = ("settle", "flow")
+
+#: random-sequential-addition jamming coverage of disks in 2D is 0.547; stay
+#: well below it so the random fill always succeeds quickly
+FILL_PACKING_MAX = 0.45
+#: area fraction of settled disks (random close packing in 2D ~0.82-0.84), used
+#: to check that N fits below container.height
+SETTLED_PACKING = 0.8
+
+
+def _positive(path, v, strict=True):
+    if v is None:
+        return
+    if (v <= 0) if strict else (v < 0):
+        raise SceneError(path, v, "must be > 0" if strict else "must be >= 0")
+
+
+@dataclass(frozen=True)
+class Grains:
+    """The grains. ``model``: 'disk' (circular) or 'triangle' (rigid 4-disk grains).
+
+    epsilon, sigma (WCA, Eq. 3), mass (per disk), gamma_n (Eq. 4), gamma_s and
+    mu (Eqs. 5-6). ``rotation``/``transverse`` False gives the Fig. 7 "t"
+    variant for disks. ``spacing`` (triangles) is the corner-to-corner distance
+    in units of r_c. None means the paper's value for the model.
+    """
+
+    model: str = field(default="disk", metadata={"choices": GRAIN_MODELS})
+    n: int = 3000
+    rotation: bool | None = None
+    transverse: bool | None = None
+    epsilon: float = 1.0
+    sigma: float = 1.0
+    mass: float = 1.0
+    gamma_n: float | None = None
+    gamma_s: float | None = None
+    mu: float | None = None
+    spacing: float | None = None
+
+    def normalised(self) -> "Grains":
+        d = D.model_defaults(self.model)
+        g = dataclasses.replace(
+            self,
+            rotation=d["rotation"] if self.rotation is None else self.rotation,
+            transverse=d["transverse"] if self.transverse is None else self.transverse,
+            gamma_n=d["gamma_n"] if self.gamma_n is None else self.gamma_n,
+            gamma_s=d["gamma_s"] if self.gamma_s is None else self.gamma_s,
+            mu=d["mu"] if self.mu is None else self.mu,
+            spacing=(d["spacing"] if self.spacing is None else self.spacing)
+            if self.model == "triangle" else None,
+        )
+        g.check()
+        return g
+
+    def check(self) -> None:
+        if self.model not in GRAIN_MODELS:
+            raise SceneError("grains.model", self.model, f"expected one of {', '.join(GRAIN_MODELS)}")
+        if self.n < 1:
+            raise SceneError("grains.n", self.n, "must be a positive integer")
+        for k in ("epsilon", "sigma", "mass"):
+            _positive(f"grains.{k}", getattr(self, k))
+        for k in ("gamma_n", "gamma_s", "mu"):
+            _positive(f"grains.{k}", getattr(self, k), strict=False)
+        if self.model == "triangle":
+            if self.transverse:
+                raise SceneError("grains.transverse", True,
+                                 "triangular grains have normal damping only (Sec. III A): use false")
+            if self.gamma_s or self.mu:
+                raise SceneError("grains.gamma_s" if self.gamma_s else "grains.mu",
+                                 self.gamma_s or self.mu,
+                                 "triangular grains have no transverse force: must be 0")
+            if self.rotation is False:
+                raise SceneError("grains.rotation", False, "rigid triangles always rotate (Eq. 7): use true")
+            s = self.spacing
+            if not (D.TRIANGLE_SPACING_MIN < s <= D.TRIANGLE_SPACING_MAX):
+                raise SceneError(
+                    "grains.spacing", s,
+                    f"corner spacing in units of r_c must be > {D.TRIANGLE_SPACING_MIN:g} (corner disks "
+                    f"would overlap) and <= sqrt(3) = {D.TRIANGLE_SPACING_MAX:.4f} (centre disk would "
+                    "not close the grain); the paper uses 1.6",
+                )
+        elif self.spacing is not None:
+            raise SceneError("grains.spacing", self.spacing, "only triangular grains have a corner spacing")
+
+    @property
+    def r_c(self) -> float:
+        """WCA cutoff = disk diameter (sigma)."""
+        return D.WCA_CUT * self.sigma
+
+    @property
+    def disks_per_grain(self) -> int:
+        return 1 if self.model == "disk" else 4
+
+    @property
+    def grain_mass(self) -> float:
+        return self.mass * self.disks_per_grain
+
+    @property
+    def diameter(self) -> float:
+        """Grain diameter d (sigma): r_c for disks, circumscribed circle for triangles."""
+        if self.model == "disk":
+            return self.r_c
+        return self.r_c * (1.0 + 2.0 * self.spacing / math.sqrt(3.0))
+
+    @property
+    def moment_of_inertia(self) -> float:
+        """Moment of inertia of one grain about its centre (mass * sigma^2).
+
+        Disks: 0.5 m (r_c/2)^2, the solid-disc value fix nve/sphere uses with
+        the ``disc`` keyword. Triangles: sum of m r_i^2 over the corners plus
+        0.4 m (r_c/2)^2 per member disk, because fix rigid/small treats finite-
+        size members as spheres even in 2D.
+        """
+        a = 0.5 * self.r_c
+        if self.model == "disk":
+            return 0.5 * self.mass * a * a
+        rho = self.spacing * self.r_c / math.sqrt(3.0)
+        return 3.0 * self.mass * rho * rho + 4.0 * 0.4 * self.mass * a * a
+
+
+@dataclass(frozen=True)
+class Walls:
+    """Side-wall kind and wall-disk spacings (sigma). The base is always granular.
+
+    type: granular (fixed disks), rough (stochastic diffusive reflection at
+    ``rough_temperature``), elastic (specular, spin unchanged), periodic (no
+    side walls, periodic in x).
+    """
+
+    type: str = field(default="granular", metadata={"choices": WALL_TYPES})
+    base_spacing: float | None = None
+    side_spacing: float | None = None
+    rough_temperature: float = 0.01
+
+    def normalised(self, model: str) -> "Walls":
+        d = D.model_defaults(model)
+        w = dataclasses.replace(
+            self,
+            base_spacing=d["base_spacing"] if self.base_spacing is None else self.base_spacing,
+            side_spacing=d["side_spacing"] if self.side_spacing is None else self.side_spacing,
+        )
+        return w
+
+    def check(self, grains: Grains) -> None:
+        _positive("container.walls.base_spacing", self.base_spacing)
+        _positive("container.walls.side_spacing", self.side_spacing)
+        _positive("container.walls.rough_temperature", self.rough_temperature, strict=False)
+        # a bulk disk must not slip between two wall disks (gap < one disk diameter)
+        for k in ("base_spacing", "side_spacing"):
+            v = getattr(self, k)
+            if v > grains.r_c:
+                raise SceneError(f"container.walls.{k}", v,
+                                 f"must be <= r_c = {grains.r_c:.6g} so grains cannot pass through the wall")
+        if grains.model == "triangle" and self.type in ("rough", "elastic"):
+            raise SceneError("container.walls.type", self.type,
+                             "reflecting walls act on single atoms and would break rigid triangles; "
+                             "use granular or periodic")
+
+
+@dataclass(frozen=True)
+class Container:
+    """width W and hole D (sigma), and side-wall height above the base (None: auto).
+
+    W is the clear width between the side walls (the x range the grains fill);
+    D is the clear gap between the facing surfaces of the two base disks that
+    bound the hole (their centres are D + r_c apart).
+    """
+
+    width: float = 50.0
+    hole: float = 10.0
+    height: float | None = None
+    walls: Walls = field(default_factory=Walls)
+
+
+@dataclass(frozen=True)
+class Fill:
+    """Random non-overlapping initial placement: area fraction of the fill region
+    (grains counted by circumscribed circle) and rms initial speed (sigma/time)."""
+
+    packing: float = 0.3
+    speed: float = 1.0
+
+
+@dataclass(frozen=True)
+class Settle:
+    """Fall with the hole plugged until at rest (Sec. III D).
+
+    Rest criterion: translational kinetic energy per grain below ``rest_ke``
+    (epsilon; default 1e-4 m_grain g d), checked every ``chunk`` steps, at most
+    ``max_chunks`` times. ``damping``: temporary viscous gamma (mass/time) on
+    every grain disk during settling (None: model default).
+    """
+
+    damping: float | None = None
+    rest_ke: float | None = None
+    chunk: int = 1000
+    max_chunks: int = 200
+
+
+@dataclass(frozen=True)
+class Flow:
+    """After the plug is removed: mode recycle (continuous feed, Sec. III C),
+    periodic (vertical coordinate periodic, Figs. 12-13), single (one pass,
+    Figs. 16-17) or none; ``steps`` of flow; recycler knobs (None: defaults)."""
+
+    mode: str = field(default="recycle", metadata={"choices": FLOW_MODES})
+    steps: int = 20000
+    every: int = 100
+    drop_depth: float | None = None
+    strips: int | None = None
+    entry_speed: float | None = None
+
+
+@dataclass(frozen=True)
+class Guards:
+    """Run-time stability guards: halt if the closest pair comes nearer than
+    ``min_distance`` (sigma; None: derived, see docs/scenes.md), checked every
+    ``every`` steps."""
+
+    min_distance: float | None = None
+    every: int = 100
+
+
+@dataclass(frozen=True)
+class Protocol:
+    fill: Fill = field(default_factory=Fill)
+    settle: Settle = field(default_factory=Settle)
+    flow: Flow = field(default_factory=Flow)
+    guards: Guards = field(default_factory=Guards)
+
+
+@dataclass(frozen=True)
+class Dump:
+    """Custom dump of the grains every ``every`` steps during ``phases``."""
+
+    every: int = 1000
+    columns: tuple[str, ...] | None = field(default=None, metadata={"choices": DUMP_COLUMNS})
+    phases: tuple[str, ...] = field(default=("flow",), metadata={"choices": DUMP_PHASES})
+    file: str = "dump.lammpstrj"
+
+
+@dataclass(frozen=True)
+class Restart:
+    every: int = 10000
+    file: str = "restart.*.bin"
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Only what is asked: thermo interval, a dump, restart files (None: none)."""
+
+    thermo: int | None = None
+    dump: Dump | None = None
+    restart: Restart | None = None
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str = "silo"
+    seed: int = 12345
+    grains: Grains = field(default_factory=Grains)
+    container: Container = field(default_factory=Container)
+    protocol: Protocol = field(default_factory=Protocol)
+    outputs: Outputs = field(default_factory=Outputs)
+    gravity: float | None = None
+    dt: float = D.DT
+
+    def normalised(self) -> "Scene":
+        """Every default filled in (the paper's values for the grain model), validated."""
+        g = self.grains.normalised()
+        d = D.model_defaults(g.model)
+        c = self.container
+        walls = c.walls.normalised(g.model)
+        grav = d["gravity"] if self.gravity is None else self.gravity
+        st = self.protocol.settle
+        if st.damping is None:
+            st = dataclasses.replace(st, damping=d["settle_damping"])
+        if st.rest_ke is None:
+            st = dataclasses.replace(st, rest_ke=REST_KE_FRACTION * g.grain_mass * grav * g.diameter)
+        fl = self.protocol.flow
+        fl = dataclasses.replace(
+            fl,
+            drop_depth=2.0 * g.diameter if fl.drop_depth is None else fl.drop_depth,
+            strips=max(1, int(c.width // g.diameter)) if fl.strips is None else fl.strips,
+        )
+        out = self.outputs
+        if out.dump is not None and out.dump.columns is None:
+            cols = DEFAULT_COLUMNS[g.model]
+            out = dataclasses.replace(out, dump=dataclasses.replace(out.dump, columns=cols))
+        s = dataclasses.replace(
+            self, grains=g, container=dataclasses.replace(c, walls=walls), gravity=grav,
+            protocol=dataclasses.replace(self.protocol, settle=st, flow=fl), outputs=out,
+        )
+        s.check()
+        return s
+
+    def check(self) -> None:
+        g, c = self.grains, self.container
+        if not self.name or any(ch.isspace() or ch in "/\\" for ch in self.name):
+            raise SceneError("name", self.name, "a non-empty name without spaces or slashes")
+        if self.seed < 1 or self.seed > 900_000_000:
+            raise SceneError("seed", self.seed, "an integer in 1..900000000 (LAMMPS seed range)")
+        _positive("dt", self.dt)
+        _positive("gravity", self.gravity)
+        _positive("container.width", c.width)
+        _positive("container.hole", c.hole, strict=False)
+        _positive("container.height", c.height)
+        if c.hole >= c.width:
+            raise SceneError("container.hole", c.hole, f"must be smaller than container.width = {c.width:g}")
+        if c.width < 2.0 * g.diameter:
+            raise SceneError("container.width", c.width,
+                             f"must hold at least two grains: >= 2 d = {2 * g.diameter:.4g}")
+        c.walls.check(g)
+        if c.walls.type == "periodic":
+            # hole edges are disks; the periodic base must close at the boundary
+            pass
+        f = self.protocol.fill
+        if not (0.0 < f.packing <= FILL_PACKING_MAX):
+            raise SceneError("protocol.fill.packing", f.packing,
+                             f"area fraction in (0, {FILL_PACKING_MAX}] (random fill jams near 0.55)")
+        _positive("protocol.fill.speed", f.speed, strict=False)
+        st = self.protocol.settle
+        _positive("protocol.settle.damping", st.damping, strict=False)
+        _positive("protocol.settle.rest_ke", st.rest_ke)
+        for k in ("chunk", "max_chunks"):
+            if getattr(st, k) < 1:
+                raise SceneError(f"protocol.settle.{k}", getattr(st, k), "must be a positive integer")
+        fl = self.protocol.flow
+        if fl.steps < 0:
+            raise SceneError("protocol.flow.steps", fl.steps, "must be >= 0")
+        if fl.every < 1:
+            raise SceneError("protocol.flow.every", fl.every, "must be a positive integer")
+        _positive("protocol.flow.drop_depth", fl.drop_depth)
+        _positive("protocol.flow.entry_speed", fl.entry_speed, strict=False)
+        if fl.strips is not None and fl.strips < 1:
+            raise SceneError("protocol.flow.strips", fl.strips, "must be a positive integer")
+        if fl.mode == "periodic" and c.walls.type in ("rough", "elastic"):
+            pass
+        gd = self.protocol.guards
+        _positive("protocol.guards.min_distance", gd.min_distance)
+        if gd.every < 1:
+            raise SceneError("protocol.guards.every", gd.every, "must be a positive integer")
+        if gd.min_distance is not None and gd.min_distance >= g.r_c:
+            raise SceneError("protocol.guards.min_distance", gd.min_distance,
+                             f"must be below the contact distance r_c = {g.r_c:.6g}")
+        o = self.outputs
+        for k in ("thermo",):
+            v = getattr(o, k)
+            if v is not None and v < 1:
+                raise SceneError(f"outputs.{k}", v, "a positive step interval (or omit it)")
+        if o.dump is not None:
+            if o.dump.every < 1:
+                raise SceneError("outputs.dump.every", o.dump.every, "a positive step interval")
+            cols = o.dump.columns or ()
+            if "mol" in cols and g.model == "disk":
+                raise SceneError("outputs.dump.columns", list(cols),
+                                 "circular grains have no molecule id: drop 'mol' (grain id = atom id)")
+            if not cols:
+                raise SceneError("outputs.dump.columns", list(cols), "at least one column")
+            if not set(o.dump.phases):
+                raise SceneError("outputs.dump.phases", list(o.dump.phases), "at least one of settle, flow")
+        if o.restart is not None and o.restart.every < 1:
+            raise SceneError("outputs.restart.every", o.restart.every, "a positive step interval")
+        # N must fit: settled column below the side-wall top, if a height is given
+        if c.height is not None:
+            settled = settled_height(self)
+            if settled > c.height:
+                raise SceneError(
+                    "grains.n", g.n,
+                    f"{g.n} grains settle to a height of about {settled:.4g} at packing "
+                    f"{SETTLED_PACKING}, above container.height = {c.height:g}; use fewer grains or taller walls",
+                )
+
+
+#: default rest criterion: KE per grain below this fraction of m_grain g d
+REST_KE_FRACTION = 1.0e-4
+
+#: default dump columns per grain model (docs/CONTRACTS.md, minus mol for disks)
+DEFAULT_COLUMNS = {
+    "disk": ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz"),
+    "triangle": ("id", "type", "mol", "x", "y", "z", "vx", "vy", "vz", "omegaz"),
+}
+
+
+def grain_area(g: Grains) -> float:
+    """Area of one grain for packing estimates (sigma^2): its circumscribed circle
+    for triangles (orientation-independent), the disk for circular grains."""
+    return math.pi * (0.5 * g.diameter) ** 2
+
+
+def hull_area(g: Grains) -> float:
+    """Area of the convex hull of one grain (sigma^2): the disk itself, or for a
+    triangle of corner spacing L and disk radius a, sqrt(3)/4 L^2 + 3 L a + pi a^2."""
+    a = 0.5 * g.r_c
+    if g.model == "disk":
+        return math.pi * a * a
+    L = g.spacing * g.r_c
+    return math.sqrt(3.0) / 4.0 * L * L + 3.0 * L * a + math.pi * a * a
+
+
+def settled_height(scene: Scene) -> float:
+    """Rough height of the settled column (sigma): N hull areas at SETTLED_PACKING."""
+    g = scene.grains
+    return g.n * hull_area(g) / (SETTLED_PACKING * scene.container.width)
