@@ -1,0 +1,46 @@
+"""``silo-lmp run SCENE.yaml --out DIR [--np N]``: run a scene and write summary.json."""
+
+from __future__ import annotations
+
+from ..runner import RunError, run_scene
+from ..scene import load_scene
+from ..scene.presets import default_scene
+
+
+def _parse_vars(pairs) -> dict:
+    out = {}
+    for item in pairs or []:
+        if "=" not in item:
+            raise ValueError(f"--var expects NAME=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        out[k] = v
+    return out
+
+
+def _run(args) -> int:
+    if args.default == bool(args.scene):
+        raise ValueError("give a scene file or --default (not both)")
+    scene = default_scene() if args.default else load_scene(args.scene)
+    try:
+        s = run_scene(scene, args.out, np=args.np, engine=args.engine, variables=_parse_vars(args.var),
+                      echo=not args.quiet)
+    except RunError as exc:
+        raise RuntimeError(str(exc)) from None
+    print(f"silo-lmp run: {scene.name}: settled at step {s['steps']['settle']}, final step "
+          f"{s['steps']['final']}, {s['wall_time_s']:.1f} s; summary in {args.out}/summary.json")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run a scene (in-process lammps or lmp/mpirun)")
+    p.add_argument("scene", nargs="?", help="scene YAML file")
+    p.add_argument("--default", action="store_true",
+                   help="the built-in default scene (paper's disks: N=3000, W=50, D=10)")
+    p.add_argument("--out", required=True, help="run folder")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks (> 1 runs mpirun -np N lmp)")
+    p.add_argument("--engine", choices=("auto", "python", "lmp"), default="auto",
+                   help="python: in-process lammps module; lmp: subprocess (default: python for 1 rank)")
+    p.add_argument("--var", action="append", metavar="NAME=VALUE",
+                   help="override a deck knob (settle_chunk, settle_max_chunks, settle_strict, flow_steps)")
+    p.add_argument("--quiet", action="store_true", help="do not echo LAMMPS output")
+    p.set_defaults(func=_run)

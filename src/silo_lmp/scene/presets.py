@@ -1,0 +1,20 @@
+"""Built-in scenes."""
+
+from __future__ import annotations
+
+from .model import Container, Flow, Grains, Outputs, Protocol, Scene
+
+#: flow steps of the default scene: about a minute on one core (blocks of 1e4 steps, Sec. III D) of this machine
+DEFAULT_FLOW_STEPS = 60000
+
+
+def default_scene() -> Scene:
+    """The paper's circular-grain silo (Sec. IV A): N = 3000 disks, W = 50, D = 10,
+    granular walls, continuous feed; a short flow run (DEFAULT_FLOW_STEPS)."""
+    return Scene(
+        name="default_disks_D10_W50_N3000",
+        grains=Grains(model="disk", n=3000),
+        container=Container(width=50.0, hole=10.0),
+        protocol=Protocol(flow=Flow(mode="recycle", steps=DEFAULT_FLOW_STEPS)),
+        outputs=Outputs(thermo=1000),
+    ).normalised()
