@@ -30,7 +30,9 @@ def system(geom: SiloGeometry) -> list[Command]:
     s = geom.scene
     g = s.grains
     bx = "p" if geom.periodic_x else "f"
-    by = "p" if geom.periodic_y else "f"
+    # single pass parks exited grains in rows below the silo (docs/recycler.md):
+    # the box follows them down (shrink-wrapped with a minimum)
+    by = "p" if geom.periodic_y else ("m" if s.protocol.flow.mode == "single" else "f")
     cmds: list[Command] = [
         Blank(comment="system: 2D, reduced LJ units (epsilon = sigma = m = 1), Sec. III A"),
         Setting("units", ("lj",)),
