@@ -1,0 +1,129 @@
+"""Deck text: golden canonical decks, determinism, and "only what the scene needs"."""
+
+import re
+
+import pytest
+
+from silo_lmp.deck import build
+from silo_lmp.deck.canonical import differences
+from silo_lmp.deck.stability import analyse, check_timestep, wca_force, wca_stiffness
+from silo_lmp.deck.system import SKIN
+from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene, SceneError, SiloGeometry, Walls
+
+
+def disk(**kw):
+    base = dict(name="d", grains=Grains(n=200), container=Container(width=15, hole=5))
+    base.update(kw)
+    return Scene(**base)
+
+
+def tri(**kw):
+    base = dict(name="t", grains=Grains(model="triangle", n=20), container=Container(width=20, hole=8))
+    base.update(kw)
+    return Scene(**base)
+
+
+def lines(scene):
+    return [ln for ln in build(scene).text.splitlines() if ln and not ln.startswith("#")]
+
+
+def has(ls, pattern):
+    return any(re.search(pattern, ln) for ln in ls)
+
+
+def test_canonical_decks_match_committed_golden_files():
+    probs = differences()
+    assert probs == [], "regenerate with: python -m silo_lmp.deck.canonical\n" + "\n".join(probs)
+
+
+def test_same_scene_same_text_and_seed_changes_the_fill():
+    a, b = build(disk()), build(disk())
+    assert a.text == b.text and a.files == b.files
+    c = build(disk(seed=777))
+    assert c.files["silo.data"] != a.files["silo.data"]
+
+
+def test_disk_deck_has_nothing_it_does_not_use():
+    ls = lines(disk())
+    for pat in (r"rigid", r"^molecule", r"property/atom", r"stress/atom", r"^dump", r"^restart",
+                r"viscous", r"wall/reflect", r"molecule/intra", r"^thermo \d"):
+        assert not has(ls, pat), pat
+    assert has(ls, r"^fix integrate grains nve/sphere disc$")
+    assert has(ls, r"^processors \* 1 1$")
+    assert has(ls, r"^neigh_modify exclude type 2 2$")
+    assert has(ls, r"^thermo_modify lost error")
+
+
+def test_norotation_variant_uses_plain_nve_and_no_transverse_force():
+    ls = lines(disk(grains=Grains(n=200, rotation=False, transverse=False)))
+    assert has(ls, r"^fix integrate grains nve$")
+    assert has(ls, r"^pair_coeff \* \* 1 1 100 0 0$")
+
+
+def test_triangle_deck_rigid_no_nve_sphere_and_ghost_cutoff():
+    s = tri().normalised()
+    ls = lines(s)
+    assert not has(ls, r"nve/sphere")
+    assert has(ls, r"^fix integrate grains rigid/small molecule mol tri$")
+    assert has(ls, r"^molecule tri ")
+    assert has(ls, r"^neigh_modify exclude molecule/intra grains$")
+    assert has(ls, r"^pair_coeff \* \* 1 1 2 0 0$")  # normal damping only
+    assert has(ls, r"^fix gravity grains gravity 1 vector 0 -1 0$")
+    cut = float(re.search(r"^comm_modify vel yes cutoff (\S+)$", "\n".join(ls), re.M).group(1))
+    assert cut >= s.grains.diameter + s.grains.r_c + SKIN - 1e-9
+    assert not has(ls, r"stress/atom")
+    assert has(ls, r"^fix settle_damp grains viscous") and has(ls, r"^unfix settle_damp$")
+
+
+def test_outputs_only_when_asked():
+    ls = lines(tri(outputs=Outputs(thermo=100, dump=Dump(every=50, columns=("id", "mol", "x", "y", "z", "stress")))))
+    assert has(ls, r"^compute sa grains stress/atom NULL$")
+    assert has(ls, r"^dump silo grains custom 50 dump.lammpstrj id mol x y z c_sa\[1\] c_sa\[2\] c_sa\[4\]$")
+    assert has(ls, r"^dump_modify silo sort id$") and has(ls, r"^thermo 100$")
+
+
+def test_wall_types_render_their_commands():
+    el = lines(disk(container=Container(width=15, hole=5, walls=Walls(type="elastic"))))
+    assert has(el, r"^fix side_walls grains wall/reflect xlo \S+ xhi \S+ units box$")
+    ro = lines(disk(container=Container(width=15, hole=5, walls=Walls(type="rough"))))
+    assert has(ro, r"^fix side_walls grains wall/reflect/stochastic diffusive ")
+    pe = lines(disk(container=Container(width=15, hole=5, walls=Walls(type="periodic"))))
+    assert has(pe, r"^boundary p f p$") and not has(pe, "wall/reflect")
+    gr = SiloGeometry(disk().normalised())
+    assert len(gr.sides) > 0
+    assert SiloGeometry(disk(container=Container(width=15, hole=5, walls=Walls(type="elastic"))).normalised()).sides == []
+
+
+def test_flow_modes():
+    rec = lines(disk())
+    assert has(rec, r"^fix recycle grains silo/recycle .*mode recycle") and has(rec, r'^run \$\{flow_steps\} pre yes every 100 "silo_recycle recycle"$')
+    per = lines(disk(protocol=Protocol(flow=Flow(mode="periodic"))))
+    assert has(per, r"^boundary f p p$") and not has(per, "silo/recycle") and has(per, r"^run \$\{flow_steps\}$")
+    single = lines(disk(protocol=Protocol(flow=Flow(mode="single"))))
+    assert has(single, r"mode single") and has(single, r"^boundary f m p$")
+    none = lines(disk(protocol=Protocol(flow=Flow(mode="none"))))
+    assert not has(none, r"silo/recycle") and not has(none, r"flow_steps\}")
+    trig = lines(tri())
+    assert has(trig, r"silo/recycle .* grain rigid integrate")
+    # the recycler must come after gravity (docs/recycler.md)
+    text = "\n".join(rec)
+    assert text.index("fix gravity") < text.index("silo/recycle")
+
+
+def test_wca_stiffness_is_minus_the_derivative_of_the_force():
+    for r in (0.6, 0.8, 1.0, 1.1):
+        h = 1e-6
+        numeric = -(wca_force(r + h) - wca_force(r - h)) / (2 * h)
+        assert wca_stiffness(r) == pytest.approx(numeric, rel=1e-6)
+
+
+def test_dt_guard_refuses_unstable_and_passes_paper_values():
+    st = check_timestep(SiloGeometry(Scene().normalised()))
+    assert 1e-3 < st.dt_max < 1e-2
+    # omega_max = sqrt(k/m_r) + gamma_n/m_r with m_r = 1/2
+    assert st.omega_max == pytest.approx((st.stiffness / 0.5) ** 0.5 + 200.0)
+    with pytest.raises(SceneError, match=r"dt = 0.005.*2/omega_max"):
+        check_timestep(SiloGeometry(Scene(dt=0.005).normalised()))
+    # stronger damping lowers the limit: gamma_n = 2000 -> gamma/m_r = 4000 alone gives dt_max < 5e-4
+    st2 = analyse(SiloGeometry(Scene(grains=Grains(gamma_n=2000.0)).normalised()))
+    assert st2.dt_max < 2.0 / 4000.0
