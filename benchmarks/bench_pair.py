@@ -9,11 +9,14 @@ hole plugged, open it, flow, write_data), then times the SAME saved state with
 each pair style on one core (one MPI rank, one thread), in fresh LAMMPS
 instances, with identical neighbour settings, integrators and atom counts.
 The granular styles are tuned to the WCA force slope at the median contact
-distance of the saved state and to the paper's damping (see stiffness.py and
-docs/benchmarks.md). It prints steps/s per style (best, median, worst of the
-repeats), the ratios gran/wca : granular and gran/wca : gran/hooke, and
-whether the issue's goal (>= 1.3x granular, >= 1.0x gran/hooke) is met by the
-measured ratios. Reduced LJ units throughout.
+distance of the saved state and to the paper's damping (stiffness.py,
+docs/benchmarks.md). Per style and repeat it times (1) a "kernel" run on the
+frozen saved configuration (no integrator, so every style sees exactly the
+same neighbour pairs) and (2) the flowing silo after a warm-up. It prints
+steps/s (best, median, worst of the repeats), the ratios gran/wca : granular
+and gran/wca : gran/hooke, and whether the issue's goals (>= 1.3x granular,
+>= 1.0x gran/hooke, in flowing-silo steps/s) are met by the measured ratios.
+Reduced LJ units throughout.
 """
 
 from __future__ import annotations
@@ -22,7 +25,6 @@ import argparse
 import json
 import os
 import platform
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -32,50 +34,42 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core: no OpenMP threads in LAMMPS
 
-from lammps_log import RunTiming, last_run  # noqa: E402
-from pair_variants import VARIANTS  # noqa: E402
-from silo_state import WCA_CUT, SiloSpec, common_commands, pair_wca_commands, prepare  # noqa: E402
+from pair_variants import VARIANTS, parse_candidate  # noqa: E402
+from silo_state import WCA_CUT, SiloSpec, prepare  # noqa: E402
 from stiffness import ContactMatch, match_contact  # noqa: E402
+from timing import StyleRun, contact_distances, time_style  # noqa: E402
+from verdict import stats, verdict  # noqa: E402
 
-#: the issue's goals: (other style, minimum steps/s ratio gran/wca : other)
+#: the issue's goals: (other style, minimum flowing-silo steps/s ratio gran/wca : other)
 GOALS = (("granular", 1.3), ("gran/hooke", 1.0))
+#: the style whose speed the goals are about
+OURS = "gran/wca"
 #: below this LAMMPS "% CPU use" a run was descheduled (shared core): flagged in the output
 MIN_CPU_USE = 95.0
-#: load average above this on the 2-core machine means another job probably shared our core
+#: 1-minute load average above this on a 2-core machine means another job probably
+#: shared our core at times: flagged in the output
 BUSY_LOAD = 1.0
-#: default untimed steps before each timed run: the linear contacts start from a packing
-#: compressed by WCA and need ~2 tau (2000 steps) to relax it (a kinetic-energy burst)
-WARMUP_STEPS = 2000
 #: quantiles of the contact distance printed with the median (fractions)
 CONTACT_QUANTILES = (0.25, 0.5, 0.75)
-
-
-def read_state_commands(data_file: str) -> list[str]:
-    """Commands that load the saved silo state (box, atoms, velocities, spins)."""
-    return [
-        "dimension 2",
-        "units lj",
-        "atom_style sphere",
-        "atom_modify map array",
-        "boundary f p p",
-        f"read_data {data_file}",
-    ]
-
-
-def contact_distances(spec: SiloSpec, data_file: str) -> list[float]:
-    """Centre distances (sigma) of all pairs in contact (r < r_c) in the saved state."""
-    from lammps import LMP_STYLE_LOCAL, LMP_TYPE_VECTOR
-    from silo_lmp.lmp import new_lammps
-
-    lmp = new_lammps()
-    try:
-        lmp.commands_list(read_state_commands(data_file) + pair_wca_commands(spec) + common_commands(spec))
-        lmp.commands_list(["compute pl all pair/local dist", "run 0 post no"])
-        dist = lmp.numpy.extract_compute("pl", LMP_STYLE_LOCAL, LMP_TYPE_VECTOR)
-        r_c = spec.diameter
-        return sorted(float(r) for r in dist if r < r_c)
-    finally:
-        lmp.close()
+#: default untimed steps before each timed flow run: the linear contacts start from a
+#: packing compressed by WCA and need ~2 tau (2000 steps) to relax it (a kinetic-energy burst)
+WARMUP_STEPS = 2000
+#: default timed steps of the flowing silo and of the frozen-state kernel run
+FLOW_STEPS = 5000
+KERNEL_STEPS = 2000
+#: default repeats per style (best of N)
+REPEATS = 3
+#: metrics reported: key -> (description, rate of a StyleRun in steps/s)
+METRICS = {
+    "flow": ("flowing silo, whole steps/s", lambda r: r.flow.steps_per_s),
+    "flow_cpu": ("flowing silo, whole steps per CPU second", lambda r: r.flow.cpu_steps_per_s),
+    "flow_pair": ("flowing silo, steps per Pair-section second", lambda r: r.flow.pair_steps_per_s),
+    "kernel": ("frozen state, steps per Pair-section second", lambda r: r.kernel.pair_steps_per_s),
+    "kernel_cpu": ("frozen state, steps per CPU second", lambda r: r.kernel.cpu_steps_per_s),
+}
+#: the metrics the goals are judged on: the flowing silo (what the issue asks) and the
+#: frozen-state kernel (like for like: the same pairs and contacts for every style)
+GOAL_METRICS = ("flow", "kernel")
 
 
 def quantile(sorted_values: list[float], q: float) -> float:
@@ -88,89 +82,14 @@ def quantile(sorted_values: list[float], q: float) -> float:
     return sorted_values[lo] + (pos - lo) * (sorted_values[hi] - sorted_values[lo])
 
 
-def time_one(variant, spec: SiloSpec, match: ContactMatch, data_file: str, warmup: int, steps: int,
-             log_file: str) -> dict:
-    """Time ``steps`` steps of one pair style from the saved state (after ``warmup`` steps)."""
-    from silo_lmp.lmp import new_lammps
-
-    load_before = os.getloadavg()[0]
-    lmp = new_lammps(["-log", log_file, "-screen", "none"])
-    try:
-        lmp.commands_list(read_state_commands(data_file))
-        lmp.commands_list(variant.commands(spec, match))
-        lmp.commands_list(common_commands(spec))
-        lmp.commands_list(
-            [
-                "compute ke grains ke",
-                "variable ke_grain equal c_ke/count(grains)",
-                "region below_base block INF INF INF 0 INF INF",
-                "variable below equal count(grains,below_base)",
-                "thermo_style custom step atoms v_ke_grain v_below",
-                f"thermo {max(steps, 1)}",
-            ]
-        )
-        natoms_start = lmp.get_natoms()
-        if warmup > 0:
-            lmp.command(f"run {warmup}")
-        lmp.command(f"run {steps}")
-        natoms_end = lmp.get_natoms()
-        ke_grain = lmp.extract_variable("ke_grain")
-        below = int(lmp.extract_variable("below"))
-    finally:
-        lmp.close()
-    if natoms_end != natoms_start:
-        raise RuntimeError(f"{variant.name}: atom count changed {natoms_start} -> {natoms_end}")
-    timing = last_run(Path(log_file).read_text())
-    return {"style": variant.name, "timing": timing, "ke_grain": ke_grain, "below": below,
-            "load_before": load_before, "load_after": os.getloadavg()[0]}
-
-
-def rotated(seq, k: int):
+def rotated(seq, k: int) -> tuple:
     """seq rotated left by k (so each style takes every position across repeats)."""
     k %= len(seq)
     return tuple(seq[k:]) + tuple(seq[:k])
 
 
-def summarize(runs: list[dict]) -> dict:
-    """Per style: best/median/worst steps/s and Pair-section steps/s over its repeats."""
-    out = {}
-    for name in [v.name for v in VARIANTS]:
-        mine = [r for r in runs if r["style"] == name]
-        if not mine:
-            continue
-        sps = sorted(r["timing"].steps_per_s for r in mine)
-        pair_sps = sorted(r["timing"].steps / r["timing"].sections.get("Pair", float("nan")) for r in mine)
-        out[name] = {
-            "best": sps[-1], "median": statistics.median(sps), "worst": sps[0],
-            "spread": (sps[-1] - sps[0]) / sps[-1],
-            "pair_best": pair_sps[-1], "pair_worst": pair_sps[0],
-            "neighbors": statistics.median(r["timing"].neighbors for r in mine),
-            "builds": statistics.median(r["timing"].builds for r in mine),
-            "ke_grain": statistics.median(r["ke_grain"] for r in mine),
-            "below": statistics.median(r["below"] for r in mine),
-            "n": len(mine),
-        }
-    return out
-
-
-def verdict(ours: dict, other: dict, threshold: float, key: str = "") -> tuple[float, float, float, str]:
-    """(best-of-N ratio, pessimistic ratio, optimistic ratio, verdict text) for one goal."""
-    best, worst = (f"{key}best", f"{key}worst")
-    ratio = ours[best] / other[best]
-    pessimistic = ours[worst] / other[best]
-    optimistic = ours[best] / other[worst]
-    if pessimistic >= threshold:
-        text = "MET (even worst-of-N ours vs best-of-N theirs)"
-    elif ratio >= threshold:
-        text = "MET on best-of-N, but within the run-to-run spread"
-    elif optimistic >= threshold:
-        text = "NOT MET on best-of-N (the spread reaches the goal)"
-    else:
-        text = "NOT MET (even best-of-N ours vs worst-of-N theirs)"
-    return ratio, pessimistic, optimistic, text
-
-
 def git_commit() -> str:
+    """Short commit hash of the working tree this script lives in, or 'unknown'."""
     try:
         out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                              cwd=Path(__file__).resolve().parent, check=True)
@@ -189,20 +108,42 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--skin", type=float, default=d.skin, help="neighbour skin, same for all styles (sigma)")
     p.add_argument("--settle-steps", type=int, default=d.settle_steps, help="steps with the hole plugged")
     p.add_argument("--flow-steps", type=int, default=d.flow_steps, help="steps of flow before saving")
-    p.add_argument("--steps", type=int, default=5000, help="timed steps per run")
+    p.add_argument("--steps", type=int, default=FLOW_STEPS, help="timed steps of the flowing silo per run")
+    p.add_argument("--kernel-steps", type=int, default=KERNEL_STEPS,
+                   help="timed force-only steps on the frozen saved state per run (0: skip)")
     p.add_argument("--warmup", type=int, default=WARMUP_STEPS,
-                   help="untimed steps from the saved state before each timed run")
-    p.add_argument("--repeats", type=int, default=3, help="timed runs per style (best of N)")
+                   help="untimed steps from the saved state before each timed flow run")
+    p.add_argument("--repeats", type=int, default=REPEATS, help="timed runs per style (best of N)")
+    p.add_argument("--candidate", metavar="PLUGIN.so=STYLE",
+                   help="also time another build of the gran/wca force law, registered as STYLE")
     p.add_argument("--workdir", help="keep the data file and logs here (default: a temporary folder)")
     p.add_argument("--json", help="also write the results to this JSON file")
     a = p.parse_args(argv)
     for name in ("grains", "steps", "repeats"):
         if getattr(a, name) < 1:
             p.error(f"--{name} must be >= 1, got {getattr(a, name)}")
-    for name in ("warmup", "settle_steps", "flow_steps"):
+    for name in ("warmup", "kernel_steps", "settle_steps", "flow_steps"):
         if getattr(a, name) < 0:
             p.error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(a, name)}")
+    if a.candidate:
+        try:
+            a.candidate = parse_candidate(a.candidate)
+        except ValueError as e:
+            p.error(str(e))
+        if not Path(a.candidate.plugin).is_file():
+            p.error(f"--candidate plugin file not found: {a.candidate.plugin}")
     return a
+
+
+def print_header(spec: SiloSpec, lammps_version: str) -> None:
+    print(f"bench_pair: silo-lmp {git_commit()}, LAMMPS {lammps_version}, Python "
+          f"{platform.python_version()}, {os.cpu_count()} cores, host {platform.node()}")
+    print(f"load average at start (1/5/15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"scene: {spec.n_grains} grains, W = {spec.width:g}, D = {spec.hole:g}, g = {spec.gravity:g}, "
+          f"dt = {spec.dt:g}, eps = sigma = m = 1, gamma_n = {spec.gamma_n:g}, gamma_s = {spec.gamma_s:g}, "
+          f"mu = {spec.mu:g}; periodic in y (grains falling out re-enter at the top)")
+    print(f"neighbour: skin {spec.skin:g} bin, every 1 delay 0 check yes, exclude wall-wall; "
+          f"1 MPI rank, OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}")
 
 
 def print_match(m: ContactMatch, quart: list[float], n_contacts: int) -> None:
@@ -218,21 +159,48 @@ def print_match(m: ContactMatch, quart: list[float], n_contacts: int) -> None:
           f"granular x_gamma_t = {m.x_gamma_t:g}; damping ratio at k_n = {m.damping_ratio:.2f}")
 
 
+def print_run(rep: int, r: StyleRun) -> None:
+    t = r.flow
+    k = f"{r.kernel.pair_steps_per_s:>9.1f}" if r.kernel else f"{'-':>9}"
+    cpus = [t.cpu_use] + ([r.kernel.cpu_use] if r.kernel else [])
+    flag = "  <- descheduled" if min(cpus) < MIN_CPU_USE else ""
+    print(f"{rep:>6} {r.style:<10} {t.steps_per_s:>9.1f} {t.pair_steps_per_s:>9.1f} {k} {min(cpus):>6.1f} "
+          f"{t.neighbors:>9d} {r.contacts:>8d} {t.builds:>6d} {r.ke_grain:>8.3g} {r.below:>5d} {r.load_before:>5.2f}{flag}")
+
+
+def report(runs: list[StyleRun], names: list[str], repeats: int) -> dict:
+    """Print the repeat statistics and the ratios; return them for the JSON file."""
+    metrics = {k: v for k, v in METRICS.items() if not k.startswith("kernel") or all(r.kernel for r in runs)}
+    table = {m: {n: stats([fn(r) for r in runs if r.style == n]) for n in names}
+             for m, (_, fn) in metrics.items()}
+    print(f"\nsteps/s over {repeats} repeats: best / median / worst (spread = (best - worst) / best)")
+    for m, (desc, _) in metrics.items():
+        print(f"  {desc}:")
+        for n in names:
+            s = table[m][n]
+            print(f"    {n:<10} {s.best:9.1f} / {s.median:9.1f} / {s.worst:9.1f}   spread {100 * s.spread:4.1f} %")
+    out = {"stats": {m: {n: asdict(s) for n, s in row.items()} for m, row in table.items()}, "goals": []}
+    print("\nratios ours : other from best-of-N (range = worst ours / best other .. best ours / worst other)")
+    mine = [OURS] + [n for n in names if n not in (OURS, "granular", "gran/hooke")]
+    for ours in mine:
+        for other, threshold in GOALS:
+            for m, (desc, _) in metrics.items():
+                v = verdict(table[m][ours], table[m][other], threshold)
+                goal = f"goal >= {threshold:g}: {v.text}" if m in GOAL_METRICS else "(explanatory)"
+                print(f"  {ours} : {other:<10} {m:<9} {v.ratio:5.2f}  ({v.pessimistic:.2f}..{v.optimistic:.2f})"
+                      f"   {goal}")
+                out["goals"].append({"ours": ours, "other": other, "metric": m, **asdict(v)})
+    return out
+
+
 def main(argv=None) -> int:
     a = parse_args(argv)
     spec = replace(SiloSpec(), n_grains=a.grains, width=a.width, hole=a.hole, skin=a.skin,
                    settle_steps=a.settle_steps, flow_steps=a.flow_steps)
     import lammps
 
-    print(f"bench_pair: silo-lmp {git_commit()}, LAMMPS {lammps.__version__}, Python "
-          f"{platform.python_version()}, {os.cpu_count()} cores, host {platform.node()}")
-    print(f"load average at start (1/5/15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    print(f"scene: {spec.n_grains} grains, W = {spec.width:g}, D = {spec.hole:g}, g = {spec.gravity:g}, "
-          f"dt = {spec.dt:g}, eps = sigma = m = 1, gamma_n = {spec.gamma_n:g}, gamma_s = {spec.gamma_s:g}, "
-          f"mu = {spec.mu:g}; periodic in y (grains falling out re-enter at the top)")
-    print(f"neighbour: skin {spec.skin:g} bin, every 1 delay 0 check yes, exclude wall-wall; "
-          f"1 MPI rank, OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}")
-
+    print_header(spec, lammps.__version__)
+    variants = VARIANTS + ((a.candidate,) if a.candidate else ())
     with tempfile.TemporaryDirectory(prefix="bench_pair_") as tmp:
         work = Path(a.workdir) if a.workdir else Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
@@ -247,57 +215,37 @@ def main(argv=None) -> int:
         quart = [quantile(dist, q) for q in CONTACT_QUANTILES]
         match = match_contact(quart[1], spec.eps, spec.sigma, spec.gamma_n, spec.gamma_s, spec.mu)
         print_match(match, quart, len(dist))
-        for v in VARIANTS:
+        for v in variants:
             print(f"  {v.name:<10}: " + " ; ".join(v.commands(spec, match)))
 
-        print(f"\ntiming {a.steps} steps after {a.warmup} warm-up steps, {a.repeats} repeats, "
-              "order rotated each repeat")
-        print(f"{'repeat':>6} {'style':<10} {'steps/s':>9} {'pair s':>7} {'neigh s':>7} {'%CPU':>6} "
-              f"{'neighbors':>9} {'builds':>6} {'KE/grain':>8} {'below':>5} {'load':>5}")
+        print(f"\nper run: {a.kernel_steps} kernel steps (frozen state), then {a.warmup} warm-up and "
+              f"{a.steps} timed steps of the flowing silo; {a.repeats} repeats, order rotated each repeat")
+        print(f"{'repeat':>6} {'style':<10} {'steps/s':>9} {'pair st/s':>9} {'kernel':>9} {'%CPU':>6} "
+              f"{'neighbors':>9} {'contacts':>8} {'builds':>6} {'KE/grain':>8} {'below':>5} {'load':>5}")
         runs = []
         for rep in range(a.repeats):
-            for v in rotated(VARIANTS, rep):
+            for v in rotated(variants, rep):
                 log = str(work / f"log.{v.name.replace('/', '_')}.{rep}")
-                r = time_one(v, spec, match, data_file, a.warmup, a.steps, log)
-                t: RunTiming = r["timing"]
-                flag = "  <- descheduled" if t.cpu_use < MIN_CPU_USE else ""
-                print(f"{rep:>6} {v.name:<10} {t.steps_per_s:>9.1f} {t.sections['Pair']:>7.3f} "
-                      f"{t.sections['Neigh']:>7.3f} {t.cpu_use:>6.1f} {t.neighbors:>9d} {t.builds:>6d} "
-                      f"{r['ke_grain']:>8.3g} {r['below']:>5d} {r['load_before']:>5.2f}{flag}")
+                r = time_style(v, spec, match, data_file, a.kernel_steps, a.warmup, a.steps, log)
+                print_run(rep, r)
                 runs.append(r)
 
-    summary = summarize(runs)
-    print(f"\nsteps/s over {a.repeats} repeats (best / median / worst, spread = (best-worst)/best); "
-          "'pair' = steps / Pair-section time")
-    for name, s in summary.items():
-        print(f"  {name:<10} {s['best']:9.1f} / {s['median']:9.1f} / {s['worst']:9.1f}  "
-              f"spread {100 * s['spread']:4.1f} %   pair {s['pair_best']:9.1f}")
-    print("\nratios gran/wca : other (steps/s; >1 means gran/wca is faster)")
-    results = []
-    ours = summary["gran/wca"]
-    for other, threshold in GOALS:
-        ratio, lo, hi, text = verdict(ours, summary[other], threshold)
-        pratio, plo, phi, ptext = verdict(ours, summary[other], threshold, key="pair_")
-        print(f"  gran/wca : {other:<10} {ratio:5.2f}  (range {lo:.2f}..{hi:.2f})   goal >= {threshold:g}: "
-              f"{text}")
-        print(f"  {'':10} pair only {pratio:5.2f}  (range {plo:.2f}..{phi:.2f})   goal >= {threshold:g}: "
-              f"{ptext}")
-        results.append({"other": other, "goal": threshold, "ratio": ratio, "range": [lo, hi], "verdict": text,
-                        "pair_ratio": pratio, "pair_range": [plo, phi], "pair_verdict": ptext})
+    result = report(runs, [v.name for v in variants], a.repeats)
     load_end = os.getloadavg()
-    busy = max(r["load_before"] for r in runs)
+    busy = max(r.load_before for r in runs)
+    low_cpu = sum(1 for r in runs if r.flow.cpu_use < MIN_CPU_USE)
     print(f"\nload average at end (1/5/15 min): {' '.join(f'{x:.2f}' for x in load_end)}; highest 1-min "
-          f"load before a run {busy:.2f}"
-          + (f" (> {BUSY_LOAD:g} on this machine: other jobs were running, timings are noisier)"
+          f"load before a run {busy:.2f}; runs below {MIN_CPU_USE:g} % CPU: {low_cpu}/{len(runs)}"
+          + (f"\nnote: load > {BUSY_LOAD:g} on this {os.cpu_count()}-core machine: other jobs were running "
+             "and the timings are noisier (best-of-N and the ranges above absorb part of it)"
              if busy > BUSY_LOAD else ""))
 
     if a.json:
         payload = {
-            "spec": asdict(spec), "match": asdict(match), "steps": a.steps, "warmup": a.warmup,
-            "repeats": a.repeats, "prepare": prep, "summary": summary, "goals": results,
-            "runs": [{**{k: v for k, v in r.items() if k != "timing"}, "timing": asdict(r["timing"])}
-                     for r in runs],
-            "load_end": load_end, "commit": git_commit(), "lammps": lammps.__version__,
+            "spec": asdict(spec), "match": asdict(match), "steps": a.steps, "kernel_steps": a.kernel_steps,
+            "warmup": a.warmup, "repeats": a.repeats, "prepare": prep, **result,
+            "runs": [asdict(r) for r in runs], "load_end": load_end, "commit": git_commit(),
+            "lammps": lammps.__version__,
         }
         Path(a.json).write_text(json.dumps(payload, indent=2))
     return 0

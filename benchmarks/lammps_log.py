@@ -1,6 +1,6 @@
 """Read the timing summary LAMMPS writes after a run into its log file.
 
-Only the last run in the log is read. Times are wall-clock seconds as LAMMPS
+Times are wall-clock seconds as LAMMPS
 measures them (MPI_Wtime) around the run loop, setup excluded.
 """
 
@@ -39,16 +39,36 @@ class RunTiming:
 
     @property
     def steps_per_s(self) -> float:
+        """Whole time steps per second of run loop."""
         return self.steps / self.loop_time
+
+    @property
+    def cpu_steps_per_s(self) -> float:
+        """Steps per CPU second of the run loop (loop time x CPU use): insensitive to
+        time spent descheduled on a shared machine, not to cache or memory contention."""
+        return self.steps / (self.loop_time * self.cpu_use / 100.0)
+
+    @property
+    def pair_steps_per_s(self) -> float:
+        """Steps per second of Pair-section time (the force kernel alone)."""
+        return self.steps / self.sections["Pair"]
+
+
+def all_runs(text: str) -> list[RunTiming]:
+    """Parse the summary of every run in a LAMMPS log, in order (raises ValueError if none)."""
+    loops = list(_LOOP.finditer(text))
+    if not loops:
+        raise ValueError("no 'Loop time of ...' line in the LAMMPS log: did the run finish?")
+    ends = [m.start() for m in loops[1:]] + [len(text)]
+    return [_one_run(m, text[m.start():end]) for m, end in zip(loops, ends)]
 
 
 def last_run(text: str) -> RunTiming:
     """Parse the summary of the last run in a LAMMPS log (raises ValueError if none)."""
-    loops = list(_LOOP.finditer(text))
-    if not loops:
-        raise ValueError("no 'Loop time of ...' line in the LAMMPS log: did the run finish?")
-    tail = text[loops[-1].start():]
-    loop = loops[-1]
+    return all_runs(text)[-1]
+
+
+def _one_run(loop: re.Match, tail: str) -> RunTiming:
     cpu = _CPU.search(tail)
     sections = {}
     for m in _SECTION.finditer(tail):

@@ -41,8 +41,8 @@ class Granular:
     def commands(self, spec: SiloSpec, match: ContactMatch) -> list[str]:
         return [
             "pair_style granular",
-            f"pair_coeff * * hooke {match.k_n:.6g} {match.eta_n:.6g} "
-            f"tangential linear_nohistory {match.x_gamma_t:.6g} {match.mu:.6g} damping velocity",
+            f"pair_coeff * * hooke {match.k_n:.12g} {match.eta_n:.12g} "
+            f"tangential linear_nohistory {match.x_gamma_t:.12g} {match.mu:.12g} damping velocity",
         ]
 
 
@@ -59,10 +59,41 @@ class GranHooke:
 
     def commands(self, spec: SiloSpec, match: ContactMatch) -> list[str]:
         return [
-            f"pair_style gran/hooke {match.k_n:.6g} NULL {match.gamma_n_per_mass:.6g} "
-            f"{match.gamma_t_per_mass:.6g} {match.mu:.6g} 1",
+            f"pair_style gran/hooke {match.k_n:.12g} NULL {match.gamma_n_per_mass:.12g} "
+            f"{match.gamma_t_per_mass:.12g} {match.mu:.12g} 1",
             "pair_coeff * *",
         ]
+
+
+@dataclass(frozen=True)
+class CandidateWCA:
+    """Another build of the gran/wca force law (e.g. a faster kernel under review).
+
+    plugin: path of a LAMMPS plugin .so that registers ``style`` (which must not be
+    "gran/wca" itself: that name is taken by the installed silo-lmp plugin); it is
+    given gran/wca's pair_coeff arguments.
+    """
+
+    plugin: str
+    style: str
+    name: str = "candidate"
+
+    def commands(self, spec: SiloSpec, match: ContactMatch) -> list[str]:
+        return [
+            f"plugin load {self.plugin}",
+            f"pair_style {self.style}",
+            f"pair_coeff * * {spec.eps} {spec.sigma} {spec.gamma_n} {spec.gamma_s} {spec.mu}",
+        ]
+
+
+def parse_candidate(text: str) -> CandidateWCA:
+    """CandidateWCA from "PLUGIN.so=STYLE" (the --candidate option); ValueError if malformed."""
+    path, sep, style = text.partition("=")
+    if not sep or not path or not style:
+        raise ValueError(f"--candidate expects PLUGIN.so=STYLE (e.g. /tmp/fast.so=gran/wca/fast), got '{text}'")
+    if style == "gran/wca":
+        raise ValueError("--candidate style must have its own name, not 'gran/wca' (already registered)")
+    return CandidateWCA(plugin=path, style=style)
 
 
 #: timing order of the first repeat; later repeats rotate it so no style is always first

@@ -57,7 +57,8 @@ class SiloSpec:
     """Geometry, physics and protocol of the benchmark silo (lengths sigma, times tau).
 
     width: distance between the centres of the two side-wall columns.
-    hole: width D of the opening, centred in the base.
+    hole: width D of the opening, centred in the base: the centre-to-centre distance of
+        the two base disks that flank it once the plug is removed.
     n_grains: number of mobile disks.
     gravity: g (sigma/tau^2); dt: time step (tau).
     eps, sigma, gamma_n, gamma_s, mu: paper parameters of pair gran/wca.
@@ -153,8 +154,8 @@ def pair_wca_commands(spec: SiloSpec) -> list[str]:
     ]
 
 
-def common_commands(spec: SiloSpec) -> list[str]:
-    """Groups, neighbour settings and integrators shared by preparation and every timed run."""
+def neighbor_commands(spec: SiloSpec) -> list[str]:
+    """Groups, ghost velocities and neighbour settings: identical for every pair style."""
     return [
         f"group grains type {GRAIN_TYPE}",
         f"group walls type {WALL_TYPE}",
@@ -162,11 +163,22 @@ def common_commands(spec: SiloSpec) -> list[str]:
         "neigh_modify delay 0 every 1 check yes",
         f"neigh_modify exclude type {WALL_TYPE} {WALL_TYPE}",
         "comm_modify vel yes",
+    ]
+
+
+def motion_commands(spec: SiloSpec) -> list[str]:
+    """Time step, integrator (grains only: walls stay fixed), gravity and the 2D constraint."""
+    return [
         f"timestep {spec.dt}",
         "fix integrate grains nve/sphere disc",
         f"fix gravity grains gravity {spec.gravity} vector 0 -1 0",
         "fix flat grains enforce2d",
     ]
+
+
+def common_commands(spec: SiloSpec) -> list[str]:
+    """Everything shared by preparation and every timed run after the pair style."""
+    return neighbor_commands(spec) + motion_commands(spec)
 
 
 def build_commands(spec: SiloSpec) -> list[str]:
