@@ -113,7 +113,7 @@ def write_exit_log(path, events: ExitEvents) -> None:
     with open(path, "w") as f:
         f.write(EXIT_LOG_MAGIC + "\n# columns: " + " ".join(EXIT_LOG_COLUMNS) + "\n")
         for s, i, x, vx, vy in zip(events.step, events.id, events.x, events.vx, events.vy):
-            f.write(f"{int(round(s))} {int(i)} {x!r} {vx!r} {vy!r}\n")
+            f.write(f"{int(round(s))} {int(i)} {float(x)!r} {float(vx)!r} {float(vy)!r}\n")
 
 
 def _free_fall_crossing(y0, vy0, base, g, dt_frames):
@@ -128,7 +128,7 @@ def _free_fall_crossing(y0, vy0, base, g, dt_frames):
     else:
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where(vy0 < 0, h / -vy0, np.nan)
-    bad = ~np.isfinite(t) | (t <= 0) | (t > dt_frames)
+    bad = ~np.isfinite(t) | (t < 0) | (t > dt_frames)
     return np.where(bad, 0.5 * dt_frames, t)
 
 

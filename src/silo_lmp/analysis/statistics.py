@@ -15,8 +15,9 @@ Methods (written here in numpy, following the published descriptions):
 * **Start of steady state** (Chodera 2016, "automated equilibration detection"):
   for each candidate start t0 compute g of the series from t0 on and keep the t0
   that maximises the effective sample count (N - t0) / g(t0). The alternative
-  ``method="mser"`` (White, Simulation 69, 323 (1997)) picks t0 minimising
-  var(x[t0:]) / (N - t0) over the first half of the series.
+  ``method="mser"`` (MSER-5: White, Simulation 69, 323 (1997); Spratt 1998)
+  averages the series in batches of 5 samples and picks the batch start d
+  minimising var(b[d:]) / (n_b - d) over the first half of the batches; t0 = 5 d.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ PAPER_N_BLOCKS = 10
 PAPER_BLOCK_STEPS = 10_000
 #: MSER searches the start of steady state in the first half of the series only (White 1997)
 MSER_MAX_FRACTION = 0.5
+#: MSER-5 batch size (White's recommendation)
+MSER_BATCH = 5
 #: Chodera's equilibration scan also stops while at least this many samples remain
 MIN_TAIL = 5
 
@@ -125,10 +128,13 @@ def detect_equilibration(series, method: str = "chodera", n_candidates: int = 10
                 best = (int(t0), g, neff)
         return Equilibration(best[0], best[1], best[2], "chodera")
     if method == "mser":
-        last = int(MSER_MAX_FRACTION * n)
-        cands = np.unique(np.linspace(0, last, min(n_candidates, last + 1)).astype(int))
-        scores = [np.var(x[t0:]) / (n - t0) for t0 in cands]
-        t0 = int(cands[int(np.argmin(scores))])
+        nb = n // MSER_BATCH
+        if nb < 2 * MIN_TAIL:
+            raise ValueError(f"detect_equilibration: MSER-{MSER_BATCH} needs >= {2 * MIN_TAIL * MSER_BATCH} samples")
+        b = x[: nb * MSER_BATCH].reshape(nb, MSER_BATCH).mean(axis=1)
+        last = int(MSER_MAX_FRACTION * nb)
+        scores = [np.var(b[d:]) / (nb - d) for d in range(last + 1)]
+        t0 = int(np.argmin(scores)) * MSER_BATCH
         g = statistical_inefficiency(x[t0:])
         return Equilibration(t0, g, (n - t0) / g, "mser")
     raise ValueError(f"detect_equilibration: method must be 'chodera' or 'mser', got {method!r}")

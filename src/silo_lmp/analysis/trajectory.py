@@ -44,6 +44,33 @@ DEFAULT_COLUMNS = {
 }
 #: fraction of grains that must lie inside the side walls for the geometry to be believed
 INSIDE_FRACTION_MIN = 0.9
+#: relative tolerance for recognising S = -m v v (kinetic term) in dumped per-atom stress; dumps print
+#: 6 significant digits by default and MDAnalysis keeps velocities in float32
+KE_MATCH_RTOL = 1e-4
+#: frames are cached (each read once, shared by all analyses) while the cache holds fewer atom-frames than this
+CACHE_ATOM_FRAMES = 2_000_000
+#: stress_kinetic values: whether the dumped per-atom stress contains the kinetic term -m v_a v_b
+STRESS_KINETIC = ("auto", "included", "excluded")
+
+
+def detect_stress_kinetic(sxx, syy, sxy, vx, vy, mass) -> str | None:
+    """Tell from one frame whether per-atom stress includes the kinetic term ("included"/"excluded"/None).
+
+    A grain without contacts has zero virial: its dumped stress is then exactly
+    -m v v (kinetic term included) or exactly zero (virial only). Returns None if
+    no moving grain without contacts is found (e.g. a pile at rest).
+    """
+    kxx, kyy, kxy = mass * vx * vx, mass * vy * vy, mass * vx * vy
+    scale = np.maximum(kxx + kyy, 1e-300)
+    moving = (kxx + kyy) > 0
+    match = moving & (np.abs(sxx + kxx) <= KE_MATCH_RTOL * scale) & (np.abs(syy + kyy) <= KE_MATCH_RTOL * scale) \
+        & (np.abs(sxy + kxy) <= KE_MATCH_RTOL * scale)
+    zero = moving & (sxx == 0) & (syy == 0) & (sxy == 0)
+    if match.any() and not zero.any():
+        return "included"
+    if zero.any() and not match.any():
+        return "excluded"
+    return None
 
 
 @dataclass
@@ -88,12 +115,22 @@ class GrainTrajectory:
     path: dump file; dt: time per step (time = step * dt); grouping: "atom"
     (disks) or "mol" (rigid triangles); grain_types: atom types (as in the dump)
     that are grains, None = all atoms; columns: logical -> dump column map
-    overriding ``DEFAULT_COLUMNS``; mass: mass of one atom (reduced units: 1).
+    overriding ``DEFAULT_COLUMNS``; mass: mass of one atom (reduced units: 1);
+    stress_kinetic: whether the dumped stress includes LAMMPS's kinetic term
+    -m v_a v_b ("included": ``compute stress/atom NULL``, the LAMMPS default;
+    "excluded": ``NULL virial``; "auto": recognised from grains without contacts,
+    falling back to "included"). The analyses need the virial part only, so an
+    included kinetic term is removed atom by atom (the kinetic pressure is then
+    computed from velocity fluctuations about the local mean flow).
     """
 
     def __init__(self, path, dt: float = 1.0e-3, grouping: str = "atom", grain_types=None,
-                 columns: dict | None = None, mass: float = 1.0):
+                 columns: dict | None = None, mass: float = 1.0, stress_kinetic: str = "auto"):
         import MDAnalysis as mda
+
+        if stress_kinetic not in STRESS_KINETIC:
+            raise ValueError(f"stress_kinetic must be one of {STRESS_KINETIC}, got {stress_kinetic!r}")
+        self.stress_kinetic = stress_kinetic
 
         if grouping not in ("atom", "mol"):
             raise ValueError(f"grouping must be 'atom' or 'mol', got {grouping!r}")
@@ -144,6 +181,8 @@ class GrainTrajectory:
                 raise ValueError(f"{self.path}: no atoms of grain types {sorted(want)} (types present: "
                                  f"{sorted(set(types.astype(str)))})")
         self._mol_index = None
+        self._cache: dict = {}
+        self._cache_limit = max(0, CACHE_ATOM_FRAMES // max(1, self.index.n_atoms))
 
     # ------------------------------------------------------------------ basics
     @property
@@ -184,6 +223,14 @@ class GrainTrajectory:
             frame += n
         if not 0 <= frame < n:
             raise IndexError(f"{self.path}: frame {frame} out of range (0..{n - 1})")
+        if frame in self._cache:
+            return self._cache[frame]
+        gf = self._load(frame)
+        if len(self._cache) < self._cache_limit:
+            self._cache[frame] = gf
+        return gf
+
+    def _load(self, frame: int) -> GrainFrame:
         ts = self._read(frame)
         lo = self.index.box_lo[frame]
         hi = self.index.box_hi[frame]
@@ -209,7 +256,16 @@ class GrainTrajectory:
         step = int(self.index.steps[frame])
         stress = None
         if all(k in atoms for k in ("sxx", "syy", "sxy")):
-            stress = np.column_stack([atoms["sxx"][m], atoms["syy"][m], atoms["sxy"][m]])
+            sxx, syy, sxy = atoms["sxx"], atoms["syy"], atoms["sxy"]
+            vxa, vya = atoms["vx"], atoms["vy"]
+            if self.stress_kinetic == "auto":
+                self.stress_kinetic = detect_stress_kinetic(sxx, syy, sxy, vxa, vya, self.mass) or "included"
+            if self.stress_kinetic == "included":
+                sxx = sxx + self.mass * vxa * vxa
+                syy = syy + self.mass * vya * vya
+                sxy = sxy + self.mass * vxa * vya
+            atoms["sxx"], atoms["syy"], atoms["sxy"] = sxx, syy, sxy
+            stress = np.column_stack([sxx[m], syy[m], sxy[m]])
         if self.grouping == "atom":
             n = int(m.sum())
             omega = atoms["omegaz"][m] if "omegaz" in atoms else None
@@ -319,12 +375,14 @@ def _progress_reporter(progress, total, label):
     return report
 
 
-def open_trajectory(path, geometry=None, dt=None, grain_types=None, columns=None, check=True) -> GrainTrajectory:
+def open_trajectory(path, geometry=None, dt=None, grain_types=None, columns=None, check=True,
+                    stress_kinetic="auto") -> GrainTrajectory:
     """Open ``path`` as a GrainTrajectory using ``geometry`` (SiloGeometry) for dt, grouping and mass."""
     if geometry is None:
-        return GrainTrajectory(path, dt=dt or 1.0e-3, grain_types=grain_types, columns=columns)
+        return GrainTrajectory(path, dt=dt or 1.0e-3, grain_types=grain_types, columns=columns,
+                               stress_kinetic=stress_kinetic)
     traj = GrainTrajectory(path, dt=dt or geometry.dt, grouping=geometry.grouping, grain_types=grain_types,
-                           columns=columns, mass=geometry.mass)
+                           columns=columns, mass=geometry.mass, stress_kinetic=stress_kinetic)
     if check:
         traj.check_geometry(geometry)
     return traj

@@ -1,0 +1,218 @@
+"""Analyse one run (a dump, optionally its exit log) and write its tables and figures.
+
+Used by ``silo-lmp analyze``; the individual measurements are in the other
+modules of this package. Outputs in ``out_dir`` (all written atomically):
+
+    analysis.json          geometry, flux from the dump (and from the log), counts, checks
+    exits_dump.csv         exit events reconstructed from the dump
+    flux_series.csv        fine flux series (dump; log if given)
+    error_curve.csv        standard error against run length / wall time
+    fields.csv             coarse-grained maps (with --maps)
+    pressure_profile.csv   pressure against depth (with --pressure-profile)
+    *.png (and *.pdf)      figures
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .exits import ExitsFromDump, read_exit_log
+from .fields import FieldMaps, Grid
+from .flux import SAMPLE_STEPS, measure_flux
+from .outputs import save_figure, write_csv, write_json
+from .paths import GrainPaths, strata
+from .pressure_profile import PressureProfile
+from .runinfo import wall_time_per_step
+from .statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
+from .stress_snapshot import stress_snapshot
+from .trajectory import open_trajectory
+
+#: grid margin below the base (grain diameters) so the maps show the outflow
+MAP_BELOW_BASE_DIAMETERS = 3.0
+#: default number of colour strata (Fig. 13 painting)
+N_STRATA = 6
+
+
+@dataclass
+class RunOptions:
+    """Options of one run's analysis (units: steps, or the dump's length unit)."""
+
+    block_steps: int = PAPER_BLOCK_STEPS
+    n_blocks: int = PAPER_N_BLOCKS
+    sample_steps: int = SAMPLE_STEPS
+    steady: object = "auto"           # "auto", a start time, or None
+    method: str = "chodera"
+    open_step: int | None = None
+    jump: float | None = None
+    maps: bool = True
+    map_stride: int = 1
+    bin_size: float | None = None     # default: one grain diameter
+    cg: str = "bin"
+    cg_width: float | None = None
+    inertia: float | None = None
+    paths_frames: int = 50
+    n_strata: int = N_STRATA
+    pressure_profile: bool = False
+    profile_dy: float | None = None
+    wall_types: list | None = None
+    grain_types: list | None = None
+    columns: dict = field(default_factory=dict)
+    stress_kinetic: str = "auto"
+    formats: tuple = ("png",)
+    progress: bool = False
+    figures: bool = True
+
+
+def analyze_run(dump, geometry, out_dir, exit_log=None, run_dir=None, options: RunOptions | None = None) -> dict:
+    """Analyse one dump (+ exit log); write the outputs to ``out_dir``; return the analysis summary dict."""
+    o = options or RunOptions()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    g = geometry
+    traj = open_trajectory(dump, g, grain_types=o.grain_types, columns=o.columns, stress_kinetic=o.stress_kinetic)
+    dt = traj.dt
+    t_first, t_last = float(traj.times[0]), float(traj.times[-1])
+    t_start = max(t_first, o.open_step * dt) if o.open_step is not None else t_first
+    wall_step = wall_time_per_step(run_dir) if run_dir is not None else None
+    wall_per_time = wall_step / dt if wall_step else None
+    summary: dict = {"dump": str(dump), "geometry": g.to_dict(), "frames": traj.n_frames,
+                     "steps": [int(traj.steps[0]), int(traj.steps[-1])], "t_start": t_start, "t_end": t_last,
+                     "wall_time_per_step": wall_step}
+    kw = dict(block_steps=o.block_steps, n_blocks=o.n_blocks, steady=o.steady, sample_steps=o.sample_steps,
+              method=o.method, wall_per_time=wall_per_time)
+
+    ex = ExitsFromDump(traj, g.base_y, g.grain_diameter, g.gravity, o.jump).run(progress=o.progress)
+    ev_dump = ex.results.events
+    write_csv(out / "exits_dump.csv", ev_dump.to_columns())
+    summary["exits_dump"] = {"n": len(ev_dump), "crossings": ex.results.n_crossings,
+                             "hidden_by_jump": ex.results.n_jump_exits}
+    figs = []
+    flux_main = None
+    try:
+        fd = measure_flux(ev_dump, t_start, t_last, dt, **kw)
+        summary["flux_dump"] = fd.to_dict()
+        write_csv(out / "flux_series_dump.csv", fd.series.to_columns())
+        flux_main = fd
+    except ValueError as exc:
+        summary["flux_dump"] = {"error": str(exc)}
+    if exit_log is not None:
+        ev_log = read_exit_log(exit_log, dt)
+        in_span = ev_log.window(t_first, t_last)
+        ev_dump_span = ev_dump.window(t_first, t_last)
+        summary["exits_log"] = {"file": str(exit_log), "n_total": len(ev_log), "n_in_dump_span": len(in_span),
+                                "dump_minus_log_in_span": len(ev_dump_span) - len(in_span)}
+        try:
+            fl = measure_flux(ev_log, t_start, t_last, dt, **kw)
+            summary["flux_log"] = fl.to_dict()
+            write_csv(out / "flux_series_log.csv", fl.series.to_columns())
+            flux_main = fl
+        except ValueError as exc:
+            summary["flux_log"] = {"error": str(exc)}
+    summary["flux_source"] = "log" if exit_log is not None and "error" not in summary.get("flux_log", {}) else "dump"
+    if flux_main is not None and flux_main.error is not None:
+        write_csv(out / "error_curve.csv", flux_main.error.to_columns())
+    if o.figures and flux_main is not None:
+        from ..plotting import plot_error_curve, plot_flux_series
+
+        ax = plot_flux_series(flux_main.series, flux_main)
+        figs += save_figure(ax.figure, out / "flux", o.formats)
+        if flux_main.error is not None:
+            ax = plot_error_curve(flux_main.error, x="run_time")
+            figs += save_figure(ax.figure, out / "error_vs_run_time", o.formats)
+            if flux_main.error.wall_time is not None:
+                ax = plot_error_curve(flux_main.error, x="wall_time")
+                figs += save_figure(ax.figure, out / "error_vs_wall_time", o.formats)
+
+    if o.maps:
+        summary["maps"] = _maps(traj, g, o, out, figs)
+    summary["paths"] = _paths(traj, g, o, out, figs)
+    if traj.has("sxx") and traj.has("syy") and traj.has("sxy"):
+        summary["stress_snapshot"] = _snapshot(traj, g, o, out, figs)
+    if o.pressure_profile:
+        summary["pressure_profile"] = _profile(traj, g, o, out, figs)
+    summary["figures"] = [str(p) for p in figs]
+    write_json(out / "analysis.json", summary)
+    return summary
+
+
+def _grid(traj, g, o) -> Grid:
+    b = o.bin_size or g.grain_diameter
+    x_lo = g.x_lo if g.x_lo is not None else float(traj.index.box_lo[:, 0].min())
+    x_hi = g.x_hi if g.x_hi is not None else float(traj.index.box_hi[:, 0].max())
+    y_lo = max(float(traj.index.box_lo[:, 1].min()), g.base_y - MAP_BELOW_BASE_DIAMETERS * g.grain_diameter)
+    y_hi = float(traj.index.box_hi[:, 1].max())
+    return Grid.regular(x_lo, x_hi, y_lo, y_hi, b)
+
+
+def _maps(traj, g, o, out, figs) -> dict:
+    inertia = o.inertia if o.inertia is not None else g.moment_of_inertia
+    fm = FieldMaps(traj, _grid(traj, g, o), o.cg, o.cg_width, inertia=inertia,
+                   grain_diameter=g.disk_diameter or g.grain_diameter).compute(step=o.map_stride,
+                                                                              progress=o.progress)
+    write_csv(out / "fields.csv", fm.tables())
+    info: dict = {"method": o.cg, "width": o.cg_width, "bin_size": float(np.diff(fm.x_edges)[0]),
+                  "frames": fm.n_frames, "inertia": inertia, "fields": sorted(k for k in fm.results
+                                                                               if k not in ("x_edges", "y_edges"))}
+    if "pressure_virial" in fm.results:
+        info["virial_check"] = fm.virial_check()
+        info["stress_kinetic"] = traj.stress_kinetic
+    if o.figures:
+        from ..plotting import plot_map
+
+        empty = fm.number_density == 0
+        todo = [("packing_fraction", "packing fraction", "map_packing"),
+                ("ke_trans", "translational KE per grain", "map_ke_trans"),
+                ("ke_rot", "rotational KE per grain", "map_ke_rot"),
+                ("pressure", "pressure", "map_pressure")]
+        for name, label, fname in todo:
+            if name in fm.results:
+                ax = plot_map(fm.results[name], fm.x_centres, fm.y_centres, label=label, empty_mask=empty)
+                figs += save_figure(ax.figure, out / fname, o.formats)
+    return info
+
+
+def _paths(traj, g, o, out, figs) -> dict:
+    n = traj.n_frames
+    start = max(0, n - o.paths_frames)
+    gp = GrainPaths(traj).run(start=start)
+    jump = o.jump if o.jump is not None else 5.0 * g.grain_diameter
+    info = {"frames": [int(start), int(n - 1)], "mean_path_length": float(np.mean(gp.displacement()))}
+    if o.figures and gp.n_frames > 1:
+        from ..plotting import plot_paths, plot_strata
+
+        ax = plot_paths(gp, jump)
+        figs += save_figure(ax.figure, out / "paths", o.formats)
+        y0 = gp.results.y[0]
+        lab = strata(y0, o.n_strata, g.base_y, float(np.max(y0)))
+        ax = plot_strata(gp.results.x[-1], gp.results.y[-1], lab, n_strata=o.n_strata)
+        ax.set_title(f"strata painted at step {int(gp.steps[0])}, shown at step {int(gp.steps[-1])}",
+                     fontsize="small")
+        figs += save_figure(ax.figure, out / "strata", o.formats)
+    return info
+
+
+def _snapshot(traj, g, o, out, figs) -> dict:
+    snap = stress_snapshot(traj.frame(-1))
+    info = {"step": snap.step, "threshold": snap.threshold, "n_high": int(snap.high.sum()),
+            "fraction_high": snap.fraction_high}
+    if o.figures:
+        from ..plotting import plot_stress_snapshot
+
+        ax = plot_stress_snapshot(snap, g.disk_diameter or g.grain_diameter)
+        figs += save_figure(ax.figure, out / "stress_snapshot", o.formats)
+    return info
+
+
+def _profile(traj, g, o, out, figs) -> dict:
+    pp = PressureProfile(traj, g, dy=o.profile_dy or g.grain_diameter, wall_types=o.wall_types).run(
+        progress=o.progress)
+    write_csv(out / "pressure_profile.csv", pp.table())
+    if o.figures:
+        from ..plotting import plot_pressure_depth
+
+        ax = plot_pressure_depth([pp.results], labels=[Path(str(traj.path)).parent.name or "run"])
+        figs += save_figure(ax.figure, out / "pressure_depth", o.formats)
+    return {"y_surface": pp.results.y_surface, "wall": pp.results.p_wall is not None}

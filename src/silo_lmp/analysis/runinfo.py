@@ -1,0 +1,66 @@
+"""What a run folder tells the analysis besides geometry: wall time, hole-opening step.
+
+Wall-clock cost per step comes from ``summary.json`` (keys ``wall_time`` /
+``wall_seconds`` / ``wall_time_s`` with ``steps``, or a ``timing`` section) or,
+failing that, from the ``Loop time of T on P procs for N steps`` lines of
+``log.lammps`` (summed over all runs).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+#: summary.json keys tried for the total wall time (seconds)
+WALL_KEYS = ("wall_time", "wall_seconds", "wall_time_s")
+#: summary.json keys tried for the step at which the hole opened
+OPEN_KEYS = ("open_step", "flow_start_step", "hole_open_step")
+_LOOP = re.compile(r"Loop time of\s+([0-9.eE+-]+)\s+on\s+\d+\s+procs\s+for\s+(\d+)\s+steps")
+
+
+def _summary(run_dir: Path) -> dict:
+    p = run_dir / "summary.json"
+    try:
+        return json.loads(p.read_text()) if p.is_file() else {}
+    except json.JSONDecodeError:
+        return {}
+
+
+def _find(d, keys):
+    if not isinstance(d, dict):
+        return None
+    for k in keys:
+        if isinstance(d.get(k), (int, float)):
+            return float(d[k])
+    for v in d.values():
+        if isinstance(v, dict):
+            r = _find(v, keys)
+            if r is not None:
+                return r
+    return None
+
+
+def wall_time_per_step(run_dir) -> float | None:
+    """Wall-clock seconds per MD step of the run in ``run_dir``, or None if unknown."""
+    run_dir = Path(run_dir)
+    s = _summary(run_dir)
+    wall = _find(s, WALL_KEYS)
+    steps = _find(s, ("steps", "total_steps", "n_steps"))
+    if wall and steps:
+        return wall / steps
+    log = run_dir / "log.lammps"
+    if log.is_file():
+        t = n = 0.0
+        for m in _LOOP.finditer(log.read_text(errors="replace")):
+            t += float(m.group(1))
+            n += int(m.group(2))
+        if n > 0:
+            return t / n
+    return None
+
+
+def open_step(run_dir) -> int | None:
+    """Step at which the hole opened, if summary.json records it."""
+    v = _find(_summary(Path(run_dir)), OPEN_KEYS)
+    return int(v) if v is not None else None

@@ -1,0 +1,94 @@
+"""Analyses over a set of runs: Beverloo fits (Figs. 2-6) and single-pass curves (Figs. 16-17).
+
+``beverloo_over_runs`` takes per-run summaries from ``run_report.analyze_run``
+(flux from the exit log when there is one, else from the dump) and writes
+``beverloo.json``, ``beverloo_runs.csv`` and the three figures.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .beverloo import MIN_RATIO, fit_beverloo, fit_exit_velocity, fit_linear
+from .outputs import save_figure, write_csv, write_json
+from .single_pass import single_pass_curve
+
+
+def run_table(summaries) -> dict:
+    """Columns hole D, d, flux and its standard error, mean exit vy and |vx| with errors, one row per run."""
+    rows = []
+    for s in summaries:
+        f = s.get(f"flux_{s.get('flux_source', 'dump')}", {})
+        if "flux" not in f:
+            continue
+        g = s["geometry"]
+        rows.append((g["hole"], g["grain_diameter"], f["flux"]["mean"], f["flux"]["sem"], f["vy"]["mean"],
+                     f["vy"]["sem"], f["abs_vx"]["mean"], f["abs_vx"]["sem"]))
+    names = ("hole", "d", "flux", "flux_sem", "vy", "vy_sem", "abs_vx", "abs_vx_sem")
+    a = np.array(rows, dtype=float).reshape(-1, len(names))
+    return {n: a[:, i] for i, n in enumerate(names)}
+
+
+def _err(e):
+    e = np.asarray(e, float)
+    return e if np.all(np.isfinite(e) & (e > 0)) else None
+
+
+def beverloo_over_runs(summaries, out_dir, min_ratio: float = MIN_RATIO, n_bootstrap: int = 1000, seed: int = 0,
+                       formats=("png",), figures: bool = True) -> dict:
+    """Fit the set of runs; write the outputs to ``out_dir``; return the fit summary."""
+    t = run_table(summaries)
+    out = Path(out_dir)
+    if t["hole"].size < 2:
+        raise ValueError(f"Beverloo fit needs runs with at least 2 different holes, got {t['hole'].size} usable runs")
+    d = float(t["d"][0])
+    if not np.allclose(t["d"], d):
+        raise ValueError(f"Beverloo fit: runs have different grain diameters {sorted(set(t['d']))}")
+    write_csv(out / "beverloo_runs.csv", t)
+    res: dict = {"d": d, "min_ratio": min_ratio}
+    fe = _err(t["flux_sem"])
+    fit = fit_beverloo(t["hole"], t["flux"], fe, d, min_ratio, n_bootstrap=n_bootstrap, seed=seed)
+    res["flux_fit"] = fit.to_dict()
+    free = None
+    try:
+        free = fit_beverloo(t["hole"], t["flux"], fe, d, min_ratio, exponent=None, n_bootstrap=n_bootstrap, seed=seed)
+        res["free_exponent_fit"] = free.to_dict()
+    except (ValueError, RuntimeError) as exc:
+        res["free_exponent_fit"] = {"error": str(exc)}
+    vfit = fit_exit_velocity(t["hole"], t["vy"], _err(t["vy_sem"]), fit.params["k"], d, min_ratio)
+    res["vy_fit"] = vfit.to_dict()
+    xfit = None
+    try:
+        xfit = fit_linear(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"]), d, min_ratio)
+        res["abs_vx_fit"] = xfit.to_dict()
+    except ValueError as exc:
+        res["abs_vx_fit"] = {"error": str(exc)}
+    if figures:
+        from ..plotting import plot_exit_vx, plot_exit_vy, plot_flux_vs_hole
+
+        res["figures"] = []
+        ax = plot_flux_vs_hole(t["hole"], t["flux"], fe, fit, free)
+        res["figures"] += save_figure(ax.figure, out / "beverloo_flux", formats)
+        ax = plot_exit_vy(t["hole"], t["vy"], _err(t["vy_sem"]), vfit)
+        res["figures"] += save_figure(ax.figure, out / "beverloo_exit_vy", formats)
+        ax = plot_exit_vx(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"]), xfit)
+        res["figures"] += save_figure(ax.figure, out / "beverloo_exit_vx", formats)
+        res["figures"] = [str(p) for p in res["figures"]]
+    write_json(out / "beverloo.json", res)
+    return res
+
+
+def single_pass_over_runs(runs, out_dir, bin_time: float, formats=("png",), figures: bool = True) -> list:
+    """``runs``: list of (ExitEvents, hole D, t_open, t_end). Writes single_pass_D<D>.csv and Figs. 16-17."""
+    out = Path(out_dir)
+    curves = [single_pass_curve(ev, D, t0, t1, bin_time) for ev, D, t0, t1 in runs]
+    for c in curves:
+        write_csv(out / f"single_pass_D{c.hole:g}.csv", c.to_columns())
+    if figures:
+        from ..plotting import plot_scaled_flux, plot_vy_time
+
+        save_figure(plot_scaled_flux(curves).figure, out / "single_pass_scaled_flux", formats)
+        save_figure(plot_vy_time(curves).figure, out / "single_pass_vy", formats)
+    return curves

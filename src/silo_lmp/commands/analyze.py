@@ -1,0 +1,189 @@
+"""``silo-lmp analyze``: flux statistics, Beverloo fits, maps and figures from dumps.
+
+Each DUMP is a dump file or a run folder (``DIR/dump.lammpstrj``). For runs
+made by ``silo-lmp run`` the geometry comes from the folder's summary.json and
+the exit log from ``DIR/exits.log``; for foreign dumps give the geometry with
+--base-y, --hole, --grain-diameter (and --walls, --gravity, --dt ...).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..analysis.beverloo import MIN_RATIO, N_BOOTSTRAP
+from ..analysis.exits import read_exit_log
+from ..analysis.geometry import GRAIN_MODELS, SiloGeometry, geometry_from_summary
+from ..analysis.run_report import RunOptions, analyze_run
+from ..analysis.runinfo import open_step
+from ..analysis.set_report import beverloo_over_runs, single_pass_over_runs
+from ..analysis.statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
+
+DUMP_NAME = "dump.lammpstrj"
+LOG_NAME = "exits.log"
+
+
+def _locate(arg: str):
+    """(dump path, run folder or None) for a DUMP argument."""
+    p = Path(arg)
+    if p.is_dir():
+        d = p / DUMP_NAME
+        if not d.is_file():
+            raise FileNotFoundError(f"{p}: run folder has no {DUMP_NAME} (did the scene ask for a dump?)")
+        return d, p
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such dump file or run folder")
+    return p, (p.parent if (p.parent / "summary.json").is_file() else None)
+
+
+def _geometry(args, run_dir) -> SiloGeometry:
+    over = {"grain_model": args.grain_model, "grain_diameter": args.grain_diameter, "base_y": args.base_y,
+            "hole_lo": args.hole[0] if args.hole else None, "hole_hi": args.hole[1] if args.hole else None,
+            "x_lo": args.walls[0] if args.walls else None, "x_hi": args.walls[1] if args.walls else None,
+            "gravity": args.gravity, "dt": args.dt, "moment_of_inertia": args.inertia, "mass": args.mass}
+    if run_dir is not None:
+        return geometry_from_summary(run_dir).with_overrides(**over)
+    missing = [f for f, k in (("--base-y", "base_y"), ("--hole", "hole_lo"), ("--grain-diameter", "grain_diameter"))
+               if over[k] is None]
+    if missing:
+        raise ValueError(f"foreign dump (no summary.json beside it): give {' '.join(missing)} "
+                         "(and --walls, --gravity, --dt if known)")
+    over["grain_model"] = over["grain_model"] or "disk"
+    return SiloGeometry.from_dict({k: v for k, v in over.items() if v is not None}, source="command line")
+
+
+def _columns(items) -> dict:
+    out = {}
+    for it in items or []:
+        if "=" not in it:
+            raise ValueError(f"--column expects NAME=DUMPCOLUMN (e.g. omegaz=c_spin), got {it!r}")
+        k, v = it.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _steady(v):
+    if v == "auto":
+        return "auto"
+    if v == "none":
+        return None
+    try:
+        return float(v)
+    except ValueError:
+        raise ValueError(f"--steady expects auto, none or a start time, got {v!r}") from None
+
+
+def _run(args) -> int:
+    out = Path(args.out)
+    located = [_locate(a) for a in args.dumps]
+    logs = list(args.log or [])
+    if logs and len(logs) != len(located):
+        raise ValueError(f"--log given {len(logs)} times for {len(located)} dumps: give one per dump, in order")
+    formats = ("png", "pdf") if args.pdf else ("png",)
+    summaries, names, sp_runs = [], set(), []
+    for i, (dump, run_dir) in enumerate(located):
+        geom = _geometry(args, run_dir)
+        log = Path(logs[i]) if logs else (run_dir / LOG_NAME if run_dir and (run_dir / LOG_NAME).is_file() else None)
+        name = run_dir.name if run_dir is not None else dump.stem
+        while name in names:
+            name += f"_{i}"
+        names.add(name)
+        opts = RunOptions(block_steps=args.block_steps, n_blocks=args.blocks, sample_steps=args.sample_steps,
+                          steady=_steady(args.steady), method=args.equilibration,
+                          open_step=args.open_step if args.open_step is not None else
+                          (open_step(run_dir) if run_dir else None),
+                          jump=args.jump, maps=not args.no_maps, map_stride=args.stride, bin_size=args.bin,
+                          cg=args.cg, cg_width=args.cg_width, inertia=args.inertia,
+                          pressure_profile=args.pressure_profile, profile_dy=args.profile_dy,
+                          wall_types=args.wall_types, grain_types=args.grain_types, columns=_columns(args.column),
+                          stress_kinetic=args.stress_kinetic, formats=formats, progress=not args.quiet,
+                          figures=not args.no_figures)
+        if not args.quiet:
+            print(f"[analyze] {dump} -> {out / name}", file=sys.stderr)
+        s = analyze_run(dump, geom, out / name, log, run_dir, opts)
+        summaries.append(s)
+        fl = s.get(f"flux_{s['flux_source']}", {})
+        line = f"{name}: D = {geom.hole:g}, exits (dump) = {s['exits_dump']['n']}"
+        if "exits_log" in s:
+            line += f", dump - log = {s['exits_log']['dump_minus_log_in_span']:+d}"
+        if "flux" in fl:
+            line += (f", flux = {fl['flux']['mean']:.4g} +- {fl['flux']['sem']:.2g} (sem, {fl['flux']['n_blocks']} "
+                     f"blocks, from {s['flux_source']}), vy = {fl['mean_vy']:.4g}, |vx| = {fl['mean_abs_vx']:.4g}")
+        else:
+            line += f", flux: {fl.get('error', 'n/a')}"
+        print(line)
+        if args.single_pass:
+            ev = read_exit_log(log, geom.dt) if log is not None else _dump_events(out / name)
+            sp_runs.append((ev, geom.hole, s["t_start"], s["t_end"]))
+    if args.single_pass:
+        single_pass_over_runs(sp_runs, out, args.single_pass, formats, not args.no_figures)
+        print(f"single-pass curves for {len(sp_runs)} runs written to {out}")
+    if len(summaries) > 1 and not args.no_beverloo:
+        try:
+            res = beverloo_over_runs(summaries, out, args.min_ratio, args.bootstrap, formats=formats,
+                                     figures=not args.no_figures)
+            p, e = res["flux_fit"]["params"], res["flux_fit"]["errors"]
+            print(f"Beverloo (D/d >= {args.min_ratio:g}): C = {p['C']:.4g} +- {e['C']:.2g}, "
+                  f"k = {p['k']:.4g} +- {e['k']:.2g}")
+        except ValueError as exc:
+            print(f"Beverloo fit skipped: {exc}")
+    return 0
+
+
+def _dump_events(run_out: Path):
+    """Exit events of a run re-read from its exits_dump.csv."""
+    import numpy as np
+
+    from ..analysis.exits import _sorted
+
+    a = np.genfromtxt(run_out / "exits_dump.csv", delimiter=",", names=True)
+    a = np.atleast_1d(a)
+    return _sorted(a["step"], a["time"], a["id"], a["x"], a["vx"], a["vy"], "dump")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("analyze", help="flux, Beverloo fits, maps and figures from dumps",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("dumps", nargs="+", metavar="DUMP", help="dump file(s) or run folder(s)")
+    p.add_argument("--log", action="append", metavar="EXITLOG", help="exit log (one per DUMP, in order)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    g = p.add_argument_group("geometry (foreign dumps; overrides summary.json)")
+    g.add_argument("--grain-model", choices=GRAIN_MODELS)
+    g.add_argument("--grain-diameter", type=float, metavar="d", help="r_c for disks, 2.84 r_c for triangles")
+    g.add_argument("--base-y", type=float, metavar="Y")
+    g.add_argument("--hole", type=float, nargs=2, metavar=("LO", "HI"), help="x extent of the hole")
+    g.add_argument("--walls", type=float, nargs=2, metavar=("XLO", "XHI"), help="inner side walls")
+    g.add_argument("--gravity", type=float, metavar="G")
+    g.add_argument("--dt", type=float, help="time per step")
+    g.add_argument("--inertia", type=float, metavar="I", help="moment of inertia of one grain")
+    g.add_argument("--mass", type=float, help="mass of one atom (default 1)")
+    g.add_argument("--column", action="append", metavar="NAME=COL",
+                   help="dump column for NAME (mol, omegaz, sxx, syy, sxy, fx); repeatable")
+    g.add_argument("--grain-types", nargs="+", metavar="T", help="atom types that are grains (default all)")
+    g.add_argument("--wall-types", nargs="+", metavar="T", help="atom types of wall atoms (side-wall pressure)")
+    g.add_argument("--stress-kinetic", choices=("auto", "included", "excluded"), default="auto",
+                   help="does the dumped stress include the kinetic term (compute stress/atom NULL: yes)")
+    s = p.add_argument_group("statistics")
+    s.add_argument("--block-steps", type=int, default=PAPER_BLOCK_STEPS)
+    s.add_argument("--blocks", type=int, default=PAPER_N_BLOCKS)
+    s.add_argument("--sample-steps", type=int, default=1000, help="fine bin for steady-state detection")
+    s.add_argument("--steady", default="auto", help="auto | none | start time")
+    s.add_argument("--equilibration", choices=("chodera", "mser"), default="chodera")
+    s.add_argument("--open-step", type=int, help="step at which the hole opened")
+    s.add_argument("--jump", type=float, help="upward jump meaning 'recycled' (default 5 d)")
+    m = p.add_argument_group("maps and figures")
+    m.add_argument("--no-maps", action="store_true")
+    m.add_argument("--stride", type=int, default=1, help="use every STRIDE-th frame for the maps")
+    m.add_argument("--bin", type=float, help="map bin size (default d)")
+    m.add_argument("--cg", choices=("bin", "gaussian"), default="bin")
+    m.add_argument("--cg-width", type=float, help="Gaussian kernel width")
+    m.add_argument("--pressure-profile", action="store_true", help="pressure against depth (pile at rest)")
+    m.add_argument("--profile-dy", type=float)
+    m.add_argument("--single-pass", type=float, metavar="BIN_TIME", help="single-pass curves (Figs. 16-17)")
+    m.add_argument("--no-beverloo", action="store_true")
+    m.add_argument("--min-ratio", type=float, default=MIN_RATIO, help="fit holes with D/d >= this")
+    m.add_argument("--bootstrap", type=int, default=N_BOOTSTRAP)
+    m.add_argument("--pdf", action="store_true", help="also write PDF figures")
+    m.add_argument("--no-figures", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=_run)
