@@ -135,8 +135,10 @@ def fit_beverloo(D, flux, flux_err=None, d: float = 1.0, min_ratio: float = MIN_
     """
     D, y, err, inc = _select(D, flux, flux_err, d, min_ratio)
     npar = 2 if exponent is not None else 3
-    if inc.sum() < npar:
-        raise ValueError(f"fit_beverloo: {inc.sum()} holes with D/d >= {min_ratio}; need at least {npar}")
+    need = npar if err is not None else npar + 1  # unweighted: the residuals must estimate the noise
+    if inc.sum() < need:
+        raise ValueError(f"fit_beverloo: {inc.sum()} holes with D/d >= {min_ratio}; need at least {need} "
+                         f"({'weighted' if err is not None else 'unweighted'} fit of {npar} parameters)")
     Di, yi = D[inc], y[inc]
     ei = err[inc] if err is not None else None
     p, cov = _fit_once(Di, yi, ei, d, exponent)
