@@ -335,9 +335,6 @@ class Scene:
             raise SceneError("container.width", c.width,
                              f"must hold at least two grains: >= 2 d = {2 * g.diameter:.4g}")
         c.walls.check(g)
-        if c.walls.type == "periodic":
-            # hole edges are disks; the periodic base must close at the boundary
-            pass
         f = self.protocol.fill
         if not (0.0 < f.packing <= FILL_PACKING_MAX):
             raise SceneError("protocol.fill.packing", f.packing,
@@ -358,8 +355,6 @@ class Scene:
         _positive("protocol.flow.entry_speed", fl.entry_speed, strict=False)
         if fl.strips is not None and fl.strips < 1:
             raise SceneError("protocol.flow.strips", fl.strips, "must be a positive integer")
-        if fl.mode == "periodic" and c.walls.type in ("rough", "elastic"):
-            pass
         gd = self.protocol.guards
         _positive("protocol.guards.min_distance", gd.min_distance)
         if gd.every < 1:
@@ -383,6 +378,9 @@ class Scene:
                 raise SceneError("outputs.dump.columns", list(cols), "at least one column")
             if not set(o.dump.phases):
                 raise SceneError("outputs.dump.phases", list(o.dump.phases), "at least one of settle, flow")
+        for key, obj in (("outputs.dump.file", o.dump), ("outputs.restart.file", o.restart)):
+            if obj is not None and (not obj.file or any(ch.isspace() for ch in obj.file)):
+                raise SceneError(key, obj.file, "a file name without spaces")
         if o.restart is not None and o.restart.every < 1:
             raise SceneError("outputs.restart.every", o.restart.every, "a positive step interval")
         # N must fit: settled column below the side-wall top, if a height is given
