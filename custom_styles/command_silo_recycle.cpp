@@ -27,8 +27,8 @@ using namespace LAMMPS_NS;
 void CommandSiloRecycle::command(int narg, char **arg)
 {
   if (narg != 1) error->all(FLERR, "silo_recycle: expected one argument, the ID of a fix silo/recycle");
-  if (update->whichflag != 0)
-    error->all(FLERR, "silo_recycle must run between runs (e.g. run N pre yes every M \"silo_recycle ID\")");
+  // note: between the chunks of "run N every M" update->whichflag is still set,
+  // so it cannot tell us whether we are between runs; commands only run there.
   const std::string fid = arg[0];
   Fix *f = modify->get_fix_by_id(fid);
   if (!f) error->all(FLERR, "silo_recycle: no fix with ID {}", fid);

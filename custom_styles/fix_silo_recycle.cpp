@@ -51,7 +51,9 @@ const double OBSTACLE_BAND = 4.0;
 // relative tolerance for "equally low" strips (ties broken at random)
 const double TIE_TOL = 1.0e-9;
 const int NVECTOR = 8;
-const int RECORD = 5;    // kind, grain id, x, vx, vy
+const int RECORD = 6;    // kind, grain id, step, x, vx, vy
+const int PLAN = 5;      // tag, dx, dy, vx, vy
+const int DEFAULT_SYNC = 10;    // steps between merges of the buffered exit records
 const double TWO_PI = 6.28318530717958647692;
 
 struct Obstacle {
@@ -116,6 +118,7 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
   park_top = std::numeric_limits<double>::quiet_NaN();
   rearm = -1.0;
   append = 0;
+  sync_every = DEFAULT_SYNC;
 
   auto need = [&](int iarg, int n, const char *key) {
     if (iarg + n >= narg) error->all(FLERR, "{}: keyword '{}' needs {} value(s)", me, key, n);
@@ -125,7 +128,7 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
     const std::string key = arg[iarg];
     if (key == "base_y" || key == "x_lo" || key == "x_hi" || key == "diameter" || key == "drop" ||
         key == "strip" || key == "gap" || key == "contact" || key == "jitter" || key == "park" ||
-        key == "rearm") {
+        key == "rearm" || key == "sync") {
       need(iarg, 1, arg[iarg]);
       double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (key == "base_y") base_y = v;
@@ -138,7 +141,11 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
       else if (key == "contact") contact = v;
       else if (key == "jitter") jitter = v;
       else if (key == "park") park_top = v;
-      else rearm = v;
+      else if (key == "sync") {
+        sync_every = (int) v;
+        if (sync_every < 1 || (double) sync_every != v)
+          error->all(FLERR, "{}: sync expects a positive integer number of steps, got {}", me, arg[iarg + 1]);
+      } else rearm = v;
       iarg += 2;
     } else if (key == "mode") {
       need(iarg, 1, "mode");
@@ -359,20 +366,25 @@ void FixSiloRecycle::post_force(int)
 
 /* ----------------------------------------------------------------------
    every step: find base crossings (and re-arms in periodic mode) of local
-   grains, gather them to every rank in a rank-independent order
+   grains and buffer them with their step.  Buffers are merged on every rank
+   every 'sync' steps, before any output of the count, at the end of a run
+   and before a relocation: a grain that migrated to another rank inside a
+   sync window may be reported twice, the merge keeps its earliest record.
 ------------------------------------------------------------------------- */
 
 void FixSiloRecycle::end_of_step()
 {
-  std::vector<double> mine;
   const double yrearm = base_y + rearm;
+  const bigint step = update->ntimestep;
   auto check = [&](tagint gid, double x, double y, double vx, double vy) {
-    auto it = exited.find(gid);
-    if (it == exited.end()) {
-      if (y < base_y && (mode != MODE_SINGLE || y >= park_top))
-        mine.insert(mine.end(), {(double) EV_EXIT, (double) gid, x, vx, vy});
-    } else if (mode == MODE_PERIODIC && y >= yrearm) {
-      mine.insert(mine.end(), {(double) EV_REARM, (double) gid, x, vx, vy});
+    if (exited.find(gid) == exited.end()) {
+      if (y < base_y && (mode != MODE_SINGLE || y >= park_top) && !buffered_exit.count(gid)) {
+        buf.insert(buf.end(), {(double) EV_EXIT, (double) gid, (double) step, x, vx, vy});
+        buffered_exit.insert(gid);
+      }
+    } else if (mode == MODE_PERIODIC && y >= yrearm && !buffered_rearm.count(gid)) {
+      buf.insert(buf.end(), {(double) EV_REARM, (double) gid, (double) step, x, vx, vy});
+      buffered_rearm.insert(gid);
     }
   };
 
@@ -393,13 +405,13 @@ void FixSiloRecycle::end_of_step()
       check(tag[i], x[i][0], x[i][1], v[i][0], v[i][1]);
     }
   }
-  record_events(mine);
+  if (step % sync_every == 0) sync_events();
 }
 
-void FixSiloRecycle::record_events(const std::vector<double> &mine)
+void FixSiloRecycle::sync_events()
 {
   const int nprocs = comm->nprocs;
-  int n = (int) mine.size();
+  int n = (int) buf.size();
   std::vector<int> counts(nprocs), displs(nprocs);
   MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
   int total = 0;
@@ -409,26 +421,33 @@ void FixSiloRecycle::record_events(const std::vector<double> &mine)
   }
   if (total == 0) return;
   std::vector<double> all(total);
-  MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
+  MPI_Allgatherv(buf.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
                  world);
-  // order by grain id so the log does not depend on the decomposition
+  buf.clear();
+  buffered_exit.clear();
+  buffered_rearm.clear();
+  // chronological, then by grain id: independent of the decomposition
   std::vector<int> order(total / RECORD);
   for (size_t k = 0; k < order.size(); k++) order[k] = (int) k;
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return all[a * RECORD + 1] < all[b * RECORD + 1]; });
-  const bigint step = update->ntimestep;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const double *ra = &all[a * RECORD], *rb = &all[b * RECORD];
+    if (ra[2] != rb[2]) return ra[2] < rb[2];
+    if (ra[1] != rb[1]) return ra[1] < rb[1];
+    return ra[0] < rb[0];
+  });
   for (int k : order) {
     const double *r = &all[k * RECORD];
     const tagint gid = (tagint) r[1];
+    const bigint step = (bigint) r[2];
     if ((int) r[0] == EV_EXIT) {
-      if (exited.count(gid)) continue;    // defensive: a grain reported twice in one step
+      if (exited.count(gid)) continue;    // same pass reported again from another rank
       exited[gid] = step;
       nexit++;
-      recent_vy.push_back(std::fabs(r[4]));
+      recent_vy.push_back(std::fabs(r[5]));
       while ((int) recent_vy.size() > vin_window) recent_vy.pop_front();
       if (fp)
-        fprintf(fp, BIGINT_FORMAT " " TAGINT_FORMAT " %.10g %.10g %.10g\n", step, gid, r[2], r[3],
-                r[4]);
+        fprintf(fp, BIGINT_FORMAT " " TAGINT_FORMAT " %.10g %.10g %.10g\n", step, gid, r[3], r[4],
+                r[5]);
     } else {
       exited.erase(gid);
     }
@@ -437,6 +456,7 @@ void FixSiloRecycle::record_events(const std::vector<double> &mine)
 
 void FixSiloRecycle::post_run()
 {
+  sync_events();
   if (fp) fflush(fp);
 }
 
@@ -466,6 +486,7 @@ bigint FixSiloRecycle::prepare_relocation()
   moved_to_park = 0;
   const int nlocal = atom->nlocal;
   for (int i = 0; i < nlocal; i++) disp[i][0] = disp[i][1] = 0.0;
+  sync_events();
   if (mode == MODE_PERIODIC || exited.empty()) return 0;
 
   double **x = atom->x;
@@ -692,8 +713,8 @@ bigint FixSiloRecycle::prepare_relocation()
   MPI_Bcast(&park_pitch, 1, MPI_DOUBLE, 0, world);
 
   std::unordered_map<tagint, int> row;
-  for (int k = 0; k < sizes[0] / RECORD; k++) {
-    const double *r = &out[k * RECORD];
+  for (int k = 0; k < sizes[0] / PLAN; k++) {
+    const double *r = &out[k * PLAN];
     newvel[(tagint) r[0]] = {r[3], r[4]};
     row[(tagint) r[0]] = k;
   }
@@ -701,15 +722,15 @@ bigint FixSiloRecycle::prepare_relocation()
   for (int i = 0; i < nlocal; i++) {
     auto it = row.find(tag[i]);
     if (it == row.end()) continue;
-    disp[i][0] = out[it->second * RECORD + 1];
-    disp[i][1] = out[it->second * RECORD + 2];
+    disp[i][0] = out[it->second * PLAN + 1];
+    disp[i][1] = out[it->second * PLAN + 2];
   }
   if (mode == MODE_RECYCLE && !moved_grains.empty()) {
     last_vin = vin;
     last_hmin = hmin;
     last_hmax = hmax;
   }
-  return (bigint) (sizes[0] / RECORD);
+  return (bigint) (sizes[0] / PLAN);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -742,10 +763,16 @@ void FixSiloRecycle::finish_relocation()
 
 /* ---------------------------------------------------------------------- */
 
-double FixSiloRecycle::compute_scalar() { return (double) nexit; }
+// thermo and variables call these on every rank at the same step: safe to merge here
+double FixSiloRecycle::compute_scalar()
+{
+  sync_events();
+  return (double) nexit;
+}
 
 double FixSiloRecycle::compute_vector(int n)
 {
+  sync_events();
   switch (n) {
     case 0: return (double) nexit;
     case 1: return (double) nrecycled;

@@ -20,6 +20,7 @@
 #include <random>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -97,7 +98,10 @@ class FixSiloRecycle : public Fix {
   double park_pitch;
 
   tagint grain_id(int i) const;
-  void record_events(const std::vector<double> &mine);
+  void sync_events();
+  int sync_every;
+  std::vector<double> buf;    // local records not yet merged: kind, gid, step, x, vx, vy
+  std::unordered_set<tagint> buffered_exit, buffered_rearm;
   double inlet_speed() const;
   void check_post_force_order();
 };
