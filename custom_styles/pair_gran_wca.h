@@ -17,7 +17,7 @@ namespace LAMMPS_NS {
 //
 // Units: epsilon energy, sigma length, gamma_n and gamma_s force/velocity,
 // mu dimensionless.  The cutoff is r_c = 2^(1/6) sigma (the paper's grain
-// diameter).  See custom_styles/README.md for the exact force law.
+// diameter).  See docs/pair_gran_wca.md for the exact force law and sign conventions.
 class PairGranWCA : public Pair {
  public:
   PairGranWCA(class LAMMPS *);

@@ -21,10 +21,10 @@ DT = 1.0e-3
 DRIFT_STEPS = 10_000
 #: bound on |linear drift of total energy| per disk over DRIFT_STEPS at DT (epsilon).
 #: Velocity Verlet is symplectic: for smooth forces the energy error stays
-#: bounded, O(dt^2) (measured here: fluctuation ~4e-6, drift ~1e-6 per disk).
+#: bounded, O(dt^2) (measured here: fluctuation 2.8e-6, drift -5.5e-6 per disk).
 #: The WCA force has a kink at r_c (F' jumps to 0), so each cutoff crossing adds
 #: a random O(dt^2) error, giving a slow random walk.  1e-4 per disk is 1e-4
-#: of the mean energy per disk (~1), ~100x the measured drift, and far below
+#: of the mean energy per disk (0.92), ~20x the measured drift, and far below
 #: what a force inconsistent with the energy gives (an unshifted energy jumps by
 #: ~1 epsilon/4 per crossing; a force off by 1e-3 drifts ~1e-2).
 DRIFT_BOUND = 1.0e-4
@@ -39,7 +39,7 @@ CONSERVE_REL = 1.0e-10
 
 def gas_energy_trace(tmp_path, make_lammps, dt, t_total):
     """Total (translational + potential) energy every 0.1 time units of an undamped
-    dense 2D gas (400 disks, number density ~0.6, kinetic temperature ~0.8)."""
+    dense 2D gas (400 disks, number density 0.68, kinetic temperature ~0.75)."""
     disks = dense_lattice(np.random.default_rng(3), 20, 20, spacing=1.3, jitter=0.1, w_scale=0.0)
     data = write_data(tmp_path / "gas.data", disks)
     lmp = make_lammps()
