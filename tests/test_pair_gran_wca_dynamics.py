@@ -146,3 +146,34 @@ def test_paper_gamma_n_is_overdamped():
     # and a bouncy control: gamma_n = 0 is elastic to O(dt^2)
     assert head_on(1.0, 0.0).restitution == pytest.approx(1.0, abs=1e-4)
     assert OVERDAMPED_E < 0.01
+
+
+def test_head_on_rejects_bad_input():
+    with pytest.raises(ValueError, match="impact_speed"):
+        head_on(0.0, 2.0)
+    with pytest.raises(ValueError, match="gamma_n"):
+        head_on(1.0, -1.0)
+
+
+#: the restitution table of docs/pair_gran_wca.md: its speeds and damping values
+DOC_SPEEDS = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0)
+DOC_GAMMAS = (2.0, 10.0, 100.0)
+
+
+@pytest.mark.validate
+def test_docs_restitution_table_is_current():
+    """Regenerate the docs table (dt = 1e-3, 3 decimals; 'od' cells are 0)."""
+    import pathlib
+    import re
+
+    doc = pathlib.Path(__file__).resolve().parents[1] / "docs" / "pair_gran_wca.md"
+    rows = {}
+    for line in doc.read_text().splitlines():
+        m = re.match(r"\|\s*(2|10|100)\s*\|(.*)\|\s*$", line)
+        if m:
+            cells = [c.strip() for c in m.group(2).split("|")]
+            rows[float(m.group(1))] = [0.0 if "od" in c else float(c.split()[0]) for c in cells]
+    assert sorted(rows) == sorted(DOC_GAMMAS)
+    for g in DOC_GAMMAS:
+        got = [round(head_on(v, g, dt=DT).restitution, 3) for v in DOC_SPEEDS]
+        assert got == pytest.approx(rows[g], abs=1.5e-3), g
