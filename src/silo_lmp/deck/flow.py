@@ -1,8 +1,9 @@
 """Deck sections: the flow stage after the hole opens (Sec. III C, Figs. 12-13, 16-17).
 
-``recycle`` and ``single`` use the recycler (``fix silo/recycle``, rendered by
-``silo_lmp.recycle_deck``); ``periodic`` needs no fix (y is periodic, set in the
-boundary line); ``none`` ends after opening the hole.
+``recycle``, ``single`` and ``periodic`` use the recycler (``fix silo/recycle``,
+rendered by ``silo_lmp.recycle_deck``): in ``periodic`` mode y is periodic (set in
+the boundary line) and the fix only logs exits, with a plain ``run``;
+``none`` ends after opening the hole.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..scene.geometry import BASE_Y, SiloGeometry
-from .commands import Blank, Command, Print, Raw, Run
+from .commands import Blank, Command, Print, Raw
 from .control import MARK
 
 EXIT_LOG = "exits.log"
@@ -50,6 +51,8 @@ class ContinuousFeed:
             raise RuntimeError(f"unexpected recycle run line {run!r}")
         run = "run ${flow_steps}" + run[len(head):]
         what = {"recycle": "continuous feed: exited grains return to the free surface (Sec. III C)",
+                "periodic": "vertical coordinate periodic: exited grains re-enter at the top, no repositioning\n"
+                            "(Figs. 12-13); the recycler fix only logs the exits",
                 "single": "single pass: exited grains are parked below the silo (Figs. 16-17)"}[fix.mode]
         return [Raw(fix.render(), comment=what), Raw(run)]
 
@@ -58,11 +61,5 @@ def flow(geom: SiloGeometry) -> list[Command]:
     mode = geom.scene.protocol.flow.mode
     if mode == "none":
         return []
-    if mode == "periodic":
-        cmds: list[Command] = [
-            Blank(comment="flow, vertical coordinate periodic: exited grains re-enter at the top (Figs. 12-13)"),
-            Run("${flow_steps}"),
-        ]
-    else:
-        cmds = [Blank(comment="flow")] + ContinuousFeed(geom).commands()
+    cmds: list[Command] = [Blank(comment="flow")] + ContinuousFeed(geom).commands()
     return cmds + [Print(f"{MARK} flow done at step $(step)")]
