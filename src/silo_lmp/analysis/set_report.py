@@ -31,9 +31,16 @@ def run_table(summaries) -> dict:
     return {n: a[:, i] for i, n in enumerate(names)}
 
 
-def _err(e):
+#: a standard error below this fraction of its value is treated as "no spread measured" (e.g. a perfectly
+#: regular synthetic stream): weighting by it would give that run all the weight
+SEM_REL_FLOOR = 1e-6
+
+
+def _err(e, values):
+    """Standard errors usable as fit weights, or None (unweighted fit) if any is missing or ~0."""
     e = np.asarray(e, float)
-    return e if np.all(np.isfinite(e) & (e > 0)) else None
+    v = np.abs(np.asarray(values, float))
+    return e if np.all(np.isfinite(e) & (e > SEM_REL_FLOOR * v) & (e > 0)) else None
 
 
 def beverloo_over_runs(summaries, out_dir, min_ratio: float = MIN_RATIO, n_bootstrap: int = 1000, seed: int = 0,
@@ -48,7 +55,8 @@ def beverloo_over_runs(summaries, out_dir, min_ratio: float = MIN_RATIO, n_boots
         raise ValueError(f"Beverloo fit: runs have different grain diameters {sorted(set(t['d']))}")
     write_csv(out / "beverloo_runs.csv", t)
     res: dict = {"d": d, "min_ratio": min_ratio}
-    fe = _err(t["flux_sem"])
+    fe = _err(t["flux_sem"], t["flux"])
+    res["weighted"] = fe is not None
     fit = fit_beverloo(t["hole"], t["flux"], fe, d, min_ratio, n_bootstrap=n_bootstrap, seed=seed)
     res["flux_fit"] = fit.to_dict()
     free = None
@@ -57,11 +65,11 @@ def beverloo_over_runs(summaries, out_dir, min_ratio: float = MIN_RATIO, n_boots
         res["free_exponent_fit"] = free.to_dict()
     except (ValueError, RuntimeError) as exc:
         res["free_exponent_fit"] = {"error": str(exc)}
-    vfit = fit_exit_velocity(t["hole"], t["vy"], _err(t["vy_sem"]), fit.params["k"], d, min_ratio)
+    vfit = fit_exit_velocity(t["hole"], t["vy"], _err(t["vy_sem"], t["vy"]), fit.params["k"], d, min_ratio)
     res["vy_fit"] = vfit.to_dict()
     xfit = None
     try:
-        xfit = fit_linear(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"]), d, min_ratio)
+        xfit = fit_linear(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"], t["abs_vx"]), d, min_ratio)
         res["abs_vx_fit"] = xfit.to_dict()
     except ValueError as exc:
         res["abs_vx_fit"] = {"error": str(exc)}
@@ -71,9 +79,9 @@ def beverloo_over_runs(summaries, out_dir, min_ratio: float = MIN_RATIO, n_boots
         res["figures"] = []
         ax = plot_flux_vs_hole(t["hole"], t["flux"], fe, fit, free)
         res["figures"] += save_figure(ax.figure, out / "beverloo_flux", formats)
-        ax = plot_exit_vy(t["hole"], t["vy"], _err(t["vy_sem"]), vfit)
+        ax = plot_exit_vy(t["hole"], t["vy"], _err(t["vy_sem"], t["vy"]), vfit)
         res["figures"] += save_figure(ax.figure, out / "beverloo_exit_vy", formats)
-        ax = plot_exit_vx(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"]), xfit)
+        ax = plot_exit_vx(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"], t["abs_vx"]), xfit)
         res["figures"] += save_figure(ax.figure, out / "beverloo_exit_vx", formats)
         res["figures"] = [str(p) for p in res["figures"]]
     write_json(out / "beverloo.json", res)

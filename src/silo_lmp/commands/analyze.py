@@ -97,7 +97,7 @@ def _run(args) -> int:
                           pressure_profile=args.pressure_profile, profile_dy=args.profile_dy,
                           wall_types=args.wall_types, grain_types=args.grain_types, columns=_columns(args.column),
                           stress_kinetic=args.stress_kinetic, formats=formats, progress=not args.quiet,
-                          figures=not args.no_figures)
+                          figures=not (args.no_figures or args.no_run_figures))
         if not args.quiet:
             print(f"[analyze] {dump} -> {out / name}", file=sys.stderr)
         s = analyze_run(dump, geom, out / name, log, run_dir, opts)
@@ -185,5 +185,7 @@ def register(sub) -> None:
     m.add_argument("--bootstrap", type=int, default=N_BOOTSTRAP)
     m.add_argument("--pdf", action="store_true", help="also write PDF figures")
     m.add_argument("--no-figures", action="store_true")
+    m.add_argument("--no-run-figures", action="store_true",
+                   help="figures only for the set (Beverloo, single pass), not for each run")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=_run)

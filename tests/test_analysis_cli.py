@@ -1,0 +1,80 @@
+"""``silo-lmp analyze`` over a set of synthetic run folders: Beverloo fit and single-pass curves."""
+
+import json
+
+import numpy as np
+import pytest
+
+from silo_lmp.analysis import write_dump
+from silo_lmp.cli import main as cli_main
+
+DT = 1e-3
+C_TRUE, K_TRUE, D_GRAIN = 1.2, 1.5, 1.0
+HOLES = (4.0, 6.0, 8.0, 10.0, 12.0, 14.0)
+N_COLS, V, EVERY, N_FRAMES = 4, 6.0, 20, 201   # 4 time units per run
+COLUMN_LENGTH = 20.0
+
+
+def stream_run(folder, hole):
+    """Run folder with a dump of a uniform stream of flux C (D - k d)^1.5 and its summary.json."""
+    flux = C_TRUE * (hole - K_TRUE * D_GRAIN) ** 1.5
+    spacing = N_COLS * V / flux
+    per_col = int(np.ceil(COLUMN_LENGTH / spacing))
+    period = per_col * spacing
+    y0 = np.concatenate([np.arange(per_col) * spacing + 0.05 + c * spacing / N_COLS for c in range(N_COLS)])
+    n = y0.size
+    x0 = np.repeat(np.linspace(-hole / 3, hole / 3, N_COLS), per_col) + 25.0
+    frames = []
+    for k in range(N_FRAMES):
+        y = -1.5 + np.mod(y0 - V * k * EVERY * DT + 1.5, period)
+        frames.append({"step": k * EVERY, "box": ((0.0, 50.0), (-3.0, period + 1.0), (-0.5, 0.5)),
+                       "atoms": {"id": np.arange(1, n + 1), "type": np.ones(n), "mol": np.arange(1, n + 1),
+                                 "x": x0, "y": y, "z": np.zeros(n), "vx": np.full(n, 0.01 * hole),
+                                 "vy": np.full(n, -V), "vz": np.zeros(n), "omegaz": np.zeros(n)}})
+    folder.mkdir()
+    write_dump(folder / "dump.lammpstrj", frames)
+    geo = {"grain_model": "disk", "grain_diameter": D_GRAIN, "base_y": 0.0, "hole_lo": 25 - hole / 2,
+           "hole_hi": 25 + hole / 2, "x_lo": 0.0, "x_hi": 50.0, "gravity": 10.0, "dt": DT, "disk_diameter": 1.0,
+           "moment_of_inertia": 0.125}
+    (folder / "summary.json").write_text(json.dumps({"geometry": geo, "wall_time": 12.0, "steps": 6000}))
+    return flux
+
+
+def test_beverloo_over_run_folders(tmp_path, capsys):
+    fluxes = [stream_run(tmp_path / f"D{h:g}", h) for h in HOLES]
+    out = tmp_path / "out"
+    rc = cli_main(["analyze", *[str(tmp_path / f"D{h:g}") for h in HOLES], "--out", str(out), "--quiet",
+                   "--block-steps", "400", "--steady", "none", "--no-maps", "--bootstrap", "20",
+                   "--min-ratio", "3", "--no-run-figures"])
+    assert rc == 0, capsys.readouterr().err
+    res = json.loads((out / "beverloo.json").read_text())
+    runs = np.genfromtxt(out / "beverloo_runs.csv", delimiter=",", names=True)
+    # each run's flux: counting a deterministic stream over 10 blocks of 0.4 time units; one grain per
+    # block is the discreteness
+    np.testing.assert_allclose(runs["flux"], fluxes, atol=1.0 / 0.4)
+    p, e = res["flux_fit"]["params"], res["flux_fit"]["errors"]
+    assert abs(p["k"] - K_TRUE) < max(3 * e["k"], 0.05)
+    assert abs(p["C"] - C_TRUE) < max(3 * e["C"], 0.02)
+    np.testing.assert_allclose(runs["vy"], -V, rtol=1e-5)
+    assert res["vy_fit"]["params"]["k"] == p["k"]
+    for f in ("beverloo_flux.png", "beverloo_exit_vy.png", "beverloo_exit_vx.png"):
+        assert (out / f).is_file()
+    # wall time from summary.json: 12 s for 6000 steps
+    a = json.loads((out / "D10" / "analysis.json").read_text())
+    assert a["wall_time_per_step"] == pytest.approx(12.0 / 6000)
+    assert "Beverloo" in capsys.readouterr().out
+
+
+def test_single_pass_curves(tmp_path):
+    for h in HOLES[:3]:
+        stream_run(tmp_path / f"D{h:g}", h)
+    out = tmp_path / "out"
+    rc = cli_main(["analyze", *[str(tmp_path / f"D{h:g}") for h in HOLES[:3]], "--out", str(out), "--quiet",
+                   "--block-steps", "400", "--no-maps", "--no-beverloo", "--single-pass", "0.5", "--pdf",
+                   "--no-run-figures"])
+    assert rc == 0
+    c = np.genfromtxt(out / "single_pass_D6.csv", delimiter=",", names=True)
+    # scaling keeps the area: sum(scaled_flux * d(scaled_time)) = sum(flux * dt)
+    dts, dt = np.diff(c["scaled_time"])[0], np.diff(c["time"])[0]
+    assert np.sum(c["scaled_flux"]) * dts == pytest.approx(np.sum(c["flux"]) * dt, rel=1e-12)
+    assert (out / "single_pass_scaled_flux.png").is_file() and (out / "single_pass_scaled_flux.pdf").is_file()
