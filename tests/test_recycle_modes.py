@@ -1,0 +1,112 @@
+"""fix silo/recycle options: periodic-y variant (Figs. 12-13), single pass (parking), bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from silo_lmp.lmp import new_lammps
+from test_recycle_support import BASE_Y, RC, SiloDeck, read_dump, run_deck
+
+DROP = 2.0
+PARK_DEPTH = 10.0  # fix default: parking zone starts (drop + 10) d below the base
+GAP_FRACTION = 0.05
+
+
+def test_periodic_mode_logs_each_pass_once(tmp_path):
+    """No repositioning: grains fall out of the bottom and re-enter at the top (image flag iy
+    drops by one per wrap). Each pass through the base is one exit: exits of grain i equal its
+    number of wraps, plus one if it is below the base now (exited, not yet wrapped)."""
+    deck = SiloDeck(mode="periodic", periodic_y=True, steps=6000, every=500, fill_top=22.0, dump_moves=False)
+    res = run_deck(deck, tmp_path)
+    log = res.exits()
+    fin = read_dump(tmp_path / "final.dump")
+    grains = fin["type"] == 1
+    ids = fin["id"][grains].astype(int)
+    wraps = -fin["iy"][grains].astype(int)
+    assert wraps.min() >= 0 and wraps.sum() >= 10  # grains did wrap around
+    below = fin["y"][grains] < BASE_Y
+    expected = wraps + below.astype(int)
+    counts = {i: 0 for i in ids}
+    for r in log:
+        counts[int(r[1])] += 1
+    assert [counts[i] for i in ids] == expected.tolist()
+    assert len(log) == res.final["exits"] == expected.sum()
+    assert res.final["natoms"] == len(fin["id"])
+
+
+def test_single_pass_parks_grains_frozen_in_slots(tmp_path):
+    deck = SiloDeck(mode="single", steps=4000, every=200)
+    res = run_deck(deck, tmp_path)
+    d = deck.diameter
+    park = BASE_Y - (DROP + PARK_DEPTH) * d
+    pitch = max(d, RC) + RC + GAP_FRACTION * d  # grain extent + contact (r_i + r_j) + gap
+    ncol = int((deck.x_hi - deck.x_lo) / pitch)
+    fin = read_dump(tmp_path / "final.dump")
+    grains = fin["type"] == 1
+    parked = grains & (fin["y"] < park)
+    assert parked.sum() == res.final["parked"] >= 10
+    assert res.final["parked"] + res.final["pending"] == res.final["exits"] == len(res.exits())
+    assert res.final["recycled"] == 0 and res.final["natoms"] == len(fin["id"])
+    # parked grains sit exactly on distinct slots and are at rest
+    slots = {(round((x - deck.x_lo) / pitch - 0.5), round((park - y) / pitch - 0.5)) for x, y in zip(fin["x"][parked], fin["y"][parked])}
+    assert len(slots) == parked.sum()
+    for col, row in slots:
+        assert 0 <= col < ncol and row >= 0
+    xs = deck.x_lo + (np.round((fin["x"][parked] - deck.x_lo) / pitch - 0.5) + 0.5) * pitch
+    np.testing.assert_allclose(fin["x"][parked], xs, atol=1e-9)
+    np.testing.assert_allclose(fin["vx"][parked], 0.0, atol=1e-12)
+    np.testing.assert_allclose(fin["vy"][parked], 0.0, atol=1e-12)
+    # frozen: the grains parked at the first call that parked any have not moved since
+    for s in res.move_steps():
+        post = read_dump(tmp_path / f"post.{s}.dump")
+        p0 = (post["type"] == 1) & (post["y"] < park)
+        if p0.any():
+            np.testing.assert_allclose(fin["x"][p0], post["x"][p0], atol=1e-12)
+            np.testing.assert_allclose(fin["y"][p0], post["y"][p0], atol=1e-12)
+            break
+
+
+BASE = [
+    "units lj", "dimension 2", "atom_style sphere", "boundary f m p",
+    "region box block 0 10 0 10 -0.5 0.5", "create_box 1 box",
+    "create_atoms 1 single 5 5 0", "pair_style gran/wca", "pair_coeff * * 1 1 100 100 0.5",
+]
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        ("base_y 0 x_lo 0 x_hi 10", "diameter"),
+        ("base_y 0 x_lo 5 x_hi 1 diameter 1", "x_hi"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 mode sideways", "mode"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 colour red", "colour"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 grain rigid nosuchfix", "nosuchfix"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 mode periodic", "periodic"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 vin fast", "vin"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 jitter 2", "jitter"),
+    ],
+)
+def test_bad_fix_arguments_name_the_key(args, words):
+    lmp = new_lammps()
+    try:
+        for c in BASE:
+            lmp.command(c)
+        with pytest.raises(Exception, match=words):
+            lmp.command(f"fix rec all silo/recycle {args}")
+    finally:
+        lmp.close()
+
+
+def test_command_needs_a_recycle_fix():
+    lmp = new_lammps()
+    try:
+        for c in BASE:
+            lmp.command(c)
+        lmp.command("fix nve all nve/sphere")
+        with pytest.raises(Exception, match="expected silo/recycle"):
+            lmp.command("silo_recycle nve")
+        with pytest.raises(Exception, match="no fix with ID"):
+            lmp.command("silo_recycle nothere")
+    finally:
+        lmp.close()
