@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 MODES = ("recycle", "periodic", "single")
+PLACES = ("lowest", "random")
 ORIENTS = ("keep", "random")
 
 #: default number of grain diameters below the base before recycling (paper Sec. III C)
@@ -65,6 +66,8 @@ class RecycleFix:
     append: bool = False
     park: float | None = None
     rearm: float | None = None
+    place: str = "lowest"
+    sync: int = 10
 
     def __post_init__(self) -> None:
         _check_name("fix_id", self.fix_id)
@@ -81,6 +84,10 @@ class RecycleFix:
             raise ValueError(f"RecycleFix.diameter: expected > 0, got {self.diameter}")
         if self.mode not in MODES:
             raise ValueError(f"RecycleFix.mode: expected one of {MODES}, got {self.mode!r}")
+        if self.place not in PLACES:
+            raise ValueError(f"RecycleFix.place: expected one of {PLACES}, got {self.place!r}")
+        if int(self.sync) != self.sync or self.sync < 1:
+            raise ValueError(f"RecycleFix.sync: expected a positive integer number of steps, got {self.sync!r}")
         if self.orient not in ORIENTS:
             raise ValueError(f"RecycleFix.orient: expected one of {ORIENTS}, got {self.orient!r}")
         if self.drop < 0:
@@ -115,7 +122,7 @@ class RecycleFix:
         parts = [
             "fix", self.fix_id, self.group, "silo/recycle",
             "base_y", _num(self.base_y), "x_lo", _num(self.x_lo), "x_hi", _num(self.x_hi),
-            "diameter", _num(self.diameter), "mode", self.mode,
+            "diameter", _num(self.diameter), "mode", self.mode, "place", self.place,
         ]
         if self.rigid_fix is not None:
             parts += ["grain", "rigid", self.rigid_fix]
@@ -132,7 +139,7 @@ class RecycleFix:
             parts += ["contact", _num(self.contact)]
         parts += ["orient", self.orient, "jitter", _num(self.jitter), "seed", str(int(self.seed))]
         parts += ["log", self.log if self.log is not None else "none"]
-        parts += ["append", "yes" if self.append else "no"]
+        parts += ["append", "yes" if self.append else "no", "sync", str(int(self.sync))]
         if self.park is not None:
             parts += ["park", _num(self.park)]
         if self.rearm is not None:

@@ -1,0 +1,61 @@
+"""silo_lmp.recycle_deck renders deck lines LAMMPS accepts, and rejects bad values by name."""
+
+import pytest
+
+from silo_lmp.lmp import new_lammps
+from silo_lmp.recycle_deck import RecycleFix, RecycleRun
+
+
+def _fix(**kw):
+    base = dict(base_y=0.0, x_lo=0.5, x_hi=20.5, diameter=2.0 ** (1 / 6))
+    base.update(kw)
+    return RecycleFix(**base)
+
+
+def test_render_defaults():
+    line = _fix().render()
+    assert line.startswith("fix recycle grains silo/recycle base_y 0.0 x_lo 0.5 x_hi 20.5 diameter ")
+    assert " mode recycle place lowest " in line and " vin measured 50 1.0 " in line
+    assert line.endswith("log exits.log append no sync 10")
+    assert RecycleRun(_fix(), 1000, 250).render() == 'run 1000 pre yes every 250 "silo_recycle recycle"'
+    assert RecycleRun(_fix(mode="periodic"), 1000).render() == "run 1000"
+
+
+@pytest.mark.parametrize(
+    "kw, field",
+    [
+        (dict(x_hi=0.0), "x_hi"),
+        (dict(diameter=0.0), "diameter"),
+        (dict(mode="loop"), "mode"),
+        (dict(orient="up"), "orient"),
+        (dict(jitter=1.5), "jitter"),
+        (dict(fix_id="a b"), "fix_id"),
+        (dict(park=1.0), "park"),
+        (dict(vin=-1.0), "vin"),
+        (dict(sync=0), "sync"),
+        (dict(place="top"), "place"),
+    ],
+)
+def test_bad_values_name_the_field(kw, field):
+    with pytest.raises(ValueError, match=f"RecycleFix.{field}"):
+        _fix(**kw)
+
+
+def test_bad_run_values():
+    with pytest.raises(ValueError, match="RecycleRun.every"):
+        RecycleRun(_fix(), 100, 0)
+
+
+def test_rendered_line_is_accepted_by_lammps(tmp_path):
+    lmp = new_lammps()
+    try:
+        for c in ["units lj", "dimension 2", "atom_style sphere", "boundary f m p",
+                  "region box block 0 22 -5 10 -0.5 0.5", "create_box 1 box",
+                  "create_atoms 1 single 5 5 0", "group grains type 1"]:
+            lmp.command(c)
+        fix = _fix(vin=2.0, gap=0.1, contact=1.1, strip=2.0, log=str(tmp_path / "e.log"), seed=3, sync=5)
+        lmp.command(fix.render())
+        assert lmp.extract_fix("recycle", 0, 0) == 0.0  # global scalar: no exits yet
+        assert (tmp_path / "e.log").read_text().startswith("# silo-lmp exit log v1\n")
+    finally:
+        lmp.close()
