@@ -63,6 +63,7 @@ class SiloDeck:
     final_dump: bool = True
     periodic_y: bool = False
     gravity: float | None = None
+    use_recycler: bool = True  # False: no fix silo/recycle, plain run (benchmark baseline)
 
     @property
     def wall_r(self) -> float:
@@ -158,10 +159,12 @@ class SiloDeck:
             rec += " grain rigid bodies"
         if self.extra_fix:
             rec += " " + self.extra_fix
-        L.append(rec)
+        if self.use_recycler:
+            L.append(rec)
         L += [
             "timestep 0.001",
-            "thermo_style custom step atoms f_rec f_rec[2] f_rec[3] f_rec[4] f_rec[6] f_rec[7]",
+            ("thermo_style custom step atoms f_rec f_rec[2] f_rec[3] f_rec[4] f_rec[6] f_rec[7]"
+             if self.use_recycler else "thermo_style custom step atoms"),
             "thermo_modify lost error",
             f"thermo {self.every}",
         ]
@@ -169,7 +172,7 @@ class SiloDeck:
         if self.dump_below:
             L.append(f"dump below grains custom 1 below.dump {cols}")
             L.append("dump_modify below thresh y < 0.0 sort id format float %.15g")
-        if self.mode == "periodic":
+        if self.mode == "periodic" or not self.use_recycler:
             L.append(f"run {self.steps}")
         else:
             cmds = []
@@ -181,7 +184,8 @@ class SiloDeck:
             L.append(f"run {self.steps} pre yes every {self.every} " + " ".join(cmds))
         if self.final_dump:
             L.append(f"write_dump all custom final.dump {cols} modify sort id format float %.15g")
-        L.append('print "FINAL exits $(f_rec) recycled $(f_rec[2]) parked $(f_rec[3]) pending $(f_rec[4]) natoms $(atoms)"')
+        if self.use_recycler:
+            L.append('print "FINAL exits $(f_rec) recycled $(f_rec[2]) parked $(f_rec[3]) pending $(f_rec[4]) natoms $(atoms)"')
         return "\n".join(L) + "\n"
 
 
