@@ -8,7 +8,7 @@ from silo_lmp.deck import build
 from silo_lmp.deck.canonical import differences
 from silo_lmp.deck.stability import analyse, check_timestep, wca_force, wca_stiffness
 from silo_lmp.deck.system import SKIN
-from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene, SceneError, SiloGeometry, Walls
+from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Restart, Scene, SceneError, SiloGeometry, Walls
 
 
 def disk(**kw):
@@ -80,6 +80,10 @@ def test_outputs_only_when_asked():
     assert has(ls, r"^compute sa grains stress/atom NULL$")
     assert has(ls, r"^dump silo grains custom 50 dump.lammpstrj id mol x y z c_sa\[1\] c_sa\[2\] c_sa\[4\]$")
     assert has(ls, r"^dump_modify silo sort id$") and has(ls, r"^thermo 100$")
+    # a settle-only dump stops when the hole opens; restart files only during the flow
+    text = build(disk(outputs=Outputs(dump=Dump(every=10, phases=("settle",)), restart=Restart(every=500)))).text
+    assert text.index("dump silo grains") < text.index("label settle_loop") < text.index("undump silo")
+    assert text.index("neigh_modify exclude type 1 3") < text.index("restart 500 restart.*.bin")
 
 
 def test_wall_types_render_their_commands():

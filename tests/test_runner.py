@@ -162,6 +162,16 @@ def test_overlap_guard_stops_the_run_with_a_clear_error(tmp_path):
     assert not (tmp_path / "g" / "summary.json").exists()
 
 
+def test_unstable_run_is_stopped_by_a_guard_not_written(tmp_path, capsys):
+    # dt far beyond 2/omega_max (forced past the pre-run check): the run-time guards must stop it
+    s = Scene(name="blowup", dt=0.05, grains=Grains(n=200), container=Container(width=15, hole=5)).normalised()
+    with pytest.raises(RunError, match=r"excessive overlap|NaN|unstable|lost") as ei:
+        run_scene(s, tmp_path / "b", engine="python", echo=False, check_dt=False)
+    assert "dt = 0.05 is unstable" in capsys.readouterr().err
+    print(ei.value)
+    assert not (tmp_path / "b" / "summary.json").exists()
+
+
 def test_not_at_rest_is_an_error_when_strict(tmp_path):
     s = small(settle=Settle(chunk=100, max_chunks=2))
     with pytest.raises(RunError, match="not at rest"):

@@ -135,12 +135,13 @@ def _atomic_json(path: Path, data: dict) -> None:
 
 
 def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "auto",
-              variables: dict | None = None, echo: bool = True) -> dict:
+              variables: dict | None = None, echo: bool = True, check_dt: bool = True) -> dict:
     """Run ``scene`` into folder ``out``; return the summary (also written to summary.json).
 
     ``variables`` override the deck's index variables (settle_chunk,
     settle_max_chunks, settle_strict, flow_steps). Raises SceneError if dt is
-    unstable, RunError if a guard or LAMMPS stops the run (no summary then).
+    unstable (``check_dt=False`` only warns: for testing the run-time guards),
+    RunError if a guard or LAMMPS stops the run (no summary then).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
@@ -154,7 +155,7 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
     geom = SiloGeometry(scene)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        stab = check_timestep(geom)
+        stab = check_timestep(geom, strict=check_dt)
     for w in caught:
         print(f"silo-lmp run: warning: {w.message}", file=sys.stderr)
     out = Path(out).resolve()
