@@ -64,9 +64,12 @@ def interactions(geom: SiloGeometry) -> list[Command]:
     gamma_s = g.gamma_s if g.transverse else 0.0
     mu = g.mu if g.transverse else 0.0
     skin = SKIN
+    if gamma_s > 0.0 and mu > 0.0:
+        forces = "Eq. (3) WCA repulsion, Eq. (4) normal damping, Eqs. (5)-(6) transverse damping"
+    else:
+        forces = "Eq. (3) WCA repulsion and Eq. (4) normal damping only (no transverse force)"
     cmds: list[Command] = [
-        Blank(comment="interactions: Eq. (3) WCA repulsion, Eq. (4) normal damping, "
-              "Eqs. (5)-(6) transverse damping;\nwall disks are identical to grain disks (Sec. III B)"),
+        Blank(comment=f"interactions: {forces};\nwall disks are identical to grain disks (Sec. III B)"),
         Setting("pair_style", ("gran/wca",)),
         PairCoeff("*", "*", (g.epsilon, g.sigma, g.gamma_n, gamma_s, mu)),
         Setting("neighbor", (skin, "bin")),
