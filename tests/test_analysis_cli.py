@@ -78,3 +78,33 @@ def test_single_pass_curves(tmp_path):
     dts, dt = np.diff(c["scaled_time"])[0], np.diff(c["time"])[0]
     assert np.sum(c["scaled_flux"]) * dts == pytest.approx(np.sum(c["flux"]) * dt, rel=1e-12)
     assert (out / "single_pass_scaled_flux.png").is_file() and (out / "single_pass_scaled_flux.pdf").is_file()
+
+
+def test_runinfo_reads_the_runner_summary(tmp_path):
+    """summary.json as written by silo-lmp run: wall_time_s, steps.final, steps.hole_opened."""
+    from silo_lmp.analysis.runinfo import open_step, wall_time_per_step
+
+    (tmp_path / "summary.json").write_text(json.dumps({"wall_time_s": 30.0, "steps": {"settle": 1000,
+                                                       "hole_opened": 1000, "final": 6000}}))
+    assert wall_time_per_step(tmp_path) == pytest.approx(30.0 / 6000)
+    assert open_step(tmp_path) == 1000
+    # no summary: the Loop time lines of log.lammps
+    d = tmp_path / "b"
+    d.mkdir()
+    (d / "log.lammps").write_text("Loop time of 2.5 on 1 procs for 1000 steps with 10 atoms\n"
+                                  "Loop time of 7.5 on 1 procs for 3000 steps with 10 atoms\n")
+    assert wall_time_per_step(d) == pytest.approx(10.0 / 4000)
+    assert open_step(d) is None
+
+
+def test_profiles_averaged_over_runs():
+    from silo_lmp.analysis.set_report import average_profiles
+
+    h = np.linspace(0, 10, 11)
+    runs = [{"depth": h + s, "p_total": 2.0 * (h + s), "p_wall": 1.0 * (h + s)} for s in (0.0, 0.3, -0.2)]
+    a = average_profiles(runs, 1.0)
+    # every run is p = 2 h (virial) and h (wall): the average is too, with no spread
+    np.testing.assert_allclose(a["p_virial"], 2.0 * a["depth"], rtol=1e-12)
+    np.testing.assert_allclose(a["p_wall"], a["depth"], rtol=1e-12)
+    np.testing.assert_allclose(a["p_virial_std"], 0.0, atol=1e-12)
+    assert a["depth"].max() <= 9.8 + 1e-12

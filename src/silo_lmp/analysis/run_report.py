@@ -1,5 +1,8 @@
 """Analyse one run (a dump, optionally its exit log) and write its tables and figures.
 
+The returned summary equals analysis.json plus private ``_``-prefixed entries
+(e.g. the pressure profile table) used by the set-level analyses.
+
 Used by ``silo-lmp analyze``; the individual measurements are in the other
 modules of this package. Outputs in ``out_dir`` (all written atomically):
 
@@ -126,16 +129,28 @@ def analyze_run(dump, geometry, out_dir, exit_log=None, run_dir=None, options: R
                 ax = plot_error_curve(flux_main.error, x="wall_time")
                 figs += save_figure(ax.figure, out / "error_vs_wall_time", o.formats)
 
+    # time-averaged maps over the steady state only (not the settling or the transient)
+    t_maps = flux_main.t_steady if flux_main is not None else t_start
+    first = int(np.searchsorted(traj.times, t_maps - 1e-12))
+    if first >= traj.n_frames:
+        first = 0
     if o.maps:
-        summary["maps"] = _maps(traj, g, o, out, figs)
+        summary["maps"] = _maps(traj, g, o, out, figs, first)
     summary["paths"] = _paths(traj, g, o, out, figs)
     if traj.has("sxx") and traj.has("syy") and traj.has("sxy"):
         summary["stress_snapshot"] = _snapshot(traj, g, o, out, figs)
     if o.pressure_profile:
         summary["pressure_profile"] = _profile(traj, g, o, out, figs)
     summary["figures"] = [str(p) for p in figs]
-    write_json(out / "analysis.json", summary)
+    write_json(out / "analysis.json", _public(summary))
     return summary
+
+
+def _public(d):
+    """Copy of a summary without the private (underscore) entries kept for set-level analyses."""
+    if isinstance(d, dict):
+        return {k: _public(v) for k, v in d.items() if not str(k).startswith("_")}
+    return d
 
 
 def _grid(traj, g, o) -> Grid:
@@ -147,13 +162,14 @@ def _grid(traj, g, o) -> Grid:
     return Grid.regular(x_lo, x_hi, y_lo, y_hi, b)
 
 
-def _maps(traj, g, o, out, figs) -> dict:
+def _maps(traj, g, o, out, figs, first=0) -> dict:
     inertia = o.inertia if o.inertia is not None else g.moment_of_inertia
     fm = FieldMaps(traj, _grid(traj, g, o), o.cg, o.cg_width, inertia=inertia,
-                   grain_diameter=g.disk_diameter or g.grain_diameter).compute(step=o.map_stride,
+                   grain_diameter=g.disk_diameter or g.grain_diameter).compute(start=first, step=o.map_stride,
                                                                               progress=o.progress)
     write_csv(out / "fields.csv", fm.tables())
     info: dict = {"method": o.cg, "width": o.cg_width, "bin_size": float(np.diff(fm.x_edges)[0]),
+                  "first_step": int(traj.steps[first]),
                   "frames": fm.n_frames, "inertia": inertia, "fields": sorted(k for k in fm.results
                                                                                if k not in ("x_edges", "y_edges"))}
     if "pressure_virial" in fm.results:
@@ -209,10 +225,11 @@ def _snapshot(traj, g, o, out, figs) -> dict:
 def _profile(traj, g, o, out, figs) -> dict:
     pp = PressureProfile(traj, g, dy=o.profile_dy or g.grain_diameter, wall_types=o.wall_types).run(
         progress=o.progress)
-    write_csv(out / "pressure_profile.csv", pp.table())
+    table = pp.table()
+    write_csv(out / "pressure_profile.csv", table)
     if o.figures:
         from ..plotting import plot_pressure_depth
 
         ax = plot_pressure_depth([pp.results], labels=[Path(str(traj.path)).parent.name or "run"])
         figs += save_figure(ax.figure, out / "pressure_depth", o.formats)
-    return {"y_surface": pp.results.y_surface, "wall": pp.results.p_wall is not None}
+    return {"y_surface": pp.results.y_surface, "wall": pp.results.p_wall is not None, "_table": table}

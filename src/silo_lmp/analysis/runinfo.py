@@ -1,7 +1,7 @@
 """What a run folder tells the analysis besides geometry: wall time, hole-opening step.
 
-Wall-clock cost per step comes from ``summary.json`` (keys ``wall_time`` /
-``wall_seconds`` / ``wall_time_s`` with ``steps``, or a ``timing`` section) or,
+Wall-clock cost per step comes from ``summary.json`` (``wall_time_s`` divided by
+``steps.final``, as written by ``silo-lmp run``; also ``wall_time``/``steps``) or,
 failing that, from the ``Loop time of T on P procs for N steps`` lines of
 ``log.lammps`` (summed over all runs).
 """
@@ -12,10 +12,10 @@ import json
 import re
 from pathlib import Path
 
-#: summary.json keys tried for the total wall time (seconds)
-WALL_KEYS = ("wall_time", "wall_seconds", "wall_time_s")
-#: summary.json keys tried for the step at which the hole opened
-OPEN_KEYS = ("open_step", "flow_start_step", "hole_open_step")
+#: summary.json keys tried for the total wall time (seconds); the runner writes "wall_time_s"
+WALL_KEYS = ("wall_time_s", "wall_time", "wall_seconds")
+#: summary.json keys tried for the step at which the hole opened; the runner writes steps.hole_opened
+OPEN_KEYS = ("hole_opened", "open_step", "flow_start_step", "hole_open_step")
 _LOOP = re.compile(r"Loop time of\s+([0-9.eE+-]+)\s+on\s+\d+\s+procs\s+for\s+(\d+)\s+steps")
 
 
@@ -46,7 +46,9 @@ def wall_time_per_step(run_dir) -> float | None:
     run_dir = Path(run_dir)
     s = _summary(run_dir)
     wall = _find(s, WALL_KEYS)
-    steps = _find(s, ("steps", "total_steps", "n_steps"))
+    st = s.get("steps")
+    steps = float(st["final"]) if isinstance(st, dict) and isinstance(st.get("final"), (int, float)) \
+        else _find(s, ("steps", "total_steps", "n_steps"))
     if wall and steps:
         return wall / steps
     log = run_dir / "log.lammps"

@@ -88,6 +88,48 @@ def beverloo_over_runs(summaries, out_dir, min_ratio: float = MIN_RATIO, n_boots
     return res
 
 
+def average_profiles(profiles, dh: float) -> dict:
+    """Average pressure-depth profiles of several runs (Figs. 10-11: the paper averages five runs at rest).
+
+    ``profiles``: list of dicts with ``depth``, ``p_total`` and optionally ``p_wall`` (from
+    ``PressureProfile.table()``), interpolated on a common depth grid of step ``dh`` from 0 to the
+    smallest maximum depth. Returns depth, the mean and the standard deviation over runs (ddof=1;
+    NaN for one run) of the virial (``p_virial``) and side-wall (``p_wall``) estimates, and ``n_runs``.
+    """
+    if not profiles:
+        raise ValueError("average_profiles: no profiles")
+    hmax = min(float(np.max(p["depth"])) for p in profiles)
+    h = np.arange(0.0, hmax + 1e-12, dh)
+    out = {"depth": h, "n_runs": np.full(h.size, len(profiles))}
+    keys = [("p_virial", "p_total")] + ([("p_wall", "p_wall")] if all(p.get("p_wall") is not None for p in profiles)
+                                        else [])
+    for name, key in keys:
+        curves = []
+        for p in profiles:
+            o = np.argsort(p["depth"])
+            curves.append(np.interp(h, np.asarray(p["depth"])[o], np.asarray(p[key])[o]))
+        c = np.asarray(curves)
+        out[name] = c.mean(axis=0)
+        out[name + "_std"] = c.std(axis=0, ddof=1) if len(curves) > 1 else np.full(h.size, np.nan)
+    return out
+
+
+def profiles_over_runs(profiles_by_width: dict, out_dir, dh: float, formats=("png",), figures: bool = True) -> dict:
+    """Average the profiles of each container width; write pressure_depth_W<W>.csv and one figure."""
+    out = Path(out_dir)
+    avg = {w: average_profiles(ps, dh) for w, ps in sorted(profiles_by_width.items())}
+    for w, a in avg.items():
+        write_csv(out / f"pressure_depth_W{w:g}.csv", a)
+    if figures:
+        from ..plotting import plot_pressure_depth
+
+        profs = [{"depth": a["depth"], "p_total": a["p_virial"], "p_wall": a.get("p_wall")} for a in avg.values()]
+        errs = [(a["p_virial_std"], a.get("p_wall_std")) for a in avg.values()]
+        ax = plot_pressure_depth(profs, labels=[f"W = {w:g}" for w in avg], errors=errs)
+        save_figure(ax.figure, out / "pressure_depth", formats)
+    return avg
+
+
 def single_pass_over_runs(runs, out_dir, bin_time: float, formats=("png",), figures: bool = True) -> list:
     """``runs``: list of (ExitEvents, hole D, t_open, t_end). Writes single_pass_D<D>.csv and Figs. 16-17."""
     out = Path(out_dir)

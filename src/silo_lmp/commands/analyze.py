@@ -16,7 +16,7 @@ from ..analysis.exits import read_exit_log
 from ..analysis.geometry import GRAIN_MODELS, SiloGeometry, geometry_from_summary
 from ..analysis.run_report import RunOptions, analyze_run
 from ..analysis.runinfo import open_step
-from ..analysis.set_report import beverloo_over_runs, single_pass_over_runs
+from ..analysis.set_report import beverloo_over_runs, profiles_over_runs, single_pass_over_runs
 from ..analysis.statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
 
 DUMP_NAME = "dump.lammpstrj"
@@ -80,7 +80,7 @@ def _run(args) -> int:
     if logs and len(logs) != len(located):
         raise ValueError(f"--log given {len(logs)} times for {len(located)} dumps: give one per dump, in order")
     formats = ("png", "pdf") if args.pdf else ("png",)
-    summaries, names, sp_runs = [], set(), []
+    summaries, names, sp_runs, profiles = [], set(), [], {}
     for i, (dump, run_dir) in enumerate(located):
         geom = _geometry(args, run_dir)
         log = Path(logs[i]) if logs else (run_dir / LOG_NAME if run_dir and (run_dir / LOG_NAME).is_file() else None)
@@ -94,7 +94,7 @@ def _run(args) -> int:
                           (open_step(run_dir) if run_dir else None),
                           jump=args.jump, maps=not args.no_maps, map_stride=args.stride, bin_size=args.bin,
                           cg=args.cg, cg_width=args.cg_width, inertia=args.inertia,
-                          pressure_profile=args.pressure_profile, profile_dy=args.profile_dy,
+                          pressure_profile=args.pressure_profile, paths_frames=args.paths_frames, profile_dy=args.profile_dy,
                           wall_types=args.wall_types, grain_types=args.grain_types, columns=_columns(args.column),
                           stress_kinetic=args.stress_kinetic, formats=formats, progress=not args.quiet,
                           figures=not (args.no_figures or args.no_run_figures))
@@ -112,9 +112,15 @@ def _run(args) -> int:
         else:
             line += f", flux: {fl.get('error', 'n/a')}"
         print(line)
+        if "pressure_profile" in s:
+            profiles.setdefault(geom.width, []).append(s["pressure_profile"]["_table"])
         if args.single_pass:
             ev = read_exit_log(log, geom.dt) if log is not None else _dump_events(out / name)
             sp_runs.append((ev, geom.hole, s["t_start"], s["t_end"]))
+    if profiles and len(summaries) > 1:
+        dh = args.profile_dy or geom.grain_diameter
+        avg = profiles_over_runs(profiles, out, dh, formats, not args.no_figures)
+        print(f"pressure-depth profiles averaged over runs for widths {sorted(avg)} written to {out}")
     if args.single_pass:
         single_pass_over_runs(sp_runs, out, args.single_pass, formats, not args.no_figures)
         print(f"single-pass curves for {len(sp_runs)} runs written to {out}")
@@ -177,6 +183,7 @@ def register(sub) -> None:
     m.add_argument("--bin", type=float, help="map bin size (default d)")
     m.add_argument("--cg", choices=("bin", "gaussian"), default="bin")
     m.add_argument("--cg-width", type=float, help="Gaussian kernel width")
+    m.add_argument("--paths-frames", type=int, default=50, help="window (frames) of the trajectory plots")
     m.add_argument("--pressure-profile", action="store_true", help="pressure against depth (pile at rest)")
     m.add_argument("--profile-dy", type=float)
     m.add_argument("--single-pass", type=float, metavar="BIN_TIME", help="single-pass curves (Figs. 16-17)")

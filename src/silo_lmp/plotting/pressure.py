@@ -18,10 +18,12 @@ def plot_pressure_depth(profiles, labels=None, ax=None, errors=None):
         h = np.asarray(r["depth"])
         keep = h >= 0
         ev = errors[i][0] if errors else None
+        ev = None if ev is not None and not np.isfinite(ev).any() else ev
         ax.errorbar(h[keep], np.asarray(r["p_total"])[keep], yerr=None if ev is None else np.asarray(ev)[keep],
                     fmt="o-", ms=3, color=f"C{i}", label=f"{lab} (v)")
         if r.get("p_wall") is not None:
             es = errors[i][1] if errors else None
+            es = None if es is not None and not np.isfinite(es).any() else es
             ax.errorbar(h[keep], np.asarray(r["p_wall"])[keep], yerr=None if es is None else np.asarray(es)[keep],
                         fmt="s--", ms=3, mfc="none", color=f"C{i}", label=f"{lab} (s)")
     ax.set_xlabel("depth h below the surface")
