@@ -59,7 +59,7 @@ def write_deck(d: Path, recycler: bool, steps=STEPS, n_rows=N_ROWS, per_row=PER_
               "region low block INF INF INF 0.0 INF INF",
               "variable below equal count(grains,low)",
               f"fix pr all print {STRESS_EVERY} \"$(step) $(v_pv:%.10g) $(v_below)\" file {d}/virial.txt screen no",
-              f"dump all all custom {STRESS_EVERY} {d}/dump_all.lammpstrj id type x y z vx vy vz c_sa[1] c_sa[2] c_sa[4]",
+              f"dump all all custom {STRESS_EVERY} {d}/dump_all.lammpstrj id type x y z vx vy vz fx fy c_sa[1] c_sa[2] c_sa[4]",
               "dump_modify all sort id",
               f"dump d grains custom {every} {d}/dump.lammpstrj id type mol x y z vx vy vz omegaz c_sa[1] c_sa[2] c_sa[4]",
               "dump_modify d sort id", "thermo 1000"]
@@ -146,6 +146,27 @@ def test_virial_field_integral_equals_lammps_global_virial(run):
     chk = fm.virial_check()
     assert chk["rel_error"] < 1e-12  # bins cover the box: the integral is the particle sum
     assert chk["direct"] == pytest.approx(ref.mean(), rel=DUMP_RTOL)
+
+
+def test_pressure_profile_signs_on_real_run(run):
+    """Virial and side-wall pressure in a real (flowing) silo: positive and growing with depth.
+
+    Not a precise check (the synthetic hydrostatic column is, test_analysis_fields); this one fails
+    if a sign, the kinetic-term removal or the wall-atom selection is wrong on real LAMMPS output.
+    """
+    from silo_lmp.analysis import PressureProfile, SiloGeometry
+
+    tr = GrainTrajectory(run["dir"] / "dump_all.lammpstrj", dt=DT, grain_types=[1])
+    geo = SiloGeometry.from_dict(geometry_dict())
+    r = PressureProfile(tr, geo, dy=2 * RC, wall_types=[2]).run(start=5).results
+    inside = (r.depth > 2 * RC) & (r.y > 2 * RC)  # below the surface layer, above the hole region
+    assert inside.sum() >= 4
+    pv, pw = r.p_total[inside], r.p_wall[inside]
+    assert np.all(pv > 0) and np.all(pw > 0)
+    h = r.depth[inside]
+    assert np.polyfit(h, pv, 1)[0] > 0 and np.polyfit(h, pw, 1)[0] > 0
+    # the two estimates agree within a factor of 3 (the paper's Figs. 10-11 differ by tens of percent)
+    assert np.all((pw / pv > 1 / 3) & (pw / pv < 3))
 
 
 def test_cli_on_run_folder(run, tmp_path, capsys):

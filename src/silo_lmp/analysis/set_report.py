@@ -92,14 +92,15 @@ def average_profiles(profiles, dh: float) -> dict:
     """Average pressure-depth profiles of several runs (Figs. 10-11: the paper averages five runs at rest).
 
     ``profiles``: list of dicts with ``depth``, ``p_total`` and optionally ``p_wall`` (from
-    ``PressureProfile.table()``), interpolated on a common depth grid of step ``dh`` from 0 to the
-    smallest maximum depth. Returns depth, the mean and the standard deviation over runs (ddof=1;
+    ``PressureProfile.table()``), interpolated on a common depth grid of step ``dh`` over the depths
+    (>= 0) that every run covers. Returns depth, the mean and the standard deviation over runs (ddof=1;
     NaN for one run) of the virial (``p_virial``) and side-wall (``p_wall``) estimates, and ``n_runs``.
     """
     if not profiles:
         raise ValueError("average_profiles: no profiles")
     hmax = min(float(np.max(p["depth"])) for p in profiles)
-    h = np.arange(0.0, hmax + 1e-12, dh)
+    hmin = max(0.0, max(float(np.min(p["depth"])) for p in profiles))  # no extrapolation
+    h = np.arange(hmin, hmax + 1e-12, dh)
     out = {"depth": h, "n_runs": np.full(h.size, len(profiles))}
     keys = [("p_virial", "p_total")] + ([("p_wall", "p_wall")] if all(p.get("p_wall") is not None for p in profiles)
                                         else [])
