@@ -153,18 +153,21 @@ def _public(d):
     return d
 
 
-def _grid(traj, g, o) -> Grid:
+def _grid(traj, g, o, first=0) -> Grid:
+    """Grid over the container: walls (or box) in x; base - 3 d up to the highest grain seen + d in y."""
     b = o.bin_size or g.grain_diameter
     x_lo = g.x_lo if g.x_lo is not None else float(traj.index.box_lo[:, 0].min())
     x_hi = g.x_hi if g.x_hi is not None else float(traj.index.box_hi[:, 0].max())
     y_lo = max(float(traj.index.box_lo[:, 1].min()), g.base_y - MAP_BELOW_BASE_DIAMETERS * g.grain_diameter)
-    y_hi = float(traj.index.box_hi[:, 1].max())
+    sample = sorted({first, (first + traj.n_frames - 1) // 2, traj.n_frames - 1})
+    top = max(float(np.max(traj.frame(k).y)) for k in sample) + g.grain_diameter
+    y_hi = min(float(traj.index.box_hi[:, 1].max()), top)
     return Grid.regular(x_lo, x_hi, y_lo, y_hi, b)
 
 
 def _maps(traj, g, o, out, figs, first=0) -> dict:
     inertia = o.inertia if o.inertia is not None else g.moment_of_inertia
-    fm = FieldMaps(traj, _grid(traj, g, o), o.cg, o.cg_width, inertia=inertia,
+    fm = FieldMaps(traj, _grid(traj, g, o, first), o.cg, o.cg_width, inertia=inertia,
                    grain_diameter=g.disk_diameter or g.grain_diameter).compute(start=first, step=o.map_stride,
                                                                               progress=o.progress)
     write_csv(out / "fields.csv", fm.tables())
