@@ -5,7 +5,6 @@ The deck uses the continuous-feed fix ``silo/recycle`` when the plugin has it
 """
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np

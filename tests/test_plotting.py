@@ -9,7 +9,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from silo_lmp import plotting
-from silo_lmp.analysis import (ExitEvents, FluxSeries, SiloGeometry, fit_beverloo, fit_exit_velocity, fit_linear,
+from silo_lmp.analysis import (ExitEvents, fit_beverloo, fit_exit_velocity, fit_linear,
                                measure_flux, single_pass_curve, strata)
 from silo_lmp.analysis.stress_snapshot import StressSnapshot
 

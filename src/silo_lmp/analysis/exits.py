@@ -21,7 +21,6 @@ whole pile again).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -201,10 +200,3 @@ class ExitsFromDump(FrameAnalysis):
         self.results.t_end = float(self.times[-1])
         del self._prev
 
-
-def dump_interval_ok(trajectory, gravity: float | None, base_drop: float) -> bool:
-    """Rough check that dumps are frequent enough: free fall through ``base_drop`` takes longer than a frame."""
-    if gravity is None or trajectory.n_frames < 2:
-        return True
-    dt_frame = float(np.min(np.diff(trajectory.times)))
-    return dt_frame < math.sqrt(2.0 * base_drop / gravity)
