@@ -40,8 +40,10 @@ INITIAL_SPEED = 0.5
 #: room between the highest initial grain and the top of the box while settling (sigma)
 HEADROOM = 2.0
 #: room between the settled free surface and the top of the (periodic) box once the
-#: hole is open (sigma): re-entering grains fall about this far onto the pile
-FLOW_HEADROOM = 10.0
+#: hole is open, as a fraction of the surface height: re-entering grains fall about this far.
+#: Generous because a linear-contact pile, less compressed than the WCA one, stands about
+#: a quarter taller: it must not reach the periodic seam.
+FLOW_HEADROOM_FRACTION = 0.5
 #: depth of open space below the base before the periodic wrap, in side-wall spacings;
 #: grains that fall through the hole cross it, re-enter at the top and fall onto the pile
 FALL_ROWS = 5
@@ -64,7 +66,8 @@ class SiloSpec:
     eps, sigma, gamma_n, gamma_s, mu: paper parameters of pair gran/wca.
     settle_steps: steps with the hole plugged; flow_steps: steps after opening,
     before the state is written. After settling the box top is lowered to
-    FLOW_HEADROOM above the highest grain (side-wall disks above it deleted).
+    FLOW_HEADROOM_FRACTION x (surface height) above the highest grain (side-wall
+    disks above it deleted).
     skin: neighbour skin (sigma), identical for every pair style.
     seed: seed of the initial velocities.
     """
@@ -242,7 +245,7 @@ def prepare(spec: SiloSpec, data_file: str, log_file: str = "none") -> dict:
         )
         ke_settled = lmp.extract_variable("ke_grain")
         surface = lmp.extract_variable("ytop")
-        y_top = _box_top(surface, FLOW_HEADROOM)
+        y_top = _box_top(surface, FLOW_HEADROOM_FRACTION * surface)
         lmp.commands_list(
             [
                 # lower the periodic top: delete side-wall disks at or above it, then shrink
