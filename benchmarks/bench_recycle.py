@@ -2,9 +2,9 @@
 
 Usage:  python benchmarks/bench_recycle.py [--steps 6000] [--every 200] [--repeat 2]   (1 rank)
 
-Same scene size (a disk silo, W = 40 sigma, about 1100 grains) in three variants, timed in
+Same scene size (a disk silo, W = 50 sigma, about 2700 grains) in three variants, timed in
 this one invocation (wall time of the run command only, median of --repeat, variants
-interleaved so machine-load drifts hit all of them):
+interleaved so machine-load drifts hit all of them; CPU time of the process):
 
   plugged       hole closed, no recycler, one plain `run STEPS`            (baseline)
   plugged+rec   hole closed, fix silo/recycle on, `run STEPS pre yes every EVERY "silo_recycle"`
@@ -30,8 +30,8 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 
 from test_recycle_support import SiloDeck  # noqa: E402
 
-WIDTH = 40.0
-FILL_TOP = 50.0
+WIDTH = 50.0  # the paper's W
+FILL_TOP = 95.0  # about 2700 grains (paper: N = 3000)
 HOLE = 10.0
 CLOSED = -1.0  # a negative hole width leaves the base complete (plugged)
 
@@ -48,7 +48,8 @@ def _deck_lines(deck: SiloDeck) -> tuple[list[str], str]:
 
 
 def _time_once(deck: SiloDeck, workdir: Path) -> float:
-    """Wall seconds of the run command of ``deck`` in a fresh in-process LAMMPS."""
+    """CPU seconds of this process for the run command of ``deck`` in a fresh in-process LAMMPS
+    (process time, not wall time: the machine is shared, other jobs' load must not count)."""
     from silo_lmp.lmp import new_lammps
 
     workdir.mkdir(parents=True, exist_ok=True)
@@ -59,9 +60,9 @@ def _time_once(deck: SiloDeck, workdir: Path) -> float:
         for line in setup:
             lmp.command(line)
         lmp.command("thermo 100000")
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         lmp.command(run)
-        return time.perf_counter() - t0
+        return time.process_time() - t0
     finally:
         lmp.close()
 

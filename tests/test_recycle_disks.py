@@ -61,7 +61,10 @@ def _independent_exits(res, moves):
 def flowing(request, tmp_path_factory):
     n = request.param
     # 4 ranks on 2 cores is slow (oversubscribed MPI polling): shorter, no per-step dump
-    deck = SiloDeck(steps=1500 if n == 4 else 4000, every=300 if n == 4 else 200, dump_below=n < 4, seed=4321)
+    # 4 ranks stacked in y: a relocation from below the base to the surface crosses
+    # several subdomains (checked in test_jumps_cross_several_subdomains)
+    deck = SiloDeck(steps=1500 if n == 4 else 4000, every=300 if n == 4 else 200, dump_below=n < 4, seed=4321,
+                    processors="1 4 1" if n == 4 else "* 1 1", box_below=10.0 if n == 4 else 25.0)
     res = run_deck(deck, tmp_path_factory.mktemp(f"disk_np{n}"), nprocs=n)
     return deck, res, _moves(res)
 
@@ -135,6 +138,29 @@ def test_relocated_disks_do_not_overlap_and_fly_down(flowing):
         np.testing.assert_allclose(post["vx"][moved], 0.0, atol=1e-14)
         np.testing.assert_allclose(post["vy"][moved], -vin, rtol=1e-9)
     assert ncalls >= 2
+
+
+def _box_y(path: Path) -> tuple[float, float]:
+    lines = path.read_text().splitlines()
+    k = next(i for i, l in enumerate(lines) if l.startswith("ITEM: BOX BOUNDS"))
+    lo, hi = map(float, lines[k + 2].split()[:2])
+    return lo, hi
+
+
+@pytest.mark.mpi
+def test_jumps_cross_several_subdomains(flowing):
+    """On 4 ranks split along y, some relocations skip at least one whole subdomain (the case
+    LAMMPS's mid-run exchange cannot handle); none lost atoms (N and IDs test above)."""
+    _deck, res, moves = flowing
+    if len(moves) == 0 or "processors 1 4 1" not in (res.folder / "in.silo").read_text():
+        pytest.skip("only the 4-rank y-split run")
+    hops = []
+    for s, pre, post, moved in moves:
+        lo, hi = _box_y(res.folder / f"pre.{s}.dump")
+        h = (hi - lo) / 4  # uniform split: processors 1 4 1, no balancing
+        sub = lambda y: np.clip(((y - lo) // h).astype(int), 0, 3)  # noqa: E731
+        hops += (sub(post["y"][moved]) - sub(pre["y"][moved])).tolist()
+    assert max(hops) >= 2, hops
 
 
 def _oracle_landing(x0, r0, obst, x_lo, x_hi):

@@ -64,6 +64,8 @@ class SiloDeck:
     periodic_y: bool = False
     gravity: float | None = None
     use_recycler: bool = True  # False: no fix silo/recycle, plain run (benchmark baseline)
+    processors: str = "* 1 1"
+    box_below: float = 25.0  # initial box extent below the base (boundary m grows it if needed)
 
     @property
     def wall_r(self) -> float:
@@ -88,7 +90,7 @@ class SiloDeck:
         side_step = 1.0
         hole_lo = 0.5 * (self.width - self.hole)
         hole_hi = 0.5 * (self.width + self.hole)
-        ylo, yhi = -25.0, self.fill_top + 15.0
+        ylo, yhi = BASE_Y - self.box_below, self.fill_top + 15.0
         by = "p" if self.periodic_y else "m"
         L = [
             "units lj",
@@ -97,7 +99,7 @@ class SiloDeck:
             f"boundary f {by} p",
             "atom_modify map array",
             "comm_modify vel yes",
-            "processors * 1 1",
+            f"processors {self.processors}",
             f"region box block -1 {self.width + 1} {ylo} {yhi} -0.5 0.5 units box",
             f"create_box {3 if tri else 2} box",
         ]
