@@ -163,3 +163,14 @@ def test_error_curve_white_noise_and_block_average():
     np.testing.assert_allclose(b.block_values, x.reshape(10, -1).mean(axis=1))
     with pytest.raises(ValueError):
         detect_equilibration(x[:5])
+
+
+def test_grain_bouncing_at_the_base_counts_once(tmp_path):
+    """Like the recycler's log: one exit per pass; counted again only after rising > rearm above the base."""
+    ys = [1.0, -0.2, 0.3, -0.3, 3.0, -0.5, -1.0]   # down, bounce (< rearm = 2), down, up (> rearm), down
+    frames = [{"step": 10 * k, "box": ((0, 10), (-5, 10), (-0.5, 0.5)),
+               "atoms": {"id": [1], "type": [1], "x": [5.0], "y": [y], "z": [0.0], "vx": [0.0], "vy": [-1.0],
+                         "vz": [0.0]}} for k, y in enumerate(ys)]
+    write_dump(tmp_path / "b", frames)
+    ev = ExitsFromDump(GrainTrajectory(tmp_path / "b", dt=DT), 0.0, 1.0, jump=5.0).run().results.events
+    np.testing.assert_allclose(ev.step, [10 * (1.0 / 1.2), 40 + 10 * (3.0 / 3.5)], rtol=1e-5)  # float32 y

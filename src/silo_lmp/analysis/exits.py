@@ -35,6 +35,8 @@ EXIT_LOG_MAGIC = "# silo-lmp exit log v1"
 EXIT_LOG_COLUMNS = ("step", "id", "x", "vx", "vy")
 #: default upward jump (in grain diameters) between two frames that means "recycled"
 JUMP_DIAMETERS = 5.0
+#: an exited grain is counted again once this many grain diameters above the base (recycler default drop)
+REARM_DIAMETERS = 2.0
 
 
 @dataclass(frozen=True)
@@ -144,11 +146,12 @@ class ExitsFromDump(FrameAnalysis):
     """
 
     def __init__(self, trajectory, base_y: float, grain_diameter: float, gravity: float | None = None,
-                 jump: float | None = None):
+                 jump: float | None = None, rearm: float | None = None):
         super().__init__(trajectory)
         self.base_y = float(base_y)
         self.gravity = gravity
         self.jump = float(jump) if jump is not None else JUMP_DIAMETERS * float(grain_diameter)
+        self.rearm = float(rearm) if rearm is not None else REARM_DIAMETERS * float(grain_diameter)
         if not self.jump > 0:
             raise ValueError(f"jump must be > 0, got {self.jump}")
 
@@ -165,6 +168,7 @@ class ExitsFromDump(FrameAnalysis):
     def _single_frame(self, fr):
         if self._prev is None:
             self._prev = fr
+            self._exited = fr.y < self.base_y  # already below the base in the first frame: not an exit
             return
         p = self._prev
         if p.ids.shape != fr.ids.shape or not np.array_equal(p.ids, fr.ids):
@@ -173,7 +177,8 @@ class ExitsFromDump(FrameAnalysis):
         dy = fr.y - p.y
         jump = dy > self.jump
         above0 = p.y >= b
-        cross = above0 & (fr.y < b) & ~jump
+        armed = ~self._exited
+        cross = armed & above0 & (fr.y < b) & ~jump
         dtf = fr.time - p.time
         dsf = fr.step - p.step
         if cross.any():
@@ -182,13 +187,15 @@ class ExitsFromDump(FrameAnalysis):
             self._add(p.step + w * dsf, p.time + w * dtf, fr.ids[cross], lerp(p.x, fr.x),
                       lerp(p.vx, fr.vx), lerp(p.vy, fr.vy))
             self._n_cross += int(cross.sum())
-        hidden = jump & above0
+        hidden = armed & jump & above0
         if hidden.any():
             t = _free_fall_crossing(p.y[hidden], p.vy[hidden], b, self.gravity, dtf)
             g = self.gravity or 0.0
             self._add(p.step + t / dtf * dsf, p.time + t, fr.ids[hidden], p.x[hidden] + p.vx[hidden] * t,
                       p.vx[hidden], p.vy[hidden] - g * t)
             self._n_jump += int(hidden.sum())
+        # exited grains stay exited until recycled (jump) or back well above the base
+        self._exited = (self._exited | cross) & ~jump & ~(fr.y > b + self.rearm)
         self._prev = fr
 
     def _conclude(self):
