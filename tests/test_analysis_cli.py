@@ -108,3 +108,47 @@ def test_profiles_averaged_over_runs():
     np.testing.assert_allclose(a["p_wall"], a["depth"], rtol=1e-12)
     np.testing.assert_allclose(a["p_virial_std"], 0.0, atol=1e-12)
     assert a["depth"].max() <= 9.8 + 1e-12
+
+
+def test_foreign_dump_with_other_column_names_and_types(tmp_path, capsys):
+    """A dump from elsewhere: spin in c_spin, an extra stream of type-2 atoms that are not grains."""
+    run = tmp_path / "src"
+    flux = stream_run(run, 8.0)
+    from silo_lmp.analysis import scan_dump
+
+    text = (run / "dump.lammpstrj").read_text().replace(" omegaz", " c_spin")
+    (tmp_path / "foreign.lammpstrj").write_text(text)
+    base = ["analyze", str(tmp_path / "foreign.lammpstrj"), "--quiet", "--base-y", "0", "--hole", "21", "29",
+            "--walls", "0", "50", "--grain-diameter", "1", "--dt", str(DT), "--block-steps", "400",
+            "--steady", "none", "--no-run-figures", "--inertia", "0.125"]
+    rc = cli_main(base + ["--out", str(tmp_path / "o1"), "--column", "omegaz=c_spin"])
+    assert rc == 0, capsys.readouterr().err
+    s = json.loads((tmp_path / "o1" / "foreign" / "analysis.json").read_text())
+    assert s["flux_dump"]["flux"]["mean"] == pytest.approx(flux, abs=1 / 0.4)
+    assert "ke_rot" in s["maps"]["fields"]  # the renamed spin column was found
+    # without the mapping the spin is missing: no rotational map, but no silent zero either
+    rc = cli_main(base + ["--out", str(tmp_path / "o2")])
+    assert rc == 0
+    s2 = json.loads((tmp_path / "o2" / "foreign" / "analysis.json").read_text())
+    assert "ke_rot" not in s2["maps"]["fields"]
+    # grain types: mark every second column's atoms as type 2 and keep only type 1
+    idx = scan_dump(tmp_path / "foreign.lammpstrj")
+    n = idx.n_atoms
+    lines = text.splitlines(keepends=True)
+    out = []
+    k = 0
+    for ln in lines:
+        parts = ln.split()
+        if len(parts) == len(idx.columns) and parts[0].isdigit() and not ln.startswith("ITEM"):
+            i = int(parts[0])
+            if (i - 1) // (n // N_COLS) % 2 == 1:
+                parts[1] = "2"
+            ln = " ".join(parts) + "\n"
+        out.append(ln)
+        k += 1
+    (tmp_path / "typed.lammpstrj").write_text("".join(out))
+    rc = cli_main([*base[:2], str(tmp_path / "typed.lammpstrj"), *base[3:], "--out", str(tmp_path / "o3"),
+                   "--grain-types", "1"])
+    assert rc == 0
+    s3 = json.loads((tmp_path / "o3" / "typed" / "analysis.json").read_text())
+    assert s3["flux_dump"]["flux"]["mean"] == pytest.approx(flux / 2, abs=1 / 0.4)

@@ -150,3 +150,21 @@ def test_stress_kinetic_term_detection():
     assert detect_stress_kinetic(virial - vx * vx, virial - vy * vy, -vx * vy, vx, vy, 1.0) == "included"
     assert detect_stress_kinetic(virial, virial, 0 * vx, vx, vy, 1.0) == "excluded"
     assert detect_stress_kinetic(virial, virial, 0 * vx, 0 * vx, 0 * vy, 1.0) is None
+
+
+def test_scaled_coordinates_are_absolute(tmp_path):
+    """xs ys zs dumps: MDAnalysis unscales, then shifts by the box origin; we must undo the shift too."""
+    x = np.array([-29.0, -1.5, 18.0])
+    y = np.array([-7.0, 0.25, 39.0])
+    box = ((-30.0, 20.0), (-7.5, 40.0), (-0.5, 0.5))
+    fr = _frame(0, x, y, box=box)
+    a = fr["atoms"]
+    a["xs"] = (x - box[0][0]) / (box[0][1] - box[0][0])
+    a["ys"] = (y - box[1][0]) / (box[1][1] - box[1][0])
+    a["zs"] = np.full(3, 0.5)
+    for k in ("x", "y", "z"):
+        del a[k]
+    write_dump(tmp_path / "s", [fr])
+    f = GrainTrajectory(tmp_path / "s").frame(0)
+    np.testing.assert_allclose(f.x, x, atol=F32_ABS_TOL)
+    np.testing.assert_allclose(f.y, y, atol=F32_ABS_TOL)

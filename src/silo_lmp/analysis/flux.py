@@ -67,7 +67,8 @@ class FluxResult:
     flux, vy, abs_vx: BlockStats over the blocks (grains/time, length/time);
     t_steady: start of the measured window (time); t_end; block_time; n_exits
     in the window; mean_vy, mean_abs_vx: means over all exits in the window;
-    equilibration: how t_steady was found (None if given); error: standard
+    equilibration: how t_steady was found (None if given); steady_capped: the
+    detected start was moved earlier to leave ``MIN_BLOCKS`` blocks; error: standard
     error against run length; series: the fine flux series of the whole run.
     """
 
@@ -83,6 +84,7 @@ class FluxResult:
     equilibration: Equilibration | None
     error: ErrorCurve | None
     series: FluxSeries
+    steady_capped: bool = False
 
     def to_dict(self) -> dict:
         d = {"flux": self.flux.to_dict(), "vy": self.vy.to_dict(), "abs_vx": self.abs_vx.to_dict(),
@@ -90,7 +92,8 @@ class FluxResult:
              "n_exits": self.n_exits, "mean_vy": self.mean_vy, "mean_abs_vx": self.mean_abs_vx}
         if self.equilibration is not None:
             eq = self.equilibration
-            d["equilibration"] = {"method": eq.method, "t0_index": eq.t0, "g": eq.g, "n_eff": eq.n_eff}
+            d["equilibration"] = {"method": eq.method, "t0_index": eq.t0, "g": eq.g, "n_eff": eq.n_eff,
+                                  "capped_to_fit_blocks": self.steady_capped}
         if self.error is not None:
             d["statistical_inefficiency"] = self.error.g
         return d
@@ -116,14 +119,19 @@ def measure_flux(events: ExitEvents, t_start: float, t_end: float, dt: float,
                          f"of {sample_steps} steps")
     fine = flux_series(events, t_start + width * np.arange(nfine + 1))
     eq = None
+    block_time = block_steps * dt
+    capped = False
     if steady == "auto":
         eq = detect_equilibration(fine.flux, method=method)
         t_steady = t_start + eq.t0 * width
+        latest = t_end - MIN_BLOCKS * block_time  # keep room for MIN_BLOCKS blocks if the run allows it
+        if t_steady > latest >= t_start:
+            t_steady = t_start + np.floor((latest - t_start) / width + 1e-9) * width
+            capped = True
     elif steady is None:
         t_steady = t_start
     else:
         t_steady = float(steady)
-    block_time = block_steps * dt
     nfit = int(np.floor((t_end - t_steady) / block_time + 1e-9))
     nb = min(n_blocks, nfit)
     if nb < MIN_BLOCKS:
@@ -139,4 +147,4 @@ def measure_flux(events: ExitEvents, t_start: float, t_end: float, dt: float,
     err = error_vs_length(steady_fine, width, wall_per_time) if steady_fine.size >= 4 else None
     return FluxResult(block_stats(blocks.flux), block_stats(blocks.vy), block_stats(blocks.abs_vx), t_steady,
                       t_stop, block_time, len(win), float(np.mean(win.vy)) if len(win) else float("nan"),
-                      float(np.mean(np.abs(win.vx))) if len(win) else float("nan"), eq, err, fine)
+                      float(np.mean(np.abs(win.vx))) if len(win) else float("nan"), eq, err, fine, capped)

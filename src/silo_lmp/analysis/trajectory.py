@@ -168,6 +168,7 @@ class GrainTrajectory:
                 f"{self.path}: MDAnalysis sees {self.universe.trajectory.n_frames} frames but the file has "
                 f"{self.index.n_frames}: trailing garbage?"
             )
+        self._scaled = str(self.universe.trajectory.lammps_coordinate_convention).startswith("scaled")
         ids = np.asarray(self.universe.atoms.ids)
         self.atom_ids = np.sort(ids)
         types = np.asarray(self.universe.atoms.types)[np.argsort(ids)]
@@ -235,8 +236,11 @@ class GrainTrajectory:
         lo = self.index.box_lo[frame]
         hi = self.index.box_hi[frame]
         pos = ts.positions.astype(np.float64)
-        x = pos[:, 0] + lo[0]
-        y = pos[:, 1] + lo[1]
+        # MDAnalysis 2.11 returns x - lo for x/xu columns, but xs*L - lo (not xs*L) for scaled xs/xsu
+        # columns: it subtracts the origin after unscaling; undo whichever shift was applied
+        shift = 2.0 * lo if self._scaled else lo
+        x = pos[:, 0] + shift[0]
+        y = pos[:, 1] + shift[1]
         vel = ts.velocities.astype(np.float64)
         atoms = {"id": self.atom_ids, "type": self.atom_types, "x": x, "y": y, "vx": vel[:, 0], "vy": vel[:, 1]}
         for name, col in self._extra.items():
