@@ -47,6 +47,8 @@ INSIDE_FRACTION_MIN = 0.9
 #: relative tolerance for recognising S = -m v v (kinetic term) in dumped per-atom stress; dumps print
 #: 6 significant digits by default and MDAnalysis keeps velocities in float32
 KE_MATCH_RTOL = 1e-4
+#: relative tolerance (float32 positions) when calibrating MDAnalysis's origin shift on frame 0
+SHIFT_CHECK_RTOL = 1e-5
 #: frames are cached (each read once, shared by all analyses) while the cache holds fewer atom-frames than this
 CACHE_ATOM_FRAMES = 2_000_000
 #: stress_kinetic values: whether the dumped per-atom stress contains the kinetic term -m v_a v_b
@@ -168,7 +170,6 @@ class GrainTrajectory:
                 f"{self.path}: MDAnalysis sees {self.universe.trajectory.n_frames} frames but the file has "
                 f"{self.index.n_frames}: trailing garbage?"
             )
-        self._scaled = str(self.universe.trajectory.lammps_coordinate_convention).startswith("scaled")
         ids = np.asarray(self.universe.atoms.ids)
         self.atom_ids = np.sort(ids)
         types = np.asarray(self.universe.atoms.types)[np.argsort(ids)]
@@ -182,8 +183,41 @@ class GrainTrajectory:
                 raise ValueError(f"{self.path}: no atoms of grain types {sorted(want)} (types present: "
                                  f"{sorted(set(types.astype(str)))})")
         self._mol_index = None
+        self._shift_factor = self._calibrate_shift()
         self._cache: dict = {}
         self._cache_limit = max(0, CACHE_ATOM_FRAMES // max(1, self.index.n_atoms))
+
+    def _calibrate_shift(self) -> np.ndarray:
+        """Multiple k of the box origin that MDAnalysis subtracted (absolute x = position + k lo).
+
+        Compares MDAnalysis's position of the first atom of frame 0 with the value parsed from the
+        text. k = 1 for x/xu columns; k = 2 for scaled columns with MDAnalysis 2.11 (issue #4788).
+        """
+        cols = self.index.columns
+        lo, hi = self.index.box_lo[0], self.index.box_hi[0]
+        with open(self.path, "rb") as f:
+            f.seek(int(self.index.offsets[0]))
+            for _ in range(9):
+                f.readline()
+            parts = f.readline().split()
+        rec = dict(zip(cols, parts))
+        names = next((c for c in (("x", "y"), ("xu", "yu"), ("xs", "ys"), ("xsu", "ysu")) if c[0] in rec), None)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pos = self.universe.trajectory[0].positions.astype(np.float64)
+        i = int(np.searchsorted(np.sort(np.asarray(self.universe.atoms.ids)), int(rec["id"])))
+        k = np.ones(3)
+        for dim, name in enumerate(names):
+            v = float(rec[name])
+            absolute = lo[dim] + v * (hi[dim] - lo[dim]) if name.startswith("xs") or name.startswith("ys") else v
+            r1 = abs(absolute - (pos[i, dim] + lo[dim]))
+            r2 = abs(absolute - (pos[i, dim] + 2.0 * lo[dim]))
+            tol = SHIFT_CHECK_RTOL * (1.0 + abs(absolute) + abs(lo[dim]))
+            if min(r1, r2) > tol:
+                raise DumpFormatError(f"{self.path}: cannot tell how MDAnalysis shifted the {name} coordinates "
+                                      f"(box origin {lo[dim]}, text {v}, MDAnalysis {pos[i, dim]})")
+            k[dim] = 1.0 if r1 <= r2 else 2.0
+        return k
 
     # ------------------------------------------------------------------ basics
     @property
@@ -236,9 +270,9 @@ class GrainTrajectory:
         lo = self.index.box_lo[frame]
         hi = self.index.box_hi[frame]
         pos = ts.positions.astype(np.float64)
-        # MDAnalysis 2.11 returns x - lo for x/xu columns, but xs*L - lo (not xs*L) for scaled xs/xsu
-        # columns: it subtracts the origin after unscaling; undo whichever shift was applied
-        shift = 2.0 * lo if self._scaled else lo
+        # MDAnalysis returns x - lo; for scaled xs/xsu columns 2.11 returns xs*L - lo instead of xs*L
+        # (MDAnalysis issue #4788): undo the shift actually applied (calibrated on frame 0)
+        shift = self._shift_factor * lo
         x = pos[:, 0] + shift[0]
         y = pos[:, 1] + shift[1]
         vel = ts.velocities.astype(np.float64)
