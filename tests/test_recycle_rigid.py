@@ -36,10 +36,14 @@ def _shapes_ok(d):
     return worst
 
 
-@pytest.fixture(scope="module", params=[1, 2], ids=lambda n: f"np{n}")
+@pytest.fixture(scope="module", params=[1, 2, 4], ids=lambda n: f"np{n}")
 def tri_run(request, tmp_path_factory):
     n = request.param
-    deck = SiloDeck(grain="triangle", width=21.0, hole=9.0, steps=5000, every=250, gravity=5.0, dump_below=True, seed=11)
+    # 4 ranks on 2 cores is slow: a short run, ranks stacked in y (multi-subdomain jumps),
+    # no per-step dump
+    deck = SiloDeck(grain="triangle", width=21.0, hole=9.0, steps=2500 if n == 4 else 5000,
+                    every=500 if n == 4 else 250, gravity=5.0, dump_below=n < 4, seed=11,
+                    processors="1 4 1" if n == 4 else "* 1 1", box_below=12.0 if n == 4 else 25.0)
     res = run_deck(deck, tmp_path_factory.mktemp(f"tri_np{n}"), nprocs=n)
     moves = []
     for s in res.move_steps():
@@ -54,7 +58,7 @@ def tri_run(request, tmp_path_factory):
 def test_triangles_stay_rigid_and_n_constant(tri_run):
     _deck, res, moves = tri_run
     ids0, mol0 = moves[0][1]["id"], moves[0][1]["mol"]
-    assert res.final["recycled"] >= 15
+    assert res.final["recycled"] >= (5 if len(moves) <= 5 else 15)
     for _s, pre, post, moved in moves:
         for d in (pre, post):
             assert np.array_equal(d["id"], ids0) and np.array_equal(d["mol"], mol0)
@@ -83,6 +87,10 @@ def test_triangle_exits_logged_once_at_com_crossing(tri_run):
     for s, pre, _post, moved in moves:
         rearm.setdefault(s, []).extend(np.unique(pre["mol"][moved]).astype(int).tolist())
     armed, found = {}, {}
+    logged = {(int(r[0]), int(r[1])): r[2:] for r in log}
+    assert len(logged) == len(log)  # no duplicated (step, grain)
+    if not (res.folder / "below.dump").exists():
+        return  # 4-rank run: no per-step dump
     for step, fr in read_dump_frames(res.folder / "below.dump"):
         c = fr["type"] == 3
         for m, x, vx, vy in zip(fr["mol"][c].astype(int), fr["x"][c], fr["vx"][c], fr["vy"][c]):
@@ -117,4 +125,4 @@ def test_relocated_triangles_placement_and_velocity(tri_run):
         # every atom of a relocated body: straight down at vin, i.e. vcm = (0, -vin), omega = 0
         np.testing.assert_allclose(post["vx"][moved], 0.0, atol=1e-14)
         np.testing.assert_allclose(post["vy"][moved], -vin, rtol=1e-9)
-    assert n >= 5
+    assert n >= (2 if len(moves) <= 5 else 5)
