@@ -110,3 +110,21 @@ def test_command_needs_a_recycle_fix():
             lmp.command("silo_recycle nothere")
     finally:
         lmp.close()
+
+
+def test_single_pass_parks_rigid_triangles(tmp_path):
+    """Parked rigid bodies are at rest, whole and rigid (rigid/small integrates them with zero
+    force: the fix's braking force replaces gravity below the parking level)."""
+    from test_recycle_rigid import SHAPE_ATOL, _shapes_ok
+    from test_recycle_support import TRI_D
+
+    deck = SiloDeck(grain="triangle", mode="single", width=21.0, hole=9.0, steps=6000, every=500, gravity=5.0, seed=11)
+    res = run_deck(deck, tmp_path)
+    fin = read_dump(tmp_path / "final.dump")
+    park = BASE_Y - (DROP + PARK_DEPTH) * TRI_D
+    p = (fin["mol"] > 0) & (fin["y"] < park)
+    assert p.sum() == 4 * res.final["parked"] and res.final["parked"] >= 10
+    np.testing.assert_allclose(fin["vx"][p], 0.0, atol=1e-12)
+    np.testing.assert_allclose(fin["vy"][p], 0.0, atol=1e-12)
+    assert _shapes_ok(fin) < SHAPE_ATOL
+    assert res.final["natoms"] == len(fin["id"])
