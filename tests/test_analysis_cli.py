@@ -73,7 +73,7 @@ def test_single_pass_curves(tmp_path):
                    "--block-steps", "400", "--no-maps", "--no-beverloo", "--single-pass", "0.5", "--pdf",
                    "--no-run-figures"])
     assert rc == 0
-    c = np.genfromtxt(out / "single_pass_D6.csv", delimiter=",", names=True)
+    c = np.genfromtxt(out / "single_pass_D6.csv", delimiter=",", names=True)  # named after the run folder
     # scaling keeps the area: sum(scaled_flux * d(scaled_time)) = sum(flux * dt)
     dts, dt = np.diff(c["scaled_time"])[0], np.diff(c["time"])[0]
     assert np.sum(c["scaled_flux"]) * dts == pytest.approx(np.sum(c["flux"]) * dt, rel=1e-12)

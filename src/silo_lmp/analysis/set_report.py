@@ -132,11 +132,16 @@ def profiles_over_runs(profiles_by_width: dict, out_dir, dh: float, formats=("pn
 
 
 def single_pass_over_runs(runs, out_dir, bin_time: float, formats=("png",), figures: bool = True) -> list:
-    """``runs``: list of (ExitEvents, hole D, t_open, t_end). Writes single_pass_D<D>.csv and Figs. 16-17."""
+    """``runs``: list of (ExitEvents, hole D, t_open, t_end, run name).
+
+    Writes single_pass_<run name>.csv per run and Figs. 16-17 (one curve per run).
+    """
     out = Path(out_dir)
-    curves = [single_pass_curve(ev, D, t0, t1, bin_time) for ev, D, t0, t1 in runs]
-    for c in curves:
-        write_csv(out / f"single_pass_D{c.hole:g}.csv", c.to_columns())
+    curves = []
+    for ev, D, t0, t1, name in runs:
+        c = single_pass_curve(ev, D, t0, t1, bin_time)
+        write_csv(out / f"single_pass_{name}.csv", c.to_columns())
+        curves.append(c)
     if figures:
         from ..plotting import plot_scaled_flux, plot_vy_time
 

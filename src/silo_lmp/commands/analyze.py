@@ -116,7 +116,7 @@ def _run(args) -> int:
             profiles.setdefault(geom.width, []).append(s["pressure_profile"]["_table"])
         if args.single_pass:
             ev = read_exit_log(log, geom.dt) if log is not None else _dump_events(out / name)
-            sp_runs.append((ev, geom.hole, s["t_start"], s["t_end"]))
+            sp_runs.append((ev, geom.hole, s["t_start"], s["t_end"], name))
     if profiles and len(summaries) > 1:
         dh = args.profile_dy or geom.grain_diameter
         avg = profiles_over_runs(profiles, out, dh, formats, not args.no_figures)
