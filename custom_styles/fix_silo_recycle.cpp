@@ -324,7 +324,9 @@ void FixSiloRecycle::check_post_force_order()
     if (modify->fix[i] == this) mine = i;
   for (int i = mine + 1; i < modify->nfix; i++) {
     Fix *f = modify->fix[i];
-    if ((modify->fmask[i] & POST_FORCE) && !utils::strmatch(f->style, "^rigid"))
+    // rigid fixes only sum forces later; enforce2d only zeroes z components
+    if ((modify->fmask[i] & POST_FORCE) && !utils::strmatch(f->style, "^rigid") &&
+        !utils::strmatch(f->style, "^enforce2d"))
       error->all(FLERR,
                  "fix silo/recycle {} (mode single) must be defined after fix {} ({}), which adds "
                  "forces in post_force",

@@ -128,3 +128,19 @@ def test_single_pass_parks_rigid_triangles(tmp_path):
     np.testing.assert_allclose(fin["vy"][p], 0.0, atol=1e-12)
     assert _shapes_ok(fin) < SHAPE_ATOL
     assert res.final["natoms"] == len(fin["id"])
+
+
+def test_single_mode_must_follow_force_fixes():
+    lmp = new_lammps()
+    try:
+        for c in BASE:
+            lmp.command(c)
+        lmp.command("comm_modify vel yes")
+        lmp.command("fix nve all nve/sphere")
+        lmp.command("fix rec all silo/recycle base_y 1 x_lo 0 x_hi 10 diameter 1 mode single park -20")
+        lmp.command("fix grav all gravity 10 vector 0 -1 0")
+        lmp.command("fix 2d all enforce2d")  # allowed after: only zeroes z
+        with pytest.raises(Exception, match="must be defined after fix grav"):
+            lmp.command("run 0")
+    finally:
+        lmp.close()
