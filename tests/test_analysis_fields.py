@@ -159,3 +159,21 @@ def test_fields_need_stress_for_pressure(tmp_path):
         fm.pressure
     with pytest.raises(AttributeError, match="inertia"):
         fm.ke_rot
+
+
+def test_packing_fraction_counts_the_disks_of_rigid_grains(tmp_path):
+    """Triangles (4 disks per molecule): packing = disks per area x pi r_c^2 / 4."""
+    rc = 1.0
+    cx, cy = np.meshgrid(np.arange(4) * 4.0 + 2.0, np.arange(4) * 4.0 + 2.0, indexing="ij")
+    off = np.array([[0.0, 0.92], [-0.8, -0.46], [0.8, -0.46], [0.0, 0.0]])
+    x = (cx.ravel()[:, None] + off[:, 0]).ravel()
+    y = (cy.ravel()[:, None] + off[:, 1]).ravel()
+    n = x.size
+    write_dump(tmp_path / "t", [{"step": 0, "box": ((0, 16), (0, 16), (-0.5, 0.5)),
+                                 "atoms": {"id": np.arange(1, n + 1), "type": np.ones(n),
+                                           "mol": np.repeat(np.arange(1, 17), 4), "x": x, "y": y, "z": np.zeros(n),
+                                           "vx": np.zeros(n), "vy": np.zeros(n), "vz": np.zeros(n)}}])
+    fm = FieldMaps(GrainTrajectory(tmp_path / "t", grouping="mol"), Grid.regular(0, 16, 0, 16, 4.0),
+                   grain_diameter=rc).compute()
+    np.testing.assert_allclose(fm.number_density, 1 / 16.0, rtol=1e-12)
+    np.testing.assert_allclose(fm.packing_fraction, 4 * np.pi * rc**2 / 4 / 16.0, rtol=1e-12)

@@ -125,8 +125,9 @@ class FieldMaps(FrameAnalysis):
 
     grid: Grid; method/width: coarse-graining kernel; inertia: moment of
     inertia of one grain (mass*length^2) for the rotational energy (None:
-    no rotational field); grain_area: area of one grain for the packing
-    fraction (default pi d^2 / 4 with d = ``grain_diameter``).
+    no rotational field); grain_diameter: diameter of one *disk* (r_c);
+    grain_area: area of one grain for the packing fraction (default: number of
+    disks of the grain x pi d^2 / 4, overlaps of a triangle's disks ignored).
     ``compute(start, stop, step)`` is ``run``; both return self.
     """
 
@@ -136,7 +137,8 @@ class FieldMaps(FrameAnalysis):
         self._cg = CoarseGrainer(grid, method, width)
         self._grid = grid
         self._inertia = inertia
-        self._grain_area = grain_area if grain_area is not None else math.pi * grain_diameter**2 / 4.0
+        self._grain_area = grain_area
+        self._disk_area = math.pi * grain_diameter**2 / 4.0
         self._done = False
 
     compute = FrameAnalysis.run
@@ -149,7 +151,9 @@ class FieldMaps(FrameAnalysis):
 
     def _single_frame(self, fr):
         m = fr.mass
-        q = {"n": np.ones(fr.n_grains), "m": m, "px": m * fr.vx, "py": m * fr.vy,
+        area = (fr.mass / self._trajectory.mass * self._disk_area if self._grain_area is None
+                else np.full(fr.n_grains, self._grain_area))
+        q = {"n": np.ones(fr.n_grains), "area": area, "m": m, "px": m * fr.vx, "py": m * fr.vy,
              "mv2": m * (fr.vx**2 + fr.vy**2), "ke": 0.5 * m * (fr.vx**2 + fr.vy**2)}
         if self._has_stress is None:
             self._has_stress = fr.stress is not None
@@ -172,7 +176,7 @@ class FieldMaps(FrameAnalysis):
         r = self.results
         with np.errstate(invalid="ignore", divide="ignore"):
             r.number_density = a["n"]
-            r.packing_fraction = a["n"] * self._grain_area
+            r.packing_fraction = a["area"]
             r.mass_density = a["m"]
             r.velocity = np.stack([a["px"] / a["m"], a["py"] / a["m"]], axis=-1)
             u2 = (a["px"] ** 2 + a["py"] ** 2) / a["m"]
