@@ -20,6 +20,8 @@ from ..analysis.set_report import beverloo_over_runs, profiles_over_runs, single
 from ..analysis.statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
 
 DUMP_NAME = "dump.lammpstrj"
+#: dump and log may differ by one grain crossing at the edge of the dump span
+MAX_DUMP_LOG_MISMATCH = 1
 LOG_NAME = "exits.log"
 
 
@@ -112,6 +114,10 @@ def _run(args) -> int:
         else:
             line += f", flux: {fl.get('error', 'n/a')}"
         print(line)
+        if "exits_log" in s and abs(s["exits_log"]["dump_minus_log_in_span"]) > MAX_DUMP_LOG_MISMATCH:
+            print(f"{name}: warning: exits found in the dump and in the exit log differ by "
+                  f"{s['exits_log']['dump_minus_log_in_span']:+d} (wrong --base-y, --jump, or dumps too sparse?)",
+                  file=sys.stderr)
         if "pressure_profile" in s:
             profiles.setdefault(geom.width, []).append(s["pressure_profile"]["_table"])
         if args.single_pass:
