@@ -45,6 +45,7 @@ const double DEFAULT_VIN = 1.0;              // inlet speed before any exit (sig
 const double DEFAULT_JITTER = 0.5;           // fraction of the strip width
 const int DEFAULT_SEED = 5871;
 const double DEFAULT_PARK_DEPTH = 10.0;      // parking zone starts drop + this many d below base
+const double DEFAULT_HOLD = 1.0;    // recycle mode: due grains are held this many d below the drop depth
 // obstacles considered for landing: atoms whose top lies at most this many
 // grain diameters below the lowest strip height
 const double OBSTACLE_BAND = 4.0;
@@ -116,9 +117,11 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
   jitter = DEFAULT_JITTER;
   seed = DEFAULT_SEED;
   park_top = std::numeric_limits<double>::quiet_NaN();
+  hold = DEFAULT_HOLD;
   rearm = -1.0;
   append = 0;
   sync_every = DEFAULT_SYNC;
+  warned_bottom = 0;
 
   auto need = [&](int iarg, int n, const char *key) {
     if (iarg + n >= narg) error->all(FLERR, "{}: keyword '{}' needs {} value(s)", me, key, n);
@@ -128,7 +131,7 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
     const std::string key = arg[iarg];
     if (key == "base_y" || key == "x_lo" || key == "x_hi" || key == "diameter" || key == "drop" ||
         key == "strip" || key == "gap" || key == "contact" || key == "jitter" || key == "park" ||
-        key == "rearm" || key == "sync") {
+        key == "rearm" || key == "sync" || key == "hold") {
       need(iarg, 1, arg[iarg]);
       double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (key == "base_y") base_y = v;
@@ -141,6 +144,7 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
       else if (key == "contact") contact = v;
       else if (key == "jitter") jitter = v;
       else if (key == "park") park_top = v;
+      else if (key == "hold") hold = v;
       else if (key == "sync") {
         sync_every = (int) v;
         if (sync_every < 1 || (double) sync_every != v)
@@ -234,6 +238,12 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
   if (park_top >= base_y - drop * diameter)
     error->all(FLERR, "{}: park ({}) must lie below base_y - drop*diameter ({})", me, park_top,
                base_y - drop * diameter);
+  if (hold < 0.0) error->all(FLERR, "{}: hold must be >= 0 grain diameters, got {}", me, hold);
+  // below freeze_y every grain atom is braked to rest: parking zone (single) or
+  // holding zone of due grains waiting for silo_recycle (recycle)
+  freeze_y = (mode == MODE_SINGLE) ? park_top
+           : (mode == MODE_RECYCLE) ? base_y - (drop + hold) * diameter
+                                    : -std::numeric_limits<double>::max();
   if (rearm < 0.0) rearm = std::max(drop, 1.0) * diameter;
   if (mode == MODE_PERIODIC && !domain->yperiodic)
     error->all(FLERR, "{}: mode periodic needs a periodic y boundary", me);
@@ -297,7 +307,7 @@ FixSiloRecycle::~FixSiloRecycle()
 int FixSiloRecycle::setmask()
 {
   int mask = END_OF_STEP;
-  if (mode == MODE_SINGLE) mask |= POST_FORCE;
+  if (mode != MODE_PERIODIC) mask |= POST_FORCE;
   return mask;
 }
 
@@ -313,7 +323,7 @@ void FixSiloRecycle::init()
     if (!modify->get_fix_by_id(rigid_id))
       error->all(FLERR, "fix silo/recycle: grain rigid {}: fix was deleted", rigid_id);
   }
-  if (mode == MODE_SINGLE) check_post_force_order();
+  if (mode != MODE_PERIODIC) check_post_force_order();
 }
 
 // single mode replaces the force of parked atoms: every other force fix must act before us
@@ -328,19 +338,21 @@ void FixSiloRecycle::check_post_force_order()
     if ((modify->fmask[i] & POST_FORCE) && !utils::strmatch(f->style, "^rigid") &&
         !utils::strmatch(f->style, "^enforce2d"))
       error->all(FLERR,
-                 "fix silo/recycle {} (mode single) must be defined after fix {} ({}), which adds "
-                 "forces in post_force",
+                 "fix silo/recycle {} (modes recycle and single brake grains below the hold/park "
+                 "level) must be defined after fix {} ({}), which adds forces in post_force",
                  id, f->id, f->style);
   }
 }
 
 void FixSiloRecycle::setup(int vflag)
 {
-  if (mode == MODE_SINGLE) post_force(vflag);
+  if (mode != MODE_PERIODIC) post_force(vflag);
 }
 
 /* ----------------------------------------------------------------------
-   single mode: freeze everything below the top of the parking zone.
+   single mode: freeze everything below the top of the parking zone;
+   recycle mode: freeze due grains 'hold' diameters below the drop depth
+   until silo_recycle moves them (no atoms fall out of the box between calls).
    The braking force -m v / dt stops a disk (velocity Verlet) or a rigid
    body (rigid/small sums atom forces) within two steps, gravity excluded.
 ------------------------------------------------------------------------- */
@@ -358,7 +370,7 @@ void FixSiloRecycle::post_force(int)
   int *mask = atom->mask;
   const double inv_dt = 1.0 / update->dt;
   for (int i = 0; i < atom->nlocal; i++) {
-    if (!(mask[i] & groupbit) || x[i][1] >= park_top) continue;
+    if (!(mask[i] & groupbit) || x[i][1] >= freeze_y) continue;
     const double m = rmass ? rmass[i] : mass[type[i]];
     for (int k = 0; k < 3; k++) f[i][k] = -m * v[i][k] * inv_dt;
     if (torque) torque[i][0] = torque[i][1] = torque[i][2] = 0.0;
@@ -599,6 +611,19 @@ bigint FixSiloRecycle::prepare_relocation()
         m.oy = m.uy - g.cy;
       }
       due.push_back(g);
+    }
+    // a fixed box bottom loses atoms that fall out of it before the next silo_recycle
+    if (domain->boundary[1][0] == 1 && !warned_bottom) {
+      double ylow = std::numeric_limits<double>::max();
+      for (auto &g : due) ylow = std::min(ylow, g.cy);
+      if (ylow < domain->boxlo[1] + diameter) {
+        error->warning(FLERR,
+                       "fix silo/recycle {}: a due grain fell to y = {}, within one grain diameter "
+                       "of the fixed box bottom {}: call silo_recycle more often, extend the box "
+                       "or use boundary m in y, or atoms will be lost",
+                       id, ylow, domain->boxlo[1]);
+        warned_bottom = 1;
+      }
     }
     std::sort(due.begin(), due.end(), [](const Grain &a, const Grain &b) {
       return a.step != b.step ? a.step < b.step : a.gid < b.gid;

@@ -74,7 +74,7 @@ class FixSiloRecycle : public Fix {
   int orient_random;
   double jitter;
   int seed;
-  double park_top, rearm;
+  double park_top, rearm, hold, freeze_y;
   std::string logname;
   int append;
   FILE *fp;
@@ -100,6 +100,7 @@ class FixSiloRecycle : public Fix {
   tagint grain_id(int i) const;
   void sync_events();
   int sync_every;
+  int warned_bottom;    // rank 0: warned once that due grains reach the box bottom
   std::vector<double> buf;    // local records not yet merged: kind, gid, step, x, vx, vy
   std::unordered_set<tagint> buffered_exit, buffered_rearm;
   double inlet_speed() const;

@@ -256,3 +256,29 @@ def test_surface_flatter_than_random_placement(tmp_path):
     (sd_low, ptp_low), (sd_rand, _ptp_rand) = out["lowest"], out["random"]
     assert sd_low * FLATNESS_GAIN < sd_rand, out
     assert ptp_low < MAX_SPREAD_D * RC, out
+
+
+#: recycle mode holds due grains this many grain diameters below the drop depth (fix default)
+HOLD = 1.0
+#: a grain entering the holding zone at speed v stops within two steps (braking force -m v/dt):
+#: it moves at most 2 v dt, < 0.05 sigma for v < 25
+HOLD_SETTLE = 0.05
+
+
+def test_due_grains_held_no_atoms_lost_with_shallow_fixed_box(tmp_path):
+    """Fixed box bottom 4 sigma below the base and relocations only every 600 steps (0.6 tau):
+    free-falling due grains would leave the box (LAMMPS stops with 'Lost atoms'); the fix brakes
+    them to rest below base - (drop + hold) d until silo_recycle moves them."""
+    deck = SiloDeck(steps=3000, every=600, y_boundary="f", box_below=4.0)
+    res = run_deck(deck, tmp_path)  # raises on 'Lost atoms' (thermo_modify lost error)
+    assert res.final["recycled"] >= 10
+    y_hold = BASE_Y - (DROP + HOLD) * deck.diameter
+    nheld = 0
+    for s in res.move_steps():
+        pre = read_dump(tmp_path / f"pre.{s}.dump")
+        g = pre["type"] == 1
+        # nothing falls through the holding zone: stopped within HOLD_SETTLE of its top
+        assert np.all(pre["y"][g] > y_hold - HOLD_SETTLE)
+        at_rest = g & (pre["y"] < y_hold) & (np.hypot(pre["vx"], pre["vy"]) < 1e-12)
+        nheld += at_rest.sum()
+    assert nheld >= 5

@@ -65,6 +65,7 @@ class SiloDeck:
     gravity: float | None = None
     use_recycler: bool = True  # False: no fix silo/recycle, plain run (benchmark baseline)
     processors: str = "* 1 1"
+    y_boundary: str = "m"  # lower/upper y boundary style unless periodic_y
     box_below: float = 25.0  # initial box extent below the base (boundary m grows it if needed)
 
     @property
@@ -91,7 +92,7 @@ class SiloDeck:
         hole_lo = 0.5 * (self.width - self.hole)
         hole_hi = 0.5 * (self.width + self.hole)
         ylo, yhi = BASE_Y - self.box_below, self.fill_top + 15.0
-        by = "p" if self.periodic_y else "m"
+        by = "p" if self.periodic_y else self.y_boundary
         L = [
             "units lj",
             "dimension 2",

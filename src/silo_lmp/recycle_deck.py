@@ -68,6 +68,7 @@ class RecycleFix:
     rearm: float | None = None
     place: str = "lowest"
     sync: int = 10
+    hold: float | None = None
 
     def __post_init__(self) -> None:
         _check_name("fix_id", self.fix_id)
@@ -108,6 +109,8 @@ class RecycleFix:
             raise ValueError(f"RecycleFix.seed: expected a positive integer, got {self.seed}")
         if self.log is not None and (not self.log or any(c.isspace() for c in self.log)):
             raise ValueError(f"RecycleFix.log: expected a file name without spaces or None, got {self.log!r}")
+        if self.hold is not None and self.hold < 0:
+            raise ValueError(f"RecycleFix.hold: expected >= 0 grain diameters, got {self.hold}")
         if self.rearm is not None and self.rearm <= 0:
             raise ValueError(f"RecycleFix.rearm: expected > 0, got {self.rearm}")
         if self.park is not None and self.park >= self.base_y:
@@ -144,6 +147,8 @@ class RecycleFix:
             parts += ["park", _num(self.park)]
         if self.rearm is not None:
             parts += ["rearm", _num(self.rearm)]
+        if self.hold is not None:
+            parts += ["hold", _num(self.hold)]
         return " ".join(parts)
 
 
