@@ -230,6 +230,13 @@ def main(argv=None) -> int:
                 print_run(rep, r)
                 runs.append(r)
 
+    kernel_pairs = {r.style: r.kernel.neighbors for r in runs if r.kernel}
+    if kernel_pairs:
+        same = len(set(kernel_pairs.values())) == 1
+        print("\nfrozen-state neighbour-list pairs: "
+              + ", ".join(f"{n} {p}" for n, p in kernel_pairs.items())
+              + ("  (identical: the kernels compare like for like)" if same
+                 else "  (DIFFERENT: neighbour settings are not equivalent, the comparison is unfair)"))
     result = report(runs, [v.name for v in variants], a.repeats)
     load_end = os.getloadavg()
     busy = max(r.load_before for r in runs)
