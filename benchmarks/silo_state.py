@@ -12,8 +12,9 @@ written.
 So that every pair style sees the same atom count for the whole timed run,
 the box is periodic in y: a grain that falls out through the hole re-enters
 at the top and falls back onto the pile (the paper's "no repositioning,
-periodic vertical coordinate" variant, Sec. III C). Nothing is created or
-deleted while timing.
+periodic vertical coordinate" variant, Sec. III C). The side walls run over
+the whole periodic height, so the columns stay closed across the seam.
+Nothing is created or deleted while timing.
 
 Atom types: 1 = grain (integrated), 2 = wall disk (never integrated; its
 velocity stays zero). Wall-wall pairs are excluded from the neighbour list.
@@ -187,7 +188,10 @@ def common_commands(spec: SiloSpec) -> list[str]:
 def build_commands(spec: SiloSpec) -> list[str]:
     """Commands that create the plugged silo with grains on a lattice (not yet run)."""
     grains = _grain_sites(spec)
-    y_top = _box_top(max(y for _, y in grains), HEADROOM)
+    y_highest = max(y for _, y in grains)
+    # tall enough that lowering the top after settling (the surface is then below
+    # y_highest) never has to raise it past the side walls built here
+    y_top = _box_top(y_highest, max(HEADROOM, FLOW_HEADROOM_FRACTION * y_highest))
     walls, plug = _wall_sites(spec, y_top)
     rng = random.Random(spec.seed)
     d = spec.diameter
@@ -246,6 +250,10 @@ def prepare(spec: SiloSpec, data_file: str, log_file: str = "none") -> dict:
         ke_settled = lmp.extract_variable("ke_grain")
         surface = lmp.extract_variable("ytop")
         y_top = _box_top(surface, FLOW_HEADROOM_FRACTION * surface)
+        box_hi = lmp.extract_box()[1][1]
+        if y_top > box_hi + ROUND_TOL:
+            raise RuntimeError(f"settled surface y = {surface:.2f} is too high for the box (top "
+                               f"{box_hi:g}): the grains did not settle; raise settle_steps")
         lmp.commands_list(
             [
                 # lower the periodic top: delete side-wall disks at or above it, then shrink
