@@ -76,6 +76,14 @@ def analyze_run(dump, geometry, out_dir, exit_log=None, run_dir=None, options: R
     out.mkdir(parents=True, exist_ok=True)
     g = geometry
     traj = open_trajectory(dump, g, grain_types=o.grain_types, columns=o.columns, stress_kinetic=o.stress_kinetic)
+    try:
+        return _analyze(traj, g, out, exit_log, run_dir, o)
+    finally:
+        traj.close()
+
+
+def _analyze(traj, g, out, exit_log, run_dir, o) -> dict:
+    dump = traj.path
     dt = traj.dt
     t_first, t_last = float(traj.times[0]), float(traj.times[-1])
     t_start = max(t_first, o.open_step * dt) if o.open_step is not None else t_first

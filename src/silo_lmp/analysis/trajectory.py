@@ -219,6 +219,17 @@ class GrainTrajectory:
             k[dim] = 1.0 if r1 <= r2 else 2.0
         return k
 
+    def close(self) -> None:
+        """Close the dump file and drop cached frames."""
+        self._cache.clear()
+        self.universe.trajectory.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
     # ------------------------------------------------------------------ basics
     @property
     def n_frames(self) -> int:
