@@ -17,7 +17,7 @@ def test_render_defaults():
     assert line.startswith("fix recycle grains silo/recycle base_y 0.0 x_lo 0.5 x_hi 20.5 diameter ")
     assert " mode recycle place lowest " in line and " vin measured 50 1.0 " in line
     assert line.endswith("log exits.log append no sync 10")
-    assert RecycleRun(_fix(), 1000, 250).render() == 'run 1000 pre yes every 250 "silo_recycle recycle"'
+    assert RecycleRun(_fix(), 1000, 250).render() == 'run 1000 pre yes post no every 250 "silo_recycle recycle"'
     assert RecycleRun(_fix(mode="periodic"), 1000).render() == "run 1000"
 
 

@@ -184,7 +184,7 @@ class SiloDeck:
             cmds.append('"silo_recycle rec"')
             if self.dump_moves:
                 cmds.append(f'"write_dump all custom post.*.dump {cols} modify sort id format float %.15g"')
-            L.append(f"run {self.steps} pre yes every {self.every} " + " ".join(cmds))
+            L.append(f"run {self.steps} pre yes post no every {self.every} " + " ".join(cmds))
         if self.final_dump:
             L.append(f"write_dump all custom final.dump {cols} modify sort id format float %.15g")
         if self.use_recycler:

@@ -173,4 +173,4 @@ class RecycleRun:
     def render(self) -> str:
         if not self.fix.needs_command:
             return f"run {int(self.steps)}"
-        return f'run {int(self.steps)} pre yes every {int(self.every)} "silo_recycle {self.fix.fix_id}"'
+        return f'run {int(self.steps)} pre yes post no every {int(self.every)} "silo_recycle {self.fix.fix_id}"'
