@@ -144,3 +144,52 @@ def test_single_mode_must_follow_force_fixes():
             lmp.command("run 0")
     finally:
         lmp.close()
+
+
+def test_periodic_mode_rigid_triangles(tmp_path):
+    """Periodic y with rigid/small bodies: exits per molecule = wraps of its body (+1 if below the
+    base now); the centroid disk carries the body's image flag."""
+    deck = SiloDeck(grain="triangle", mode="periodic", periodic_y=True, width=21.0, hole=9.0, steps=8000,
+                    gravity=5.0, fill_top=25.0, dump_moves=False, seed=11)
+    res = run_deck(deck, tmp_path)
+    fin = read_dump(tmp_path / "final.dump")
+    c = fin["type"] == 3
+    mol = fin["mol"][c].astype(int)
+    expected = -fin["iy"][c].astype(int) + (fin["y"][c] < BASE_Y).astype(int)
+    counts = {m: 0 for m in mol}
+    for r in res.exits():
+        counts[int(r[1])] += 1
+    assert (-fin["iy"][c]).sum() >= 10
+    assert [counts[m] for m in mol] == expected.tolist()
+
+
+#: grains placed below the base at the start: all due at the first silo_recycle
+EARLY = tuple((x, -4.0) for x in (4.0, 5.5, 7.0, 8.5, 10.0))
+
+
+@pytest.mark.mpi
+def test_same_placement_on_1_2_4_ranks(tmp_path):
+    """From the same state, one relocation gives the same positions and velocities on 1, 2 and
+    4 ranks (rank 0 decides, ties and jitter use one seeded stream; one step of dynamics before
+    differs only by summation order)."""
+    out = {}
+    for n in (1, 2, 4):
+        deck = SiloDeck(steps=1, every=1, extra_grains=EARLY, seed=5, processors="1 4 1" if n == 4 else "* 1 1")
+        res = run_deck(deck, tmp_path / f"np{n}", nprocs=n)
+        assert res.final["recycled"] == len(EARLY)
+        out[n] = read_dump(res.folder / "post.1.dump")
+    # lattice grains get rank-dependent ids from create_atoms; the extra grains (created one by one
+    # afterwards) have the same ids everywhere: the 5 highest grain ids
+    def early(d):
+        g = np.flatnonzero(d["type"] == 1)
+        k = g[np.argsort(d["id"][g])[-len(EARLY):]]
+        return np.column_stack([d["x"][k], d["y"][k], d["vx"][k], d["vy"][k]])
+
+    def everything(d):
+        a = np.column_stack([d["x"], d["y"], d["vx"], d["vy"]])
+        return a[np.lexsort((np.round(a[:, 1], 6), np.round(a[:, 0], 6)))]
+
+    assert np.all(early(out[1])[:, 1] > BASE_Y)  # they were moved up onto the surface
+    for n in (2, 4):
+        np.testing.assert_allclose(early(out[n]), early(out[1]), rtol=0, atol=1e-10)
+        np.testing.assert_allclose(everything(out[n]), everything(out[1]), rtol=0, atol=1e-10)

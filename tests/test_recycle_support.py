@@ -66,6 +66,7 @@ class SiloDeck:
     use_recycler: bool = True  # False: no fix silo/recycle, plain run (benchmark baseline)
     processors: str = "* 1 1"
     y_boundary: str = "m"  # lower/upper y boundary style unless periodic_y
+    extra_grains: tuple = ()  # (x, y) of extra single disks (e.g. already below the base)
     box_below: float = 25.0  # initial box extent below the base (boundary m grows it if needed)
 
     @property
@@ -137,6 +138,8 @@ class SiloDeck:
             L.append("group grains type 1 3")
         else:
             L.append("create_atoms 1 region fill")
+            for gx, gy in self.extra_grains:
+                L.append(f"create_atoms 1 single {gx} {gy} 0 units box")
             L.append(f"set type * diameter {RC}")
             L.append("set type * mass 1.0")
             L.append("group grains type 1")
