@@ -249,6 +249,9 @@ def test_surface_flatter_than_random_placement(tmp_path):
         assert res.final["recycled"] > 120  # > 10 layers of the 11-strip silo recycled
         nstrip = round((deck.x_hi - deck.x_lo) / deck.diameter)
         steps = res.move_steps()
+        # long run (14 tau, > 120 relocations): N and ids unchanged
+        first, final = read_dump(res.folder / f"pre.{steps[0]}.dump"), read_dump(res.folder / "final.dump")
+        assert np.array_equal(first["id"], final["id"]) and len(final["id"]) == res.final["natoms"]
         late = [s for s in steps if s > steps[-1] / 2]
         # the surface just after relocation (post) minus the grains still falling onto it
         hs = [_strip_heights(read_dump(res.folder / f"pre.{s}.dump"), deck, nstrip) for s in late]
