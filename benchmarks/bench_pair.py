@@ -59,13 +59,17 @@ FLOW_STEPS = 5000
 KERNEL_STEPS = 2000
 #: default repeats per style (best of N)
 REPEATS = 3
-#: metrics reported: key -> (description, rate of a StyleRun in steps/s)
+#: metrics reported: key -> (description, rate of a StyleRun in steps/s, the run whose
+#: "% CPU use" decides whether the repeat was undisturbed, or None for CPU-time rates,
+#: which are not distorted by descheduling and always use every repeat)
 METRICS = {
-    "flow": ("flowing silo, whole steps/s", lambda r: r.flow.steps_per_s),
-    "flow_cpu": ("flowing silo, whole steps per CPU second", lambda r: r.flow.cpu_steps_per_s),
-    "flow_pair": ("flowing silo, steps per Pair-section second", lambda r: r.flow.pair_steps_per_s),
-    "kernel": ("frozen state, steps per Pair-section second", lambda r: r.kernel.pair_steps_per_s),
-    "kernel_cpu": ("frozen state, steps per CPU second", lambda r: r.kernel.cpu_steps_per_s),
+    "flow": ("flowing silo, whole steps/s", lambda r: r.flow.steps_per_s, lambda r: r.flow),
+    "flow_cpu": ("flowing silo, whole steps per CPU second", lambda r: r.flow.cpu_steps_per_s, None),
+    "flow_pair": ("flowing silo, steps per Pair-section second", lambda r: r.flow.pair_steps_per_s,
+                  lambda r: r.flow),
+    "kernel": ("frozen state, steps per Pair-section second", lambda r: r.kernel.pair_steps_per_s,
+               lambda r: r.kernel),
+    "kernel_cpu": ("frozen state, steps per CPU second", lambda r: r.kernel.cpu_steps_per_s, None),
 }
 #: the metrics the goals are judged on: the flowing silo (what the issue asks) and the
 #: frozen-state kernel (like for like: the same pairs and contacts for every style)
@@ -168,26 +172,38 @@ def print_run(rep: int, r: StyleRun) -> None:
           f"{t.neighbors:>9d} {r.contacts:>8d} {t.builds:>6d} {r.ke_grain:>8.3g} {r.below:>5d} {r.load_before:>5.2f}{flag}")
 
 
+def undisturbed(runs: list[StyleRun], which) -> list[StyleRun]:
+    """The repeats whose run ``which(r)`` kept >= MIN_CPU_USE % CPU, or all if none did
+    (a descheduled run's wall time measures the other jobs, not the pair style)."""
+    if which is None:
+        return runs
+    kept = [r for r in runs if which(r).cpu_use >= MIN_CPU_USE]
+    return kept or runs
+
+
 def report(runs: list[StyleRun], names: list[str], repeats: int) -> dict:
     """Print the repeat statistics and the ratios; return them for the JSON file."""
     metrics = {k: v for k, v in METRICS.items() if not k.startswith("kernel") or all(r.kernel for r in runs)}
-    table = {m: {n: stats([fn(r) for r in runs if r.style == n]) for n in names}
-             for m, (_, fn) in metrics.items()}
-    print(f"\nsteps/s over {repeats} repeats: best / median / worst (spread = (best - worst) / best)")
-    for m, (desc, _) in metrics.items():
+    table = {m: {n: stats([fn(r) for r in undisturbed([r for r in runs if r.style == n], which)])
+                 for n in names}
+             for m, (_, fn, which) in metrics.items()}
+    print(f"\nsteps/s, best / median / worst of the repeats (spread = (best - worst) / best; wall-clock "
+          f"rates leave out repeats below {MIN_CPU_USE:g} % CPU when a style has undisturbed ones; n = repeats used)")
+    for m, (desc, _, _) in metrics.items():
         print(f"  {desc}:")
         for n in names:
             s = table[m][n]
-            print(f"    {n:<10} {s.best:9.1f} / {s.median:9.1f} / {s.worst:9.1f}   spread {100 * s.spread:4.1f} %")
+            print(f"    {n:<10} {s.best:9.1f} / {s.median:9.1f} / {s.worst:9.1f}   spread {100 * s.spread:4.1f} %"
+                  f"   n = {s.n}")
     out = {"stats": {m: {n: asdict(s) for n, s in row.items()} for m, row in table.items()}, "goals": []}
     print("\nratios ours : other from best-of-N (range = worst ours / best other .. best ours / worst other)")
     mine = [OURS] + [n for n in names if n not in (OURS, "granular", "gran/hooke")]
     for ours in mine:
         for other, threshold in GOALS:
-            for m, (desc, _) in metrics.items():
+            for m in metrics:
                 v = verdict(table[m][ours], table[m][other], threshold)
                 goal = f"goal >= {threshold:g}: {v.text}" if m in GOAL_METRICS else "(explanatory)"
-                print(f"  {ours} : {other:<10} {m:<9} {v.ratio:5.2f}  ({v.pessimistic:.2f}..{v.optimistic:.2f})"
+                print(f"  {ours} : {other:<10} {m:<10} {v.ratio:6.3f}  ({v.pessimistic:.3f}..{v.optimistic:.3f})"
                       f"   {goal}")
                 out["goals"].append({"ours": ours, "other": other, "metric": m, **asdict(v)})
     return out

@@ -169,3 +169,21 @@ def test_bench_pair_runs_end_to_end_on_a_tiny_silo(tmp_path):
     assert len({r["flow"]["atoms"] for r in runs}) == 1
     assert len({r["kernel"]["neighbors"] for r in runs}) == 1
     assert all(math.isfinite(g["ratio"]) and g["ratio"] > 0 for g in res["goals"])
+
+
+def _fake_run(style, steps_per_s, cpu_use):
+    from lammps_log import RunTiming
+    from timing import StyleRun
+
+    t = RunTiming(loop_time=1000.0 / steps_per_s, steps=1000, atoms=10, procs=1, threads=1,
+                  cpu_use=cpu_use, sections={"Pair": 0.5 * 1000.0 / steps_per_s}, neighbors=5, builds=1)
+    return StyleRun(style, t, t, 0.0, 0, 0, 0.0, 0.0)
+
+
+def test_descheduled_repeats_are_left_out_of_wall_clock_rates_only():
+    runs = [_fake_run("a", 100.0, 99.0), _fake_run("a", 40.0, 40.0)]
+    wall = bench_pair.METRICS["flow"][2]
+    assert [r.flow.steps_per_s for r in bench_pair.undisturbed(runs, wall)] == [100.0]
+    assert len(bench_pair.undisturbed(runs, None)) == 2
+    # no undisturbed repeat at all: keep them all rather than report nothing
+    assert len(bench_pair.undisturbed(runs[1:], wall)) == 1
