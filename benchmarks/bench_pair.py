@@ -211,8 +211,12 @@ def report(runs: list[StyleRun], names: list[str], repeats: int) -> dict:
 
 def main(argv=None) -> int:
     a = parse_args(argv)
-    spec = replace(SiloSpec(), n_grains=a.grains, width=a.width, hole=a.hole, skin=a.skin,
-                   settle_steps=a.settle_steps, flow_steps=a.flow_steps)
+    try:
+        spec = replace(SiloSpec(), n_grains=a.grains, width=a.width, hole=a.hole, skin=a.skin,
+                       settle_steps=a.settle_steps, flow_steps=a.flow_steps)
+    except ValueError as e:
+        print(f"bench_pair.py: error: bad scene options: {e}", file=sys.stderr)
+        return 2
     import lammps
 
     print_header(spec, lammps.__version__)
