@@ -147,74 +147,113 @@ void PairGranWCA::contact(int itype, int jtype, double rsq, const double *del, c
 void PairGranWCA::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
+  if (evflag) {
+    if (force->newton_pair) { if (need_spin) eval<1,1,1>(); else eval<1,1,0>(); }
+    else { if (need_spin) eval<1,0,1>(); else eval<1,0,0>(); }
+  } else {
+    if (force->newton_pair) { if (need_spin) eval<0,1,1>(); else eval<0,1,0>(); }
+    else { if (need_spin) eval<0,0,1>(); else eval<0,0,0>(); }
+  }
+  if (vflag_fdotr) virial_fdotr_compute();
+}
 
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double **omega = need_spin ? atom->omega : nullptr;
-  double **torque = need_spin ? atom->torque : nullptr;
-  int *type = atom->type;
-  tagint *tag = atom->tag;
+template <int EVFLAG, int NEWTON_PAIR, int SPIN>
+void PairGranWCA::eval()
+{
+  const double *const *const x = atom->x;
+  const double *const *const v = atom->v;
+  double *const *const f = atom->f;
+  const double *const *const omega = SPIN ? atom->omega : nullptr;
+  double *const *const torque = SPIN ? atom->torque : nullptr;
+  const int *const type = atom->type;
   const int nlocal = atom->nlocal;
-  const int newton_pair = force->newton_pair;
-  const double *special_lj = force->special_lj;
+  const double *const special_lj = force->special_lj;
+  const double src6 = 0.5;   // (sigma/r_c)^6 = 1/2
+  const double eshift = 4.0 * (src6 * src6 - src6);
 
   const int inum = list->inum;
-  int *ilist = list->ilist;
-  int *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
+  const int *const ilist = list->ilist;
+  const int *const numneigh = list->numneigh;
+  int **const firstneigh = list->firstneigh;
 
-  Contact c;
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     const int itype = type[i];
-    const int *jlist = firstneigh[i];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const double vxi = v[i][0], vyi = v[i][1], vzi = v[i][2];
+    double wxi = 0.0, wyi = 0.0, wzi = 0.0;
+    if (SPIN) { wxi = omega[i][0]; wyi = omega[i][1]; wzi = omega[i][2]; }
+    const double *const cutsqi = cutsq[itype];
+    const double *const epsi = epsilon[itype];
+    const double *const sigi = sigma[itype];
+    const double *const gni = gamma_n[itype];
+    const double *const gsi = gamma_s[itype];
+    const double *const mui = mu[itype];
+    const int *const jlist = firstneigh[i];
     const int jnum = numneigh[i];
+    double fxi = 0.0, fyi = 0.0, fzi = 0.0, txi = 0.0, tyi = 0.0, tzi = 0.0;
 
     for (int jj = 0; jj < jnum; jj++) {
       int j = jlist[jj];
       const double factor = special_lj[sbmask(j)];
       j &= NEIGHMASK;
-      if (factor == 0.0) continue;
-
-      const double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
-      const double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
+      const double delx = xi - x[j][0], dely = yi - x[j][1], delz = zi - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
       const int jtype = type[j];
-      if (rsq >= cutsq[itype][jtype]) continue;
+      if (rsq >= cutsqi[jtype] || factor == 0.0) continue;
       if (rsq == 0.0)
-        error->one(FLERR, "Pair gran/wca: atoms {} and {} are at the same position", tag[i],
-                   tag[j]);
-
-      const double vrel[3] = {v[i][0] - v[j][0], v[i][1] - v[j][1], v[i][2] - v[j][2]};
-      contact(itype, jtype, rsq, del, vrel, omega ? omega[i] : nullptr,
-              omega ? omega[j] : nullptr, c);
-
-      const double fx = factor * c.fi[0], fy = factor * c.fi[1], fz = factor * c.fi[2];
-      f[i][0] += fx;
-      f[i][1] += fy;
-      f[i][2] += fz;
-      if (torque) {
-        torque[i][0] += factor * c.tor[0];
-        torque[i][1] += factor * c.tor[1];
-        torque[i][2] += factor * c.tor[2];
+        error->one(FLERR, "Pair gran/wca: atoms {} and {} are at the same position", atom->tag[i],
+                   atom->tag[j]);
+      const double rinv = 1.0 / std::sqrt(rsq);
+      const double r2inv = rinv * rinv;
+      const double sig = sigi[jtype];
+      const double sr2 = sig * sig * r2inv;
+      const double sr6 = sr2 * sr2 * sr2;
+      const double eps = epsi[jtype];
+      const double fwca = 24.0 * eps * sr6 * (2.0 * sr6 - 1.0) * rinv;
+      const double dvx = vxi - v[j][0], dvy = vyi - v[j][1], dvz = vzi - v[j][2];
+      const double vn = (dvx * delx + dvy * dely + dvz * delz) * rinv;
+      const double fnormal = fwca - gni[jtype] * vn;
+      const double fn_r = factor * fnormal * rinv;
+      double fx = fn_r * delx, fy = fn_r * dely, fz = fn_r * delz;
+      double tx = 0.0, ty = 0.0, tz = 0.0;
+      if (SPIN) {
+        const double gs = gsi[jtype];
+        const double fcap = mui[jtype] * std::fabs(fnormal);
+        // surface velocity difference v_ij - (r/2) (w_i + w_j) x n = v_ij - 1/2 w x del
+        const double wx = wxi + omega[j][0], wy = wyi + omega[j][1], wz = wzi + omega[j][2];
+        const double vsx = dvx - 0.5 * (wy * delz - wz * dely);
+        const double vsy = dvy - 0.5 * (wz * delx - wx * delz);
+        const double vsz = dvz - 0.5 * (wx * dely - wy * delx);
+        const double vsn_r = (vsx * delx + vsy * dely + vsz * delz) * r2inv;
+        const double vtx = vsx - vsn_r * delx, vty = vsy - vsn_r * dely, vtz = vsz - vsn_r * delz;
+        const double vt2 = vtx * vtx + vty * vty + vtz * vtz;
+        // -min(gamma_s |v_t|, fcap) v_t/|v_t|: viscous branch needs no sqrt or division
+        double scale = -gs;
+        if (gs * gs * vt2 > fcap * fcap) scale = -fcap / std::sqrt(vt2);
+        scale *= factor;
+        const double ftx = scale * vtx, fty = scale * vty, ftz = scale * vtz;
+        fx += ftx; fy += fty; fz += ftz;
+        // torque on i and on j: -(r/2) n x f_s = -1/2 del x f_s
+        tx = -0.5 * (dely * ftz - delz * fty);
+        ty = -0.5 * (delz * ftx - delx * ftz);
+        tz = -0.5 * (delx * fty - dely * ftx);
+        txi += tx; tyi += ty; tzi += tz;
       }
-      if (newton_pair || j < nlocal) {
-        f[j][0] -= fx;
-        f[j][1] -= fy;
-        f[j][2] -= fz;
-        if (torque) {
-          torque[j][0] += factor * c.tor[0];
-          torque[j][1] += factor * c.tor[1];
-          torque[j][2] += factor * c.tor[2];
-        }
+      fxi += fx; fyi += fy; fzi += fz;
+      if (NEWTON_PAIR || j < nlocal) {
+        f[j][0] -= fx; f[j][1] -= fy; f[j][2] -= fz;
+        if (SPIN) { torque[j][0] += tx; torque[j][1] += ty; torque[j][2] += tz; }
       }
-      if (evflag)
-        ev_tally_xyz(i, j, nlocal, newton_pair, factor * c.evdwl, 0.0, fx, fy, fz, del[0], del[1],
-                     del[2]);
+      if (EVFLAG) {
+        double evdwl = 0.0;
+        if (eflag_either) evdwl = factor * (4.0 * eps * (sr6 * sr6 - sr6) - eps * eshift);
+        ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, evdwl, 0.0, fx, fy, fz, delx, dely, delz);
+      }
     }
+    f[i][0] += fxi; f[i][1] += fyi; f[i][2] += fzi;
+    if (SPIN) { torque[i][0] += txi; torque[i][1] += tyi; torque[i][2] += tzi; }
   }
-
-  if (vflag_fdotr) virial_fdotr_compute();
 }
 
 void PairGranWCA::settings(int narg, char **arg)

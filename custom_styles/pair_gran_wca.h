@@ -44,6 +44,8 @@ class PairGranWCA : public Pair {
   int need_spin;            // 1 if any pair has gamma_s > 0 and mu > 0
 
   void allocate();
+  // compute() kernel, specialised on energy/virial tally, newton_pair and spin
+  template <int EVFLAG, int NEWTON_PAIR, int SPIN> void eval();
 
   // One pair interaction.  del = x_i - x_j, vrel = v_i - v_j.
   // Returns the total force on i (fi) and the torque on EACH of i and j
