@@ -5,11 +5,17 @@ strips of height ``dy``; P(y) = [sum_i -(S_xx,i + S_yy,i)/2 + sum_i m (v_i - u)^
 over the grains in the strip (S = per-atom stress*volume of ``compute stress/atom
 NULL virial``, summed per grain; W = x_hi - x_lo).
 
+Also sigma_xx(y) = sum_i -S_xx,i / (W dy), the virial horizontal normal stress
+(what a side wall feels; its ratio to P is Janssen's K).
+
 Side-wall estimate: the horizontal force on the wall atoms (their ``fx`` column:
 the walls must be in the dump with ``fx`` and must not be zeroed by ``fix
 setforce``) summed per strip and divided by the strip height: P_wall(y) =
 sum |f_x| / dy on each wall, averaged over the two walls. This is the normal
-stress on the wall (sigma_xx), the paper's "direct sidewall measurement".
+stress on the wall (sigma_xx), the paper's "direct sidewall measurement". The
+wall atoms come from the grain dump (``wall_types``) or from a separate dump of
+the container disks (``walls``: ``walls.lammpstrj`` of a run made with
+``outputs.wall_forces``), matched frame by frame on the step.
 
 Depth h = y_surface - y, with y_surface the mean over vertical strips (width
 ``SURFACE_STRIP_DIAMETERS`` d) of the highest grain centre, averaged over frames.
@@ -21,11 +27,10 @@ from __future__ import annotations
 import numpy as np
 
 from .base import FrameAnalysis
+from .wall_forces import WALL_TOLERANCE_DIAMETERS, side_wall_masks  # noqa: F401 (re-exported)
 
 #: width (grain diameters) of the vertical strips used to find the free surface
 SURFACE_STRIP_DIAMETERS = 2.0
-#: a wall atom belongs to a side wall if within this many grain diameters of x_lo or x_hi
-WALL_TOLERANCE_DIAMETERS = 0.75
 
 
 def free_surface_height(x, y, x_lo, x_hi, strip: float) -> float:
@@ -51,13 +56,17 @@ class PressureProfile(FrameAnalysis):
     """Pressure against height/depth; see module docstring.
 
     geometry: SiloGeometry (needs x_lo, x_hi); dy: strip height; wall_types:
-    dump atom types of wall atoms (for the side-wall estimate; None: skip);
-    y_lo/y_hi: strip range (default base_y .. top of the box).
+    dump atom types of wall atoms in the grain dump (for the side-wall estimate;
+    None: skip, unless ``walls`` is given); y_lo/y_hi: strip range (default
+    base_y .. top of the box); walls: a GrainTrajectory of the container disks
+    with fx (``open_wall_forces``), holding every analysed step (then
+    ``wall_types``, if given, filters its atom types).
     results: y (strip centres), depth (y_surface - y), p_virial, p_kinetic,
-    p_total, p_wall (or None), p_wall_left, p_wall_right, y_surface.
+    p_total, sigma_xx (virial), p_wall (or None), p_wall_left, p_wall_right, y_surface.
     """
 
-    def __init__(self, trajectory, geometry, dy: float = 1.0, wall_types=None, y_lo=None, y_hi=None):
+    def __init__(self, trajectory, geometry, dy: float = 1.0, wall_types=None, y_lo=None, y_hi=None,
+                 walls=None):
         super().__init__(trajectory)
         if geometry.x_lo is None or geometry.x_hi is None:
             raise ValueError("PressureProfile: the geometry needs x_lo and x_hi (side walls)")
@@ -66,9 +75,24 @@ class PressureProfile(FrameAnalysis):
         trajectory.require(["sxx", "syy"], "the virial pressure profile")
         self.geometry, self.dy = geometry, float(dy)
         self.wall_types = None if wall_types is None else {str(t) for t in wall_types}
-        if self.wall_types is not None:
+        self._walls = walls
+        self._use_walls = walls is not None or self.wall_types is not None
+        if walls is not None:
+            walls.require(["fx"], "the side-wall pressure (the container disks with fx)")
+            self._wall_frame = {int(st): k for k, st in enumerate(walls.steps)}
+        elif self.wall_types is not None:
             trajectory.require(["fx"], "the side-wall pressure (dump the wall atoms with fx)")
         self._ylim = (y_lo, y_hi)
+
+    def _wall_atoms(self, fr) -> dict:
+        """Per-atom arrays holding the wall atoms of frame ``fr`` (grain dump, or the walls dump at the same step)."""
+        if self._walls is None:
+            return fr.atoms
+        k = self._wall_frame.get(int(fr.step))
+        if k is None:
+            raise ValueError(f"{self._walls.path}: no frame at step {fr.step} of {self._trajectory.path} "
+                             f"(the walls dump must share the grain dump's steps)")
+        return self._walls.frame(k).atoms
 
     def _prepare(self):
         g = self.geometry
@@ -77,7 +101,7 @@ class PressureProfile(FrameAnalysis):
         n = max(1, int(np.ceil((hi - lo) / self.dy)))
         self._edges = lo + self.dy * np.arange(n + 1)
         z = np.zeros(n)
-        self._acc = {k: z.copy() for k in ("vir", "m", "px", "py", "mv2", "wl", "wr")}
+        self._acc = {k: z.copy() for k in ("vir", "vxx", "m", "px", "py", "mv2", "wl", "wr")}
         self._surf = []
 
     def _single_frame(self, fr):
@@ -92,21 +116,20 @@ class PressureProfile(FrameAnalysis):
 
         vx, vy = fr.vx[inside], fr.vy[inside]
         add("vir", -(s[:, 0] + s[:, 1]) / 2.0)
+        add("vxx", -s[:, 0])
         add("m", m)
         add("px", m * vx)
         add("py", m * vy)
         add("mv2", m * (vx * vx + vy * vy))
         self._surf.append(free_surface_height(fr.x[inside], y, g.x_lo, g.x_hi,
                                               SURFACE_STRIP_DIAMETERS * g.grain_diameter))
-        if self.wall_types is not None:
-            at = fr.atoms
-            wall = np.isin(at["type"].astype(str), list(self.wall_types)) & (at["y"] > g.base_y)
-            tol = WALL_TOLERANCE_DIAMETERS * g.grain_diameter
-            left = wall & (np.abs(at["x"] - g.x_lo) < tol)
-            right = wall & (np.abs(at["x"] - g.x_hi) < tol)
+        if self._use_walls:
+            at = self._wall_atoms(fr)
+            left, right = side_wall_masks(at, g, self.wall_types)
             if not left.any() and not right.any():
-                raise ValueError(f"{self._trajectory.path}: no wall atoms of types {sorted(self.wall_types)} "
-                                 f"near x_lo={g.x_lo} or x_hi={g.x_hi}")
+                src = self._trajectory.path if self._walls is None else self._walls.path
+                kinds = "" if self.wall_types is None else f" of types {sorted(self.wall_types)}"
+                raise ValueError(f"{src}: no wall atoms{kinds} near x_lo={g.x_lo} or x_hi={g.x_hi}")
             add("wl", np.abs(at["fx"][left]), at["y"][left])
             add("wr", np.abs(at["fx"][right]), at["y"][right])
 
@@ -123,7 +146,8 @@ class PressureProfile(FrameAnalysis):
         r.p_virial = a["vir"] / area
         r.p_kinetic = 0.5 * (a["mv2"] - u2) / area
         r.p_total = r.p_virial + r.p_kinetic
-        if self.wall_types is not None:
+        r.sigma_xx = a["vxx"] / area
+        if self._use_walls:
             r.p_wall_left = a["wl"] / self.dy
             r.p_wall_right = a["wr"] / self.dy
             r.p_wall = 0.5 * (r.p_wall_left + r.p_wall_right)
@@ -132,7 +156,8 @@ class PressureProfile(FrameAnalysis):
 
     def table(self) -> dict:
         r = self.results
-        cols = {"y": r.y, "depth": r.depth, "p_virial": r.p_virial, "p_kinetic": r.p_kinetic, "p_total": r.p_total}
+        cols = {"y": r.y, "depth": r.depth, "p_virial": r.p_virial, "p_kinetic": r.p_kinetic, "p_total": r.p_total,
+                "sigma_xx": r.sigma_xx}
         if r.p_wall is not None:
             cols.update(p_wall=r.p_wall, p_wall_left=r.p_wall_left, p_wall_right=r.p_wall_right)
         return cols

@@ -11,7 +11,8 @@ modules of this package. Outputs in ``out_dir`` (all written atomically):
     flux_series.csv        fine flux series (dump; log if given)
     error_curve.csv        standard error against run length / wall time
     fields.csv             coarse-grained maps (with --maps)
-    pressure_profile.csv   pressure against depth (with --pressure-profile)
+    pressure_profile.csv   pressure against depth (with --pressure-profile, or automatically when
+                           the run folder has walls.lammpstrj: side-wall estimate next to the virial)
     *.png (and *.pdf)      figures
 """
 
@@ -28,10 +29,11 @@ from .flux import SAMPLE_STEPS, measure_flux
 from .outputs import save_figure, write_csv, write_json
 from .paths import GrainPaths, strata
 from .pressure_profile import PressureProfile
-from .runinfo import wall_time_per_step
+from .runinfo import rest_window, wall_time_per_step
 from .statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
 from .stress_snapshot import stress_snapshot
 from .trajectory import open_trajectory
+from .wall_forces import WALL_FORCES_NAME, open_wall_forces, wall_force_balance
 
 #: grid margin below the base (grain diameters) so the maps show the outflow
 MAP_BELOW_BASE_DIAMETERS = 3.0
@@ -76,13 +78,19 @@ def analyze_run(dump, geometry, out_dir, exit_log=None, run_dir=None, options: R
     out.mkdir(parents=True, exist_ok=True)
     g = geometry
     traj = open_trajectory(dump, g, grain_types=o.grain_types, columns=o.columns, stress_kinetic=o.stress_kinetic)
+    walls = None
     try:
-        return _analyze(traj, g, out, exit_log, run_dir, o)
+        # a run made with outputs.wall_forces: forces on the container disks (docs/CONTRACTS.md)
+        if run_dir is not None and (Path(run_dir) / WALL_FORCES_NAME).is_file():
+            walls = open_wall_forces(Path(run_dir) / WALL_FORCES_NAME, g)
+        return _analyze(traj, g, out, exit_log, run_dir, o, walls)
     finally:
         traj.close()
+        if walls is not None:
+            walls.close()
 
 
-def _analyze(traj, g, out, exit_log, run_dir, o) -> dict:
+def _analyze(traj, g, out, exit_log, run_dir, o, walls=None) -> dict:
     dump = traj.path
     dt = traj.dt
     t_first, t_last = float(traj.times[0]), float(traj.times[-1])
@@ -147,8 +155,17 @@ def _analyze(traj, g, out, exit_log, run_dir, o) -> dict:
     summary["paths"] = _paths(traj, g, o, out, figs)
     if traj.has("sxx") and traj.has("syy") and traj.has("sxy"):
         summary["stress_snapshot"] = _snapshot(traj, g, o, out, figs)
-    if o.pressure_profile:
-        summary["pressure_profile"] = _profile(traj, g, o, out, figs)
+    window = _rest_frames(traj, run_dir)
+    if walls is not None:
+        summary["wall_forces"] = _wall_balance(traj, walls, g, window)
+    if o.pressure_profile or walls is not None:
+        if traj.has("sxx") and traj.has("syy"):
+            summary["pressure_profile"] = _profile(traj, g, o, out, figs, walls, window)
+        elif o.pressure_profile:
+            traj.require(["sxx", "syy"], "the virial pressure profile")
+        else:
+            summary["wall_forces"]["note"] = ("no pressure profile: the grain dump has no stress columns "
+                                              "(add 'stress' to outputs.dump.columns)")
     summary["figures"] = [str(p) for p in figs]
     write_json(out / "analysis.json", _public(summary))
     return summary
@@ -233,9 +250,36 @@ def _snapshot(traj, g, o, out, figs) -> dict:
     return info
 
 
-def _profile(traj, g, o, out, figs) -> dict:
-    pp = PressureProfile(traj, g, dy=o.profile_dy or g.grain_diameter, wall_types=o.wall_types).run(
-        progress=o.progress)
+def _rest_frames(traj, run_dir) -> tuple[int, int] | None:
+    """Frame range [first, stop) of the pile at rest (settled step .. hole opening), if the run records it."""
+    w = rest_window(run_dir) if run_dir is not None else None
+    if w is None:
+        return None
+    steps = traj.steps
+    first = int(np.searchsorted(steps, w[0], side="left"))
+    stop = int(np.searchsorted(steps, w[1], side="right"))
+    return (first, stop) if stop > first else None
+
+
+def _wall_balance(traj, walls, g, window) -> dict:
+    """Force balance of the pile on the last frame at rest (or the last frame) that the walls dump holds."""
+    stop = window[1] if window is not None else traj.n_frames
+    step = int(traj.steps[stop - 1])
+    k = np.flatnonzero(walls.steps == step)
+    if k.size == 0:
+        raise ValueError(f"{walls.path}: no frame at step {step} of {traj.path} "
+                         f"(the walls dump must share the grain dump's steps)")
+    fr = traj.frame(stop - 1)
+    n_atoms = int(round(float(np.sum(fr.mass)) / g.mass))   # grain disks (4 per triangle)
+    info = {"file": str(walls.path), "step": step, "at_rest": window is not None}
+    info.update(wall_force_balance(walls.frame(int(k[0])).atoms, g, n_atoms))
+    return info
+
+
+def _profile(traj, g, o, out, figs, walls=None, window=None) -> dict:
+    start, stop = window if window is not None else (None, None)
+    pp = PressureProfile(traj, g, dy=o.profile_dy or g.grain_diameter, wall_types=o.wall_types,
+                         walls=walls).run(start=start, stop=stop, progress=o.progress)
     table = pp.table()
     write_csv(out / "pressure_profile.csv", table)
     if o.figures:
@@ -243,4 +287,7 @@ def _profile(traj, g, o, out, figs) -> dict:
 
         ax = plot_pressure_depth([pp.results], labels=[Path(str(traj.path)).parent.name or "run"])
         figs += save_figure(ax.figure, out / "pressure_depth", o.formats)
-    return {"y_surface": pp.results.y_surface, "wall": pp.results.p_wall is not None, "_table": table}
+    return {"y_surface": pp.results.y_surface, "wall": pp.results.p_wall is not None,
+            "wall_source": None if pp.results.p_wall is None else ("walls dump" if walls is not None else "grain dump"),
+            "frames": [int(traj.steps[0 if start is None else start]),
+                       int(traj.steps[-1 if stop is None else stop - 1])], "_table": table}

@@ -66,3 +66,14 @@ def open_step(run_dir) -> int | None:
     """Step at which the hole opened, if summary.json records it."""
     v = _find(_summary(Path(run_dir)), OPEN_KEYS)
     return int(v) if v is not None else None
+
+
+def rest_window(run_dir) -> tuple[int, int] | None:
+    """(settled step, hole-opening step) of a pile at rest, if summary.json records both (steps.settle, .hole_opened)."""
+    steps = _summary(Path(run_dir)).get("steps")
+    if not isinstance(steps, dict):
+        return None
+    a, b = steps.get("settle"), steps.get("hole_opened")
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and b >= a:
+        return int(a), int(b)
+    return None

@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 from ..scene.geometry import SiloGeometry
-from .commands import Blank, Command, Compute, Setting
+from .commands import Blank, Command, Compute, Group, Setting
 
 DUMP_ID = "silo"
+#: dump of the container disks' forces (outputs.wall_forces; docs/CONTRACTS.md)
+WALL_DUMP_ID = "walls"
+WALL_FORCES_FILE = "walls.lammpstrj"
+#: columns of the wall-force dump (z and velocities only so that the grain reader opens it too)
+WALL_FORCE_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "fx", "fy")
 #: dump column name -> LAMMPS dump custom attribute(s)
 COLUMN_MAP = {
     "omegaz": ("omegaz",),
@@ -26,7 +31,22 @@ def _dump(geom: SiloGeometry) -> list[Command]:
         Setting("dump", (DUMP_ID, "grains", "custom", d.every, d.file, *attrs)),
         Setting("dump_modify", (DUMP_ID, "sort", "id")),
     ]
+    if geom.scene.outputs.wall_forces:
+        cmds += _wall_dump(geom)
     return cmds
+
+
+def _wall_dump(geom: SiloGeometry) -> list[Command]:
+    """Forces of the grains on the container disks, at the grain dump's steps (outputs.wall_forces)."""
+    d = geom.scene.outputs.dump
+    return [
+        Blank(comment="forces of the grains on the container disks (side walls, base, plug): side-wall pressure,\n"
+                      "Sec. IV C, Figs. 10-11. The walls are not integrated and no fix resets their force,\n"
+                      "so f is the contact force from the grains (plug: zero once the hole is open)"),
+        Group("container", ("union", "walls", "plug")),
+        Setting("dump", (WALL_DUMP_ID, "container", "custom", d.every, WALL_FORCES_FILE, *WALL_FORCE_COLUMNS)),
+        Setting("dump_modify", (WALL_DUMP_ID, "sort", "id")),
+    ]
 
 
 def dumps_before_settle(geom: SiloGeometry) -> list[Command]:
@@ -45,6 +65,8 @@ def dumps_before_flow(geom: SiloGeometry) -> list[Command]:
             cmds += _dump(geom)
         elif in_settle and not in_flow:
             cmds.append(Setting("undump", (DUMP_ID,)))
+            if s.outputs.wall_forces:
+                cmds.append(Setting("undump", (WALL_DUMP_ID,)))
     if s.outputs.restart is not None and s.protocol.flow.mode != "none":
         cmds.append(Setting("restart", (s.outputs.restart.every, s.outputs.restart.file),
                             comment="restart files during the flow"))

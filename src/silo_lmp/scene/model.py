@@ -271,11 +271,18 @@ class Restart:
 
 @dataclass(frozen=True)
 class Outputs:
-    """Only what is asked: thermo interval, a dump, restart files (None: none)."""
+    """Only what is asked: thermo interval, a dump, restart files (None: none).
+
+    wall_forces: also dump the container disks (side walls, base, plug) with the
+    force the grains exert on them (fx fy, force units epsilon/sigma), at the
+    grain dump's steps and phases, to ``walls.lammpstrj``: the side-wall pressure
+    of Sec. IV C (Figs. 10-11). Needs ``dump`` and granular side walls.
+    """
 
     thermo: int | None = None
     dump: Dump | None = None
     restart: Restart | None = None
+    wall_forces: bool = False
 
 
 @dataclass(frozen=True)
@@ -378,6 +385,14 @@ class Scene:
                 raise SceneError("outputs.dump.columns", list(cols), "at least one column")
             if not set(o.dump.phases):
                 raise SceneError("outputs.dump.phases", list(o.dump.phases), "at least one of settle, flow")
+        if o.wall_forces:
+            if o.dump is None:
+                raise SceneError("outputs.wall_forces", True,
+                                 "needs outputs.dump (the wall forces are written at the dump's steps and phases)")
+            if c.walls.type != "granular":
+                raise SceneError("outputs.wall_forces", True,
+                                 f"needs side walls made of disks (container.walls.type = granular), "
+                                 f"got container.walls.type = {c.walls.type}")
         for key, obj in (("outputs.dump.file", o.dump), ("outputs.restart.file", o.restart)):
             if obj is not None and (not obj.file or any(ch.isspace() for ch in obj.file)):
                 raise SceneError(key, obj.file, "a file name without spaces")
