@@ -392,7 +392,11 @@ void FixSiloRecycle::end_of_step()
   const bigint step = update->ntimestep;
   auto check = [&](tagint gid, double x, double y, double vx, double vy) {
     if (exited.find(gid) == exited.end()) {
-      if (y < base_y && (mode != MODE_SINGLE || y >= park_top) && !buffered_exit.count(gid)) {
+      // In periodic mode a grain that wraps upward through the top of the box arrives
+      // below the base moving up: that is not a fall through the hole (Sec. III C), so
+      // there an exit also needs vy < 0; it counts once the grain falls below the base.
+      if (y < base_y && (mode != MODE_PERIODIC || vy < 0.0) &&
+          (mode != MODE_SINGLE || y >= park_top) && !buffered_exit.count(gid)) {
         buf.insert(buf.end(), {(double) EV_EXIT, (double) gid, (double) step, x, vx, vy});
         buffered_exit.insert(gid);
       }

@@ -100,7 +100,7 @@ def test_wall_types_render_their_commands():
 
 def test_flow_modes():
     rec = lines(disk())
-    assert has(rec, r"^fix recycle grains silo/recycle .*mode recycle") and has(rec, r'^run \$\{flow_steps\} pre yes every 100 "silo_recycle recycle"$')
+    assert has(rec, r"^fix recycle grains silo/recycle .*mode recycle") and has(rec, r'^run \$\{flow_steps\} pre yes post no every 100 "silo_recycle recycle"$')
     per = lines(disk(protocol=Protocol(flow=Flow(mode="periodic"))))
     assert has(per, r"^boundary f p p$") and has(per, r"silo/recycle .*mode periodic")
     assert has(per, r"^run \$\{flow_steps\}$")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from silo_lmp.lmp import new_lammps
-from test_recycle_support import BASE_Y, RC, SiloDeck, read_dump, run_deck
+from test_recycle_support import BASE_Y, RC, TRI_D, SiloDeck, read_dump, read_dump_frames, run_deck
 
 DROP = 2.0
 PARK_DEPTH = 10.0  # fix default: parking zone starts (drop + 10) d below the base
@@ -146,21 +146,42 @@ def test_single_mode_must_follow_force_fixes():
         lmp.close()
 
 
+def _replicate_periodic_rule(frames, rearm):
+    """Exits per molecule from per-step centroid states, by the fix's documented rule (independent
+    re-implementation): an armed grain exits when its centre of mass is below the base moving down
+    (periodic mode: a grain wrapping upward through the box top arrives below the base moving up);
+    it is re-armed once its centre is `rearm` above the base (e.g. after wrapping to the top)."""
+    armed, counts = {}, {}
+    for _step, fr in frames:
+        for m, y, vy in zip(fr["mol"].astype(int), fr["y"], fr["vy"]):
+            if armed.get(m, True):
+                if y < BASE_Y and vy < 0.0:
+                    armed[m] = False
+                    counts[m] = counts.get(m, 0) + 1
+            elif y >= BASE_Y + rearm:
+                armed[m] = True
+    return counts
+
+
 def test_periodic_mode_rigid_triangles(tmp_path):
-    """Periodic y with rigid/small bodies: exits per molecule = wraps of its body (+1 if below the
-    base now); the centroid disk carries the body's image flag."""
+    """Periodic y with rigid/small bodies: exits per molecule equal an independent replay of the
+    rule on per-step centroid states (the centroid disk is the body's centre of mass), and at least
+    the number of downward wraps of its body; the centroid disk carries the body's image flag."""
     deck = SiloDeck(grain="triangle", mode="periodic", periodic_y=True, width=21.0, hole=9.0, steps=8000,
-                    gravity=5.0, fill_top=25.0, dump_moves=False, seed=11)
+                    gravity=5.0, fill_top=25.0, dump_moves=False, seed=11, dump_track="centroids")
     res = run_deck(deck, tmp_path)
     fin = read_dump(tmp_path / "final.dump")
     c = fin["type"] == 3
     mol = fin["mol"][c].astype(int)
-    expected = -fin["iy"][c].astype(int) + (fin["y"][c] < BASE_Y).astype(int)
     counts = {m: 0 for m in mol}
     for r in res.exits():
         counts[int(r[1])] += 1
     assert (-fin["iy"][c]).sum() >= 10
-    assert [counts[m] for m in mol] == expected.tolist()
+    # default rearm = max(drop, 1) d with drop = 2 (docs/recycler.md)
+    replay = _replicate_periodic_rule(read_dump_frames(tmp_path / "track.dump"), rearm=2.0 * TRI_D)
+    assert [counts[m] for m in mol] == [replay.get(m, 0) for m in mol]
+    # every net downward wrap is a fall through the hole that was logged
+    assert all(counts[m] >= -iy for m, iy in zip(mol, fin["iy"][c].astype(int)))
 
 
 #: grains placed below the base at the start: all due at the first silo_recycle

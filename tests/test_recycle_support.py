@@ -60,6 +60,7 @@ class SiloDeck:
     extra_fix: str = ""  # extra keywords for fix silo/recycle
     dump_moves: bool = True  # write_dump before and after every silo_recycle
     dump_below: bool = False  # dump atoms below the base every step
+    dump_track: str = ""  # atom group to dump every step to track.dump ("" = none)
     final_dump: bool = True
     periodic_y: bool = False
     gravity: float | None = None
@@ -136,6 +137,8 @@ class SiloDeck:
             L.append(f"set type 2 diameter {RC}")
             L.append("set type 2 mass 1.0")
             L.append("group grains type 1 3")
+            if self.dump_track == "centroids":
+                L.append("group centroids type 3")
         else:
             L.append("create_atoms 1 region fill")
             for gx, gy in self.extra_grains:
@@ -178,6 +181,9 @@ class SiloDeck:
         if self.dump_below:
             L.append(f"dump below grains custom 1 below.dump {cols}")
             L.append("dump_modify below thresh y < 0.0 sort id format float %.15g")
+        if self.dump_track:
+            L.append(f"dump track {self.dump_track} custom 1 track.dump {cols}")
+            L.append("dump_modify track sort id format float %.15g")
         if self.mode == "periodic" or not self.use_recycler:
             L.append(f"run {self.steps}")
         else:
