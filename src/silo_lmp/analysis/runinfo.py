@@ -69,9 +69,14 @@ def open_step(run_dir) -> int | None:
 
 
 def rest_window(run_dir) -> tuple[int, int] | None:
-    """(settled step, hole-opening step) of a pile at rest, if summary.json records both (steps.settle, .hole_opened)."""
-    steps = _summary(Path(run_dir)).get("steps")
+    """(settled step, hole-opening step) of a pile at rest, if summary.json records both (steps.settle, .hole_opened)
+    and the scene dumped the settle phase (otherwise the dump's frame at the opening step has the hole open)."""
+    summ = _summary(Path(run_dir))
+    steps = summ.get("steps")
     if not isinstance(steps, dict):
+        return None
+    dump = ((summ.get("scene") or {}).get("outputs") or {}).get("dump")
+    if isinstance(dump, dict) and "settle" not in (dump.get("phases") or ()):
         return None
     a, b = steps.get("settle"), steps.get("hole_opened")
     if isinstance(a, (int, float)) and isinstance(b, (int, float)) and b >= a:
