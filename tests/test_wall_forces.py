@@ -113,12 +113,12 @@ def test_force_balance_of_the_pile_at_rest(rest_run):
     assert wf["load_total"] == pytest.approx(-walls["fy"].sum(), abs=tol)
     assert wf["load_total"] - weight == pytest.approx(net, abs=tol)
     # at rest the base, plug and side walls carry the weight
-    print(f"load/weight {wf['load_over_weight']:.6f}, net/weight {net / weight:.2e}, side {wf['side_fraction']:.3f}")
     assert abs(net) < REST_NET_FORCE_FRACTION * weight
     assert abs(wf["load_over_weight"] - 1.0) < REST_NET_FORCE_FRACTION
-    # the side walls carry part of it by friction (Janssen), the base the rest; both push outward
-    assert 0.0 < wf["side_fraction"] < 1.0
+    # the side walls are pushed outward; they carry little weight: the transverse force (Eqs. 5-6) is
+    # velocity dependent, there is no static friction at rest (the sign of the small share varies)
     assert wf["push_left"] > 0 and wf["push_right"] > 0
+    assert abs(wf["side_fraction"]) < 0.5
 
 
 def test_side_wall_profile_against_virial_sigma_xx(rest_run):
@@ -144,8 +144,6 @@ def test_side_wall_profile_against_virial_sigma_xx(rest_run):
     half_wall_virial_max = 0.5 * r_c * np.abs(walls["fx"]).sum()
     tol = DUMP_REL_PRECISION * (np.abs(grains["x"] * grains["fx"]).sum() + np.abs(walls["x"] * walls["fx"]).sum()
                                 + np.abs(grains["c_sa[1]"]).sum())
-    print(f"moment {moment:.6g}, integral sigma_xx dA {area_integral:.6g}, "
-          f"allowed [{moment - half_wall_virial_max - tol:.6g}, {moment + tol:.6g}]")
     assert moment - half_wall_virial_max - tol <= area_integral <= moment + tol
     # and the test is not empty: the side walls carry most of the moment
     assert -x_wl * f_left + x_wr * f_right > 0.5 * area_integral

@@ -19,5 +19,6 @@ from .statistics import (BlockStats, block_average, block_stats, detect_equilibr
                          statistical_inefficiency)
 from .stress_snapshot import StressSnapshot, grain_virial, stress_snapshot
 from .trajectory import GrainFrame, GrainTrajectory, open_trajectory
+from .wall_forces import open_wall_forces, side_wall_masks, wall_force_balance
 
 __all__ = [n for n in dir() if not n.startswith("_")]

@@ -9,8 +9,10 @@ else contributes). It feeds the side-wall pressure of ``PressureProfile``
     weight carried by the base (+ plug) = -sum fy over disks at the base line,
     weight carried by the side walls    = -sum fy over the side-wall disks,
 
-whose sum equals the weight N m g of a pile at rest (Janssen: the side walls
-carry the rest). Units: those of the dump (reduced LJ: force epsilon/sigma).
+whose sum equals the weight N m g of a pile at rest. With the paper's
+velocity-dependent transverse force (Eqs. 5-6) there is no static friction, so
+at rest the side walls carry only a small share, of either sign (no Janssen
+saturation). Units: those of the dump (reduced LJ: force epsilon/sigma).
 """
 
 from __future__ import annotations
