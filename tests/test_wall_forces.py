@@ -179,3 +179,12 @@ def test_flow_phase_dump_is_not_taken_for_a_pile_at_rest(tmp_path):
     _, walls = last_frame(run / "walls.lammpstrj")
     plug = walls["type"] == 3
     assert plug.any() and np.all(walls["fx"][plug] == 0) and np.all(walls["fy"][plug] == 0)
+
+
+def test_wall_forces_without_stress_give_the_balance_and_say_why_no_profile(tmp_path):
+    run = tmp_path / "nostress"
+    run_scene(rest_scene(dump=Dump(every=EVERY, phases=("settle",))), run, echo=False)
+    assert cli_main(["analyze", str(run), "--out", str(tmp_path / "out"), "--no-figures", "--quiet"]) == 0
+    a = json.loads((tmp_path / "out" / "nostress" / "analysis.json").read_text())
+    assert "pressure_profile" not in a and "stress" in a["wall_forces"]["note"]
+    assert abs(a["wall_forces"]["load_over_weight"] - 1.0) < REST_NET_FORCE_FRACTION
