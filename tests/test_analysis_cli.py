@@ -152,3 +152,42 @@ def test_foreign_dump_with_other_column_names_and_types(tmp_path, capsys):
     assert rc == 0
     s3 = json.loads((tmp_path / "o3" / "typed" / "analysis.json").read_text())
     assert s3["flux_dump"]["flux"]["mean"] == pytest.approx(flux / 2, abs=1 / 0.4)
+
+
+def test_run_folder_with_exit_log_only(tmp_path, capsys):
+    """A run folder with an exit log but no dump (e.g. the default scene without a dump) gets the
+    flux statistics from the log: a uniform stream of known flux, one exit every 1/FLUX time units."""
+    flux, t_open, t_end = 40.0, 2.0, 12.0
+    folder = tmp_path / "logonly"
+    folder.mkdir()
+    times = np.arange(t_open + 0.5 / flux, t_end, 1.0 / flux)
+    steps = np.round(times / DT).astype(int)
+    lines = ["# silo-lmp exit log v1", "# columns: step id x vx vy"]
+    lines += [f"{s} {k % 50 + 1} 25.0 0.3 -4.0" for k, s in enumerate(steps)]
+    (folder / "exits.log").write_text("\n".join(lines) + "\n")
+    geo = {"grain_model": "disk", "grain_diameter": D_GRAIN, "base_y": 0.0, "hole_lo": 20.0, "hole_hi": 30.0,
+           "x_lo": 0.0, "x_hi": 50.0, "gravity": 10.0, "dt": DT, "disk_diameter": 1.0, "moment_of_inertia": 0.125}
+    steps_info = {"settle": int(t_open / DT), "hole_opened": int(t_open / DT), "final": int(t_end / DT)}
+    (folder / "summary.json").write_text(json.dumps({"geometry": geo, "wall_time_s": 6.0, "steps": steps_info}))
+    out = tmp_path / "out"
+    rc = cli_main(["analyze", str(folder), "--out", str(out), "--quiet", "--block-steps", "1000",
+                   "--steady", "none"])
+    assert rc == 0, capsys.readouterr().err
+    res = json.loads((out / "logonly" / "analysis.json").read_text())
+    assert res["flux_source"] == "log" and res["dump"] is None
+    fl = res["flux_log"]
+    # 10 blocks of 1 time unit inside [t_open, t_end]: exactly FLUX exits in each block
+    assert fl["flux"]["n_blocks"] == 10
+    np.testing.assert_allclose(fl["flux"]["mean"], flux, atol=1.0)
+    np.testing.assert_allclose(fl["mean_vy"], -4.0)
+    np.testing.assert_allclose(fl["mean_abs_vx"], 0.3)
+    assert (out / "logonly" / "flux.png").is_file()
+
+
+def test_run_folder_without_dump_or_log_is_a_clear_error(tmp_path, capsys):
+    folder = tmp_path / "empty"
+    folder.mkdir()
+    (folder / "summary.json").write_text("{}")
+    rc = cli_main(["analyze", str(folder), "--out", str(tmp_path / "out"), "--quiet"])
+    assert rc == 2
+    assert "neither dump.lammpstrj nor exits.log" in capsys.readouterr().err

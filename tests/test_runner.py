@@ -194,3 +194,16 @@ def test_cli_deck_and_bad_scene_message(tmp_path, capsys):
     assert cli_main(["deck", str(bad), "-o", str(tmp_path / "e")]) == 2
     err = capsys.readouterr().err
     assert "bad.yaml: grains.n = -3" in err and "positive integer" in err
+
+
+def test_cli_run_then_analyze_exit_log_agrees_with_recycler_count(tmp_path, capsys):
+    """`silo-lmp run SCENE --analyze`: the analysis of the run folder counts exactly the exits the
+    recycler logged (the log's line count), and its flux is that count over the measured span."""
+    f = tmp_path / "s.yaml"
+    dump_scene(small(steps=3000), f)
+    out = tmp_path / "run"
+    assert cli_main(["run", str(f), "--out", str(out), "--quiet", "--analyze"]) == 0
+    res = json.loads((out / "analysis" / "run" / "analysis.json").read_text())
+    n_log = sum(1 for line in (out / "exits.log").read_text().splitlines() if not line.startswith("#"))
+    assert n_log > 0 and res["exits_log"]["n_total"] == n_log
+    assert res["flux_source"] == "log" and res["flux_log"]["flux"]["mean"] > 0

@@ -29,7 +29,7 @@ from .flux import SAMPLE_STEPS, measure_flux
 from .outputs import save_figure, write_csv, write_json
 from .paths import GrainPaths, strata
 from .pressure_profile import PressureProfile
-from .runinfo import rest_window, wall_time_per_step
+from .runinfo import final_step, rest_window, wall_time_per_step
 from .statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
 from .stress_snapshot import stress_snapshot
 from .trajectory import open_trajectory
@@ -90,6 +90,58 @@ def analyze_run(dump, geometry, out_dir, exit_log=None, run_dir=None, options: R
             walls.close()
 
 
+def analyze_exit_log(geometry, out_dir, exit_log, run_dir, options: RunOptions | None = None) -> dict:
+    """Analyse a run that has an exit log but no dump: flux and exit-velocity statistics only.
+
+    The measured span is from the hole opening (``options.open_step``, default the run's
+    summary.json) to the run's last step (summary.json ``steps.final``); no maps. Writes
+    analysis.json, flux_series_log.csv, error_curve.csv and the flux figures to ``out_dir``.
+    """
+    o = options or RunOptions()
+    g = geometry
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    last = final_step(run_dir)
+    if last is None:
+        raise ValueError(f"{run_dir}: summary.json has no steps.final: cannot bound the exit log's time span")
+    dt = g.dt
+    t_start = (o.open_step or 0) * dt
+    t_end = last * dt
+    wall_step = wall_time_per_step(run_dir)
+    ev_log = read_exit_log(exit_log, dt)
+    summary: dict = {"dump": None, "geometry": g.to_dict(), "t_start": t_start, "t_end": t_end,
+                     "wall_time_per_step": wall_step, "flux_source": "log",
+                     "exits_log": {"file": str(exit_log), "n_total": len(ev_log)}}
+    fl = measure_flux(ev_log, t_start, t_end, dt, block_steps=o.block_steps, n_blocks=o.n_blocks,
+                      steady=o.steady, sample_steps=o.sample_steps, method=o.method,
+                      wall_per_time=wall_step / dt if wall_step else None)
+    summary["flux_log"] = fl.to_dict()
+    write_csv(out / "flux_series_log.csv", fl.series.to_columns())
+    figs: list = []
+    _flux_outputs(fl, out, o, figs)
+    summary["figures"] = [str(p) for p in figs]
+    write_json(out / "analysis.json", _public(summary))
+    return summary
+
+
+def _flux_outputs(flux, out, o, figs) -> None:
+    """Error curve table and the flux / error-against-time figures of one flux measurement."""
+    if flux.error is not None:
+        write_csv(out / "error_curve.csv", flux.error.to_columns())
+    if not o.figures:
+        return
+    from ..plotting import plot_error_curve, plot_flux_series
+
+    ax = plot_flux_series(flux.series, flux)
+    figs += save_figure(ax.figure, out / "flux", o.formats)
+    if flux.error is not None:
+        ax = plot_error_curve(flux.error, x="run_time")
+        figs += save_figure(ax.figure, out / "error_vs_run_time", o.formats)
+        if flux.error.wall_time is not None:
+            ax = plot_error_curve(flux.error, x="wall_time")
+            figs += save_figure(ax.figure, out / "error_vs_wall_time", o.formats)
+
+
 def _analyze(traj, g, out, exit_log, run_dir, o, walls=None) -> dict:
     dump = traj.path
     dt = traj.dt
@@ -131,19 +183,8 @@ def _analyze(traj, g, out, exit_log, run_dir, o, walls=None) -> dict:
         except ValueError as exc:
             summary["flux_log"] = {"error": str(exc)}
     summary["flux_source"] = "log" if exit_log is not None and "error" not in summary.get("flux_log", {}) else "dump"
-    if flux_main is not None and flux_main.error is not None:
-        write_csv(out / "error_curve.csv", flux_main.error.to_columns())
-    if o.figures and flux_main is not None:
-        from ..plotting import plot_error_curve, plot_flux_series
-
-        ax = plot_flux_series(flux_main.series, flux_main)
-        figs += save_figure(ax.figure, out / "flux", o.formats)
-        if flux_main.error is not None:
-            ax = plot_error_curve(flux_main.error, x="run_time")
-            figs += save_figure(ax.figure, out / "error_vs_run_time", o.formats)
-            if flux_main.error.wall_time is not None:
-                ax = plot_error_curve(flux_main.error, x="wall_time")
-                figs += save_figure(ax.figure, out / "error_vs_wall_time", o.formats)
+    if flux_main is not None:
+        _flux_outputs(flux_main, out, o, figs)
 
     # time-averaged maps over the steady state only (not the settling or the transient)
     t_maps = flux_main.t_steady if flux_main is not None else t_start

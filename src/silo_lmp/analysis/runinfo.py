@@ -82,3 +82,11 @@ def rest_window(run_dir) -> tuple[int, int] | None:
     if isinstance(a, (int, float)) and isinstance(b, (int, float)) and b >= a:
         return int(a), int(b)
     return None
+
+
+def final_step(run_dir) -> int | None:
+    """Last step of the run (summary.json ``steps.final``), if recorded."""
+    st = _summary(Path(run_dir)).get("steps")
+    if isinstance(st, dict) and isinstance(st.get("final"), (int, float)):
+        return int(st["final"])
+    return None

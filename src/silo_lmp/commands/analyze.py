@@ -1,6 +1,7 @@
 """``silo-lmp analyze``: flux statistics, Beverloo fits, maps and figures from dumps.
 
-Each DUMP is a dump file or a run folder (``DIR/dump.lammpstrj``). For runs
+Each DUMP is a dump file or a run folder (``DIR/dump.lammpstrj``; a run folder
+without a dump but with an exit log gets the flux statistics only). For runs
 made by ``silo-lmp run`` the geometry comes from the folder's summary.json and
 the exit log from ``DIR/exits.log``; for foreign dumps give the geometry with
 --base-y, --hole, --grain-diameter (and --walls, --gravity, --dt ...).
@@ -14,7 +15,7 @@ from pathlib import Path
 from ..analysis.beverloo import MIN_RATIO, N_BOOTSTRAP
 from ..analysis.exits import read_exit_log
 from ..analysis.geometry import GRAIN_MODELS, SiloGeometry, geometry_from_summary
-from ..analysis.run_report import RunOptions, analyze_run
+from ..analysis.run_report import RunOptions, analyze_exit_log, analyze_run
 from ..analysis.runinfo import open_step
 from ..analysis.set_report import beverloo_over_runs, profiles_over_runs, single_pass_over_runs
 from ..analysis.statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
@@ -31,7 +32,10 @@ def _locate(arg: str):
     if p.is_dir():
         d = p / DUMP_NAME
         if not d.is_file():
-            raise FileNotFoundError(f"{p}: run folder has no {DUMP_NAME} (did the scene ask for a dump?)")
+            if (p / LOG_NAME).is_file() and (p / "summary.json").is_file():
+                return None, p      # exit log only: flux and exit velocities, no maps
+            raise FileNotFoundError(f"{p}: run folder has neither {DUMP_NAME} nor {LOG_NAME} "
+                                    "(did the scene ask for a dump or use the recycler?)")
         return d, p
     if not p.is_file():
         raise FileNotFoundError(f"{p}: no such dump file or run folder")
@@ -87,6 +91,8 @@ def _run(args) -> int:
         geom = _geometry(args, run_dir)
         log = Path(logs[i]) if logs else (run_dir / LOG_NAME if run_dir and (run_dir / LOG_NAME).is_file() else None)
         name = run_dir.name if run_dir is not None else dump.stem
+        if dump is None and log is None:
+            raise FileNotFoundError(f"{run_dir}: no dump and no exit log to analyse")
         while name in names:
             name += f"_{i}"
         names.add(name)
@@ -101,12 +107,16 @@ def _run(args) -> int:
                           stress_kinetic=args.stress_kinetic, formats=formats, progress=not args.quiet,
                           figures=not (args.no_figures or args.no_run_figures))
         if not args.quiet:
-            print(f"[analyze] {dump} -> {out / name}", file=sys.stderr)
-        s = analyze_run(dump, geom, out / name, log, run_dir, opts)
+            print(f"[analyze] {dump or log} -> {out / name}", file=sys.stderr)
+        if dump is None:
+            s = analyze_exit_log(geom, out / name, log, run_dir, opts)
+        else:
+            s = analyze_run(dump, geom, out / name, log, run_dir, opts)
         summaries.append(s)
         fl = s.get(f"flux_{s['flux_source']}", {})
-        line = f"{name}: D = {geom.hole:g}, exits (dump) = {s['exits_dump']['n']}"
-        if "exits_log" in s:
+        line = f"{name}: D = {geom.hole:g}, " + (f"exits (dump) = {s['exits_dump']['n']}" if "exits_dump" in s
+                                                 else f"exits (log) = {s['exits_log']['n_total']}")
+        if "dump_minus_log_in_span" in s.get("exits_log", {}):
             line += f", dump - log = {s['exits_log']['dump_minus_log_in_span']:+d}"
         if "flux" in fl:
             line += (f", flux = {fl['flux']['mean']:.4g} +- {fl['flux']['sem']:.2g} (sem, {fl['flux']['n_blocks']} "
@@ -114,7 +124,7 @@ def _run(args) -> int:
         else:
             line += f", flux: {fl.get('error', 'n/a')}"
         print(line)
-        if "exits_log" in s and abs(s["exits_log"]["dump_minus_log_in_span"]) > MAX_DUMP_LOG_MISMATCH:
+        if "dump_minus_log_in_span" in s.get("exits_log", {}) and abs(s["exits_log"]["dump_minus_log_in_span"]) > MAX_DUMP_LOG_MISMATCH:
             print(f"{name}: warning: exits found in the dump and in the exit log differ by "
                   f"{s['exits_log']['dump_minus_log_in_span']:+d} (wrong --base-y, --jump, or dumps too sparse?)",
                   file=sys.stderr)

@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from ..analysis.flux import SAMPLE_STEPS
+from ..analysis.statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
 from ..runner import RunError, run_scene
 from ..scene import load_scene
 from ..scene.presets import default_scene
+
+
+#: sub-folder of the run folder that ``--analyze`` writes
+ANALYSIS_DIR = "analysis"
+#: room left for the transient after the hole opens, in blocks (``--analyze``)
+TRANSIENT_BLOCKS = 2
+#: minimum number of fine flux samples per run for steady-state detection (``--analyze``)
+FINE_SAMPLES = 20
 
 
 def _parse_vars(pairs) -> dict:
@@ -28,7 +40,22 @@ def _run(args) -> int:
         raise RuntimeError(str(exc)) from None
     print(f"silo-lmp run: {scene.name}: settled at step {s['steps']['settle']}, final step "
           f"{s['steps']['final']}, {s['wall_time_s']:.1f} s; summary in {args.out}/summary.json")
+    if args.analyze:
+        from ..cli import main as cli_main   # the same code path as `silo-lmp analyze`
+
+        return cli_main(["analyze", str(args.out), "--out", str(Path(args.out) / ANALYSIS_DIR),
+                         *_statistics_args(s["steps"]["final"] - s["steps"]["hole_opened"])])
     return 0
+
+
+def _statistics_args(flow_steps: int) -> list[str]:
+    """Block and sample lengths for ``--analyze`` that fit the run: the paper's blocks of 1e4
+    steps (Sec. III D) when the flow lasts long enough for ten of them after the transient,
+    else flow_steps / (10 + 2) so that ten blocks fit; fine samples of at most 1000 steps,
+    at least FINE_SAMPLES per run (steady-state detection needs a series)."""
+    block = min(PAPER_BLOCK_STEPS, max(1, flow_steps // (PAPER_N_BLOCKS + TRANSIENT_BLOCKS)))
+    sample = min(SAMPLE_STEPS, max(1, flow_steps // FINE_SAMPLES))
+    return ["--block-steps", str(block), "--sample-steps", str(sample)]
 
 
 def register(sub) -> None:
@@ -43,4 +70,6 @@ def register(sub) -> None:
     p.add_argument("--var", action="append", metavar="NAME=VALUE",
                    help="override a deck knob (settle_chunk, settle_max_chunks, settle_strict, flow_steps)")
     p.add_argument("--quiet", action="store_true", help="do not echo LAMMPS output")
+    p.add_argument("--analyze", action="store_true",
+                   help=f"then run `silo-lmp analyze` on the run folder into OUT/{ANALYSIS_DIR}")
     p.set_defaults(func=_run)
