@@ -1,11 +1,12 @@
 """Deck text: golden canonical decks, determinism, and "only what the scene needs"."""
 
+from pathlib import Path
 import re
 
 import pytest
 
 from silo_lmp.deck import build
-from silo_lmp.deck.canonical import differences
+from silo_lmp.deck.canonical import differences, inputs_dir, scenes_dir
 from silo_lmp.deck.stability import analyse, check_timestep, wca_force, wca_stiffness
 from silo_lmp.deck.system import SKIN
 from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Restart, Scene, SceneError, SiloGeometry, Walls
@@ -32,7 +33,8 @@ def has(ls, pattern):
 
 
 def test_canonical_decks_match_committed_golden_files():
-    probs = differences()
+    repo = Path(__file__).resolve().parents[1]
+    probs = differences(inputs_dir(repo), scenes_dir(repo))
     assert probs == [], "regenerate with: python -m silo_lmp.deck.canonical\n" + "\n".join(probs)
 
 

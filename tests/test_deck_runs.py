@@ -13,9 +13,10 @@ from pathlib import Path
 
 import pytest
 
-from silo_lmp.deck.canonical import INPUTS
+from silo_lmp.deck.canonical import inputs_dir
 
 BIN = Path(sys.executable).parent
+INPUTS = inputs_dir(Path(__file__).resolve().parents[1])
 DECKS = sorted(p.name for p in INPUTS.iterdir() if (p / "in.silo").is_file())
 SHORT = ["-var", "settle_chunk", "100", "-var", "settle_max_chunks", "2", "-var", "settle_strict", "0",
          "-var", "flow_steps", "200"]

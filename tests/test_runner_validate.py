@@ -4,11 +4,12 @@ Full protocol: fill, settle to the rest criterion (strict), open the hole, flow
 with the recycler; checks that grains exit at a steady rate and N is constant.
 """
 
+from pathlib import Path
 import json
 
 import pytest
 
-from silo_lmp.deck.canonical import SCENES
+from silo_lmp.deck.canonical import scenes_dir
 from silo_lmp.runner import run_scene
 from silo_lmp.scene import load_scene
 from silo_lmp.scene.presets import default_scene
@@ -35,7 +36,7 @@ def test_default_scene_settles_and_flows(tmp_path):
 @pytest.mark.validate
 @pytest.mark.mpi
 def test_triangle_scene_settles_and_flows_on_two_ranks(tmp_path):
-    scene = load_scene(SCENES / "triangles_D13_W40_N800.yaml")
+    scene = load_scene(scenes_dir(Path(__file__).resolve().parents[1]) / "triangles_D13_W40_N800.yaml")
     s = run_scene(scene, tmp_path / "t", np=2, variables={"flow_steps": FLOW_STEPS // 2}, echo=False)
     assert s["settled"]
     ex = exits(tmp_path / "t" / "exits.log")

@@ -2,6 +2,11 @@
 
     python -m silo_lmp.deck.canonical            # rewrite lammps_inputs/ from scenes/
     python -m silo_lmp.deck.canonical --check    # exit 1 if any deck differs
+    python -m silo_lmp.deck.canonical --repo DIR # a checkout other than the one found
+
+The checkout is found from the current folder upwards (a folder holding both
+``scenes/`` and ``lammps_inputs/``), else next to the package source (editable
+installs); a regular install has no scenes, so run it inside a checkout.
 
 tests/test_deck_golden.py regenerates them into a temporary folder and fails on any difference.
 """
@@ -17,17 +22,41 @@ from pathlib import Path
 from ..scene import load_scene
 from .writer import write_deck
 
-REPO = Path(__file__).resolve().parents[3]
-SCENES = REPO / "scenes"
-INPUTS = REPO / "lammps_inputs"
 
 
-def scene_files(scenes: Path = SCENES) -> list[Path]:
-    return sorted(scenes.glob("*.yaml"))
+def _is_checkout(d: Path) -> bool:
+    return (d / "scenes").is_dir() and (d / "lammps_inputs").is_dir()
 
 
-def generate(out: Path = INPUTS, scenes: Path = SCENES) -> list[Path]:
+def find_repo(start: Path | None = None) -> Path:
+    """The silo-lmp checkout holding ``scenes/`` and ``lammps_inputs/``: ``start`` (default the
+    current folder) or one of its parents, else the source tree of an editable install."""
+    here = (start or Path.cwd()).resolve()
+    for d in (here, *here.parents):
+        if _is_checkout(d):
+            return d
+    src = Path(__file__).resolve().parents[3]
+    if _is_checkout(src):
+        return src
+    raise FileNotFoundError(f"no silo-lmp checkout (folder with scenes/ and lammps_inputs/) at or above {here}; "
+                            "run inside the repository or pass --repo")
+
+
+def scenes_dir(repo: Path | None = None) -> Path:
+    return (repo or find_repo()) / "scenes"
+
+
+def inputs_dir(repo: Path | None = None) -> Path:
+    return (repo or find_repo()) / "lammps_inputs"
+
+
+def scene_files(scenes: Path | None = None) -> list[Path]:
+    return sorted((scenes or scenes_dir()).glob("*.yaml"))
+
+
+def generate(out: Path | None = None, scenes: Path | None = None) -> list[Path]:
     """Write every scene's deck into ``out/<scene file stem>/``; returns the deck folders."""
+    out = out or inputs_dir()
     dirs = []
     for f in scene_files(scenes):
         d = out / f.stem
@@ -36,8 +65,10 @@ def generate(out: Path = INPUTS, scenes: Path = SCENES) -> list[Path]:
     return dirs
 
 
-def differences(out: Path = INPUTS, scenes: Path = SCENES) -> list[str]:
+def differences(out: Path | None = None, scenes: Path | None = None) -> list[str]:
     """Files of ``out`` that differ from a fresh generation (or are missing / extra)."""
+    out = out or inputs_dir()
+    scenes = scenes or scenes_dir()
     problems = []
     with tempfile.TemporaryDirectory() as tmp:
         fresh = Path(tmp)
@@ -58,13 +89,15 @@ def differences(out: Path = INPUTS, scenes: Path = SCENES) -> list[str]:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m silo_lmp.deck.canonical", description=__doc__.splitlines()[0])
     p.add_argument("--check", action="store_true", help="only compare, exit 1 on differences")
+    p.add_argument("--repo", type=Path, help="repository checkout (default: found from the current folder)")
     args = p.parse_args(argv)
+    repo = find_repo(args.repo)
     if args.check:
-        probs = differences()
+        probs = differences(inputs_dir(repo), scenes_dir(repo))
         for line in probs:
             print(line)
         return 1 if probs else 0
-    for d in generate():
+    for d in generate(inputs_dir(repo), scenes_dir(repo)):
         print(f"wrote {d}")
     return 0
 
