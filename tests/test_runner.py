@@ -207,3 +207,27 @@ def test_cli_run_then_analyze_exit_log_agrees_with_recycler_count(tmp_path, caps
     n_log = sum(1 for line in (out / "exits.log").read_text().splitlines() if not line.startswith("#"))
     assert n_log > 0 and res["exits_log"]["n_total"] == n_log
     assert res["flux_source"] == "log" and res["flux_log"]["flux"]["mean"] > 0
+
+
+def test_rerun_into_a_run_folder_clears_the_previous_outputs(tmp_path):
+    """A second run into the same folder must not leave the first run's dump, exit log or analysis
+    beside its results (they would be analysed with the new scene's geometry)."""
+    out = tmp_path / "run"
+    run_scene(small(steps=300), out, engine="python", echo=False)
+    (out / "dump.lammpstrj").write_text("stale\n")
+    (out / "analysis").mkdir()
+    summ = run_scene(small(mode="periodic", steps=200), out, engine="python", echo=False)
+    assert not (out / "dump.lammpstrj").exists() and not (out / "analysis").exists()
+    assert "dump.lammpstrj" not in summ["files"]
+    # the periodic-y run logs exits itself; the log is the new run's, not the old one
+    log = (out / "exits.log")
+    assert not log.exists() or log.stat().st_mtime >= (out / "scene.yaml").stat().st_mtime
+
+
+def test_run_refuses_a_non_empty_folder_that_is_not_a_run_folder(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("precious")
+    with pytest.raises(ValueError, match="not a silo-lmp run folder"):
+        run_scene(small(steps=100), out, engine="python", echo=False)
+    assert (out / "notes.txt").read_text() == "precious"

@@ -21,6 +21,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..deck import DECK_FILE, write_deck
+from ..deck.flow import EXIT_LOG, RECYCLE_SEED_OFFSET
+from ..deck.motion import ROUGH_SEED_OFFSET
 from ..deck.stability import check_timestep
 from ..scene import SiloGeometry, dump_scene, scene_to_dict
 from ..scene.model import Scene
@@ -43,6 +45,35 @@ def _bin(name: str) -> str:
     if not found:
         raise FileNotFoundError(f"'{name}' not found next to {sys.executable} or on PATH")
     return found
+
+
+#: what a previous run may have left in a run folder (cleared before a new run so that
+#: nothing stale is analysed with the new scene): files and glob patterns, and folders
+RUN_OUTPUT_FILES = (SUMMARY_FILE, LOG_FILE, EXIT_LOG, "scene.yaml", "*.lammpstrj", "restart.*")
+RUN_OUTPUT_DIRS = (DECK_DIR, "analysis")
+
+
+def clear_run_folder(out: Path) -> None:
+    """Remove a previous run's outputs from ``out`` (a silo-lmp run folder or a new/empty one).
+
+    Raises ValueError, naming the folder, if ``out`` holds other files and no ``scene.yaml``
+    (it is not a run folder: nothing of the user's is deleted).
+    """
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ValueError(f"--out {out}: exists and is not a folder")
+    entries = list(out.iterdir())
+    if entries and not (out / "scene.yaml").is_file():
+        raise ValueError(f"--out {out}: folder is not empty and is not a silo-lmp run folder (no scene.yaml); "
+                         "choose a new folder")
+    for pattern in RUN_OUTPUT_FILES:
+        for f in out.glob(pattern):
+            if f.is_file():
+                f.unlink()
+    for d in RUN_OUTPUT_DIRS:
+        if (out / d).is_dir():
+            shutil.rmtree(out / d)
 
 
 def prepare(scene: Scene, out: str | os.PathLike) -> Path:
@@ -160,8 +191,7 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
         print(f"silo-lmp run: warning: {w.message}", file=sys.stderr)
     out = Path(out).resolve()
     summary_path = out / SUMMARY_FILE
-    if summary_path.exists():
-        summary_path.unlink()  # never leave a stale summary beside new results
+    clear_run_folder(out)  # never leave a stale summary, dump or log beside new results
     prepare(scene, out)
     t0 = time.perf_counter()
     if engine == "python":
@@ -175,7 +205,8 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
         raise RunError("run produced NaN in the thermo output; results not written (lower dt)")
     summary = {
         "scene": scene_to_dict(scene),
-        "seeds": {"fill": scene.seed, "rough_walls": scene.seed + 7, "recycler": scene.seed + 11},
+        "seeds": {"fill": scene.seed, "rough_walls": scene.seed + ROUGH_SEED_OFFSET,
+                  "recycler": scene.seed + RECYCLE_SEED_OFFSET},
         "versions": _versions(),
         "engine": engine,
         "np": np,
