@@ -295,7 +295,8 @@ void PairGranWCA::coeff(int narg, char **arg)
       count++;
     }
   }
-  if (count == 0) error->all(FLERR, "Incorrect args for pair coefficients (no I <= J pair)");
+  if (count == 0)
+    error->all(FLERR, "Pair coeff gran/wca: types {} {} select no pair with I <= J", arg[0], arg[1]);
 }
 
 void PairGranWCA::init_style()

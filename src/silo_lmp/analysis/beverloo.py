@@ -23,7 +23,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import curve_fit
 
-#: the paper's exclusion: fit only holes with D/d >= 5 (Sec. IV A)
+#: default exclusion (issue 4): fit only holes with D/d >= 5. The paper excludes D/d < 5 for
+#: triangles (Sec. IV A 2) but D <= 5 for disks (Sec. IV A 1): use min_ratio just above 5 for
+#: the disks' exact choice (e.g. --min-ratio 5.01)
 MIN_RATIO = 5.0
 #: Beverloo exponent in 2D
 BEVERLOO_EXPONENT = 1.5

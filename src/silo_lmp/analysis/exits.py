@@ -110,11 +110,13 @@ def read_exit_log(path, dt: float) -> ExitEvents:
 
 
 def write_exit_log(path, events: ExitEvents) -> None:
-    """Write ``events`` in exit-log v1 format (steps rounded to integers)."""
-    with open(path, "w") as f:
-        f.write(EXIT_LOG_MAGIC + "\n# columns: " + " ".join(EXIT_LOG_COLUMNS) + "\n")
-        for s, i, x, vx, vy in zip(events.step, events.id, events.x, events.vx, events.vy):
-            f.write(f"{int(round(s))} {int(i)} {float(x)!r} {float(vx)!r} {float(vy)!r}\n")
+    """Write ``events`` in exit-log v1 format (steps rounded to integers), atomically."""
+    from .outputs import write_text
+
+    lines = [EXIT_LOG_MAGIC, "# columns: " + " ".join(EXIT_LOG_COLUMNS)]
+    lines += [f"{int(round(s))} {int(i)} {float(x)!r} {float(vx)!r} {float(vy)!r}"
+              for s, i, x, vx, vy in zip(events.step, events.id, events.x, events.vx, events.vy)]
+    write_text(path, "\n".join(lines) + "\n")
 
 
 def _free_fall_crossing(y0, vy0, base, g, dt_frames):

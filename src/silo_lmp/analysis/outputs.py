@@ -36,14 +36,19 @@ def _jsonable(o):
     return o
 
 
-def write_json(path, data) -> Path:
-    """Write ``data`` (dicts, lists, numpy arrays/scalars; NaN -> null) as indented JSON, atomically."""
+def write_text(path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (temporary name, then rename)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     t = _tmp(p)
-    t.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    t.write_text(text)
     os.replace(t, p)
     return p
+
+
+def write_json(path, data) -> Path:
+    """Write ``data`` (dicts, lists, numpy arrays/scalars; NaN -> null) as indented JSON, atomically."""
+    return write_text(path, json.dumps(_jsonable(data), indent=2) + "\n")
 
 
 def write_csv(path, columns: dict) -> Path:

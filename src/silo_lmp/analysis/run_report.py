@@ -29,7 +29,7 @@ from .flux import SAMPLE_STEPS, measure_flux
 from .outputs import save_figure, write_csv, write_json
 from .paths import GrainPaths, strata
 from .pressure_profile import PressureProfile
-from .runinfo import final_step, rest_window, wall_time_per_step
+from .runinfo import final_step, open_step, rest_window, wall_time_per_step
 from .statistics import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS
 from .stress_snapshot import stress_snapshot
 from .trajectory import open_trajectory
@@ -105,7 +105,11 @@ def analyze_exit_log(geometry, out_dir, exit_log, run_dir, options: RunOptions |
     if last is None:
         raise ValueError(f"{run_dir}: summary.json has no steps.final: cannot bound the exit log's time span")
     dt = g.dt
-    t_start = (o.open_step or 0) * dt
+    opened = o.open_step if o.open_step is not None else open_step(run_dir)
+    if opened is None:
+        raise ValueError(f"{run_dir}: summary.json does not say when the hole opened (steps.hole_opened): "
+                         "give open_step, or the settling phase is counted as flow")
+    t_start = opened * dt
     t_end = last * dt
     wall_step = wall_time_per_step(run_dir)
     ev_log = read_exit_log(exit_log, dt)

@@ -308,7 +308,13 @@ class GrainTrajectory:
             sxx, syy, sxy = atoms["sxx"], atoms["syy"], atoms["sxy"]
             vxa, vya = atoms["vx"], atoms["vy"]
             if self.stress_kinetic == "auto":
-                self.stress_kinetic = detect_stress_kinetic(sxx, syy, sxy, vxa, vya, self.mass) or "included"
+                found = detect_stress_kinetic(sxx, syy, sxy, vxa, vya, self.mass)
+                if found is None:
+                    warnings.warn(f"{self.path}: frame {frame} (step {step}): cannot tell whether the dumped "
+                                  "stress includes LAMMPS's kinetic term (no contact-free moving grain); assuming "
+                                  "it does (compute stress/atom NULL); give stress_kinetic / --stress-kinetic "
+                                  "to be sure", stacklevel=2)
+                self.stress_kinetic = found or "included"
             if self.stress_kinetic == "included":
                 sxx = sxx + self.mass * vxa * vxa
                 syy = syy + self.mass * vya * vya
