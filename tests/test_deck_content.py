@@ -59,7 +59,11 @@ def test_disk_deck_has_nothing_it_does_not_use():
 def test_norotation_variant_uses_plain_nve_and_no_transverse_force():
     ls = lines(disk(grains=Grains(n=200, rotation=False, transverse=False)))
     assert has(ls, r"^fix integrate grains nve$")
-    assert has(ls, r"^pair_coeff \* \* 1 1 100 0 0$")
+    m = re.search(r"^pair_coeff \* \* 1 (\S+) 100 0 0$", "\n".join(ls), re.M)
+    assert m, "pair_coeff * * epsilon sigma 100 0 0 (no transverse force)"
+    # default disks: r_c = 2^(1/6) sigma = 1 is the unit of length (Sec. III D), so sigma^6 = 1/2
+    # (to the 12 significant digits the deck writes)
+    assert float(m.group(1)) ** 6 == pytest.approx(0.5, rel=1e-10)
 
 
 def test_triangle_deck_rigid_no_nve_sphere_and_ghost_cutoff():
@@ -72,7 +76,7 @@ def test_triangle_deck_rigid_no_nve_sphere_and_ghost_cutoff():
     assert has(ls, r"^pair_coeff \* \* 1 1 2 0 0$")  # normal damping only
     assert has(ls, r"^fix gravity grains gravity 1 vector 0 -1 0$")
     cut = float(re.search(r"^comm_modify vel yes cutoff (\S+)$", "\n".join(ls), re.M).group(1))
-    assert cut >= s.grains.diameter + s.grains.r_c + SKIN - 1e-9
+    assert cut >= s.grains.diameter + s.grains.r_c + SKIN * s.grains.sigma - 1e-9
     assert not has(ls, r"stress/atom")
     assert has(ls, r"^fix settle_damp grains viscous") and has(ls, r"^unfix settle_damp$")
 

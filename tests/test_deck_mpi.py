@@ -20,7 +20,7 @@ from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Sce
 
 BIN = Path(sys.executable).parent
 SHORT_STEPS = 400
-#: positions must agree to this (sigma); see the module docstring
+#: positions must agree to this (length units: r_c for disks, sigma for triangles); see the module docstring
 TOL = 1e-6
 
 

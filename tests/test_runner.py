@@ -155,8 +155,8 @@ def test_run_scene_mpirun_two_ranks_recycle(tmp_path):
 
 
 def test_overlap_guard_stops_the_run_with_a_clear_error(tmp_path):
-    # a guard distance just below contact is crossed by the first collisions
-    s = small(guards=Guards(min_distance=1.1, every=10))
+    # a guard distance just below contact (0.98 r_c) is crossed by the first collisions
+    s = small(guards=Guards(min_distance=0.98 * Grains().r_c, every=10))
     with pytest.raises(RunError, match="excessive overlap"):
         run_scene(s, tmp_path / "g", engine="python", echo=False)
     assert not (tmp_path / "g" / "summary.json").exists()

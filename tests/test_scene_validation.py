@@ -10,27 +10,61 @@ from silo_lmp.scene import (
     Container, Grains, Scene, SceneError, SiloGeometry, Walls, load_scene, scene_from_dict, scene_to_yaml,
 )
 
+#: r_c / sigma: the WCA force 48 eps/r [(sigma/r)^12 - (sigma/r)^6 / 2] (Eq. 3) vanishes there
 RC = 2.0 ** (1.0 / 6.0)
+#: float tolerance for quantities derived in a few operations from sigma
+REL = 1e-14
 
 
 def test_disk_defaults_are_the_papers():
+    """Sec. III D: for circular grains r_c (the grain diameter) is the unit of length,
+    epsilon = m = 1; g, gamma_n, gamma_s, mu, dt are the paper's numbers in those units."""
     s = Scene().normalised()
     g = s.grains
-    assert (g.epsilon, g.sigma, g.mass) == (1.0, 1.0, 1.0)
+    assert (g.epsilon, g.mass) == (1.0, 1.0)
+    # r_c = 1: the Eq. (3) force vanishes at r = 1, i.e. (sigma / 1)^6 = 1/2
+    assert g.sigma**6 == pytest.approx(0.5, rel=REL)
+    assert g.r_c == pytest.approx(1.0, rel=REL) and g.diameter == pytest.approx(1.0, rel=REL)
     assert (g.gamma_n, g.gamma_s, g.mu) == (100.0, 100.0, 0.5)
     assert s.gravity == 10.0 and s.dt == 1e-3
-    assert g.r_c == pytest.approx(RC, rel=1e-15)
-    assert s.container.walls.base_spacing == 0.5 and s.container.walls.side_spacing == 1.0
+    # W = 50 d and D = 10 d in the paper's Sec. IV A silo
+    d = g.diameter
+    assert s.container.width / d == pytest.approx(50.0, rel=REL)
+    assert s.container.hole / d == pytest.approx(10.0, rel=REL)
+    # Sec. III B: base spacing 0.5 sigma, side walls sigma, i.e. 0.445 and 0.891 r_c
+    w = s.container.walls
+    assert w.base_spacing == pytest.approx(0.5 * g.sigma, rel=REL)
+    assert w.side_spacing == pytest.approx(g.sigma, rel=REL)
+    assert w.base_spacing / g.r_c == pytest.approx(0.4454, abs=1e-4)
+    assert w.side_spacing / g.r_c == pytest.approx(0.8909, abs=1e-4)
+
+
+@pytest.mark.parametrize("sigma", [1.0, 2.0])
+def test_explicit_sigma_is_kept_and_the_wall_spacings_follow_it(sigma):
+    s = scene_from_dict({"grains": {"sigma": sigma, "n": 10}, "container": {"width": 30, "hole": 8}})
+    g, w = s.grains, s.container.walls
+    assert g.sigma == sigma
+    assert g.r_c == pytest.approx(RC * sigma, rel=REL) and g.diameter == pytest.approx(RC * sigma, rel=REL)
+    assert w.base_spacing == pytest.approx(0.5 * sigma, rel=REL)
+    assert w.side_spacing == pytest.approx(sigma, rel=REL)
+    # explicit spacings win over the sigma-based defaults
+    s2 = scene_from_dict({"grains": {"sigma": sigma, "n": 10},
+                          "container": {"width": 30, "hole": 8, "walls": {"base_spacing": 0.3 * sigma}}})
+    assert s2.container.walls.base_spacing == 0.3 * sigma
 
 
 def test_triangle_defaults_are_the_papers():
     s = Scene(grains=Grains(model="triangle", n=10), container=Container(width=20, hole=8)).normalised()
     g = s.grains
+    # Sec. III D: for triangles sigma is the unit of length (r_c = 2^(1/6))
+    assert (g.epsilon, g.sigma, g.mass) == (1.0, 1.0, 1.0)
+    assert g.r_c == pytest.approx(RC, rel=REL)
     assert g.spacing == 1.6 and g.gamma_n == 2.0 and g.gamma_s == 0.0 and g.mu == 0.0
-    assert s.gravity == 1.0 and not g.transverse
+    assert s.gravity == 1.0 and not g.transverse and s.dt == 1e-3
     # circumscribed circle: 2 * 1.6 r_c / sqrt(3) + r_c = 2.8475 r_c (paper: d = 2.84 r_c)
     assert g.diameter / g.r_c == pytest.approx(2.84, abs=0.01)
     assert s.container.walls.base_spacing == pytest.approx(RC)
+    assert s.container.walls.side_spacing == pytest.approx(RC)
 
 
 def test_python_and_yaml_build_the_same_scene(tmp_path):
@@ -93,7 +127,8 @@ def test_yaml_error_names_the_file(tmp_path):
 
 def test_disk_moment_of_inertia_is_solid_disc():
     g = Scene().normalised().grains
-    assert g.moment_of_inertia == pytest.approx(0.5 * 1.0 * (RC / 2) ** 2, rel=1e-14)
+    # solid disc of unit mass and unit diameter (r_c = 1): I = m R^2 / 2 = 1/8
+    assert g.moment_of_inertia == pytest.approx(0.125, rel=REL)
 
 
 def test_triangle_moment_of_inertia_from_body_coordinates():
@@ -122,4 +157,4 @@ def test_hole_is_the_clear_gap_between_base_disk_surfaces():
     bx = [x for x, _ in geo.base]
     assert min(bx) == pytest.approx(geo.x_lo - a) and max(bx) == pytest.approx(geo.x_hi + a)
     same_side = [b - c for c, b in zip(bx, bx[1:]) if not (c < 0 < b)]
-    assert max(same_side) <= 0.5 + 1e-12
+    assert max(same_side) <= 0.5 * s.grains.sigma + 1e-12  # Sec. III B: 0.5 sigma

@@ -38,7 +38,8 @@ def monitor(geom: SiloGeometry) -> list[Command]:
     if s.outputs.thermo is not None:
         cmds.append(Setting("thermo", (s.outputs.thermo,)))
     cmds += [
-        Blank(comment=f"guards (docs/scenes.md): closest pair below {st.guard_distance:.4g} sigma = excessive "
+        Blank(comment=f"guards (docs/scenes.md): closest pair below {st.guard_distance:.4g} "
+              f"(r_c = {s.grains.r_c:.4g}) = excessive "
               "overlap;\nNaN kinetic energy; kinetic energy per grain above "
               f"{ENERGY_GUARD_FACTOR:g} m g (box height)"),
         Fix("guard_overlap", "all", "halt", (every, "v_dmin", "<", st.guard_distance, "error", "hard",

@@ -58,7 +58,7 @@ def random_fill(geom: SiloGeometry) -> GrainState:
             raise SceneError(
                 "grains.n", n,
                 f"only {placed} grains fit at random in the fill region ({xhi - xlo:.4g} x "
-                f"{yhi - ylo:.4g} sigma); lower protocol.fill.packing or N",
+                f"{yhi - ylo:.4g}); lower protocol.fill.packing or N",
             )
         x = xlo + (xhi - xlo) * rng.random()
         y = ylo + (yhi - ylo) * rng.random()

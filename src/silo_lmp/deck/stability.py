@@ -37,13 +37,13 @@ GUARD_ENERGY_FACTOR = 10.0
 
 
 def wca_force(r: float, eps: float = 1.0, sigma: float = 1.0) -> float:
-    """Magnitude of the Eq. (3) force at separation r (r < r_c), epsilon/sigma."""
+    """Magnitude of the Eq. (3) force at separation r (r < r_c), epsilon/length."""
     sr6 = (sigma / r) ** 6
     return 24.0 * eps * sr6 * (2.0 * sr6 - 1.0) / r
 
 
 def wca_stiffness(r: float, eps: float = 1.0, sigma: float = 1.0) -> float:
-    """k(r) = -dF/dr of Eq. (3), epsilon/sigma^2."""
+    """k(r) = -dF/dr of Eq. (3), epsilon/length^2."""
     s = sigma
     return 24.0 * eps * (26.0 * s**12 / r**14 - 7.0 * s**6 / r**8)
 
@@ -112,7 +112,7 @@ def check_timestep(geom: SiloGeometry, strict: bool = True) -> Stability:
     msg = (
         f"velocity-Verlet needs dt < 2/omega_max = {st.dt_max:.3g} (omega_max = "
         f"sqrt(k/m_r) + gamma_n/m_r = {st.omega_spring:.4g} + {st.damping_rate:.4g}, WCA stiffness "
-        f"k = {st.stiffness:.4g} at the closest expected approach r = {st.r_min:.4g} sigma)"
+        f"k = {st.stiffness:.4g} at the closest expected approach r = {st.r_min:.4g}, r_c = {geom.scene.grains.r_c:.4g})"
     )
     if dt >= st.dt_max:
         if strict:

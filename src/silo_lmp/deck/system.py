@@ -8,7 +8,7 @@ from .datafile import GRAIN_TYPE, PLUG_TYPE, WALL_TYPE
 
 DATA_FILE = "silo.data"
 MOLECULE_FILE = "triangle.mol"
-#: neighbour skin (sigma)
+#: neighbour skin in units of sigma (rendered as SKIN * grains.sigma)
 SKIN = 0.3
 
 
@@ -34,7 +34,8 @@ def system(geom: SiloGeometry) -> list[Command]:
     # the box follows them down (shrink-wrapped with a minimum)
     by = "p" if geom.periodic_y else ("m" if s.protocol.flow.mode == "single" else "f")
     cmds: list[Command] = [
-        Blank(comment="system: 2D, reduced LJ units (epsilon = sigma = m = 1), Sec. III A"),
+        Blank(comment=f"system: 2D, reduced units (Sec. III D): epsilon = m = 1, sigma = {g.sigma:.6g}, "
+              f"r_c = {g.r_c:.6g}\n(length unit: r_c for disks, sigma for triangles)"),
         Setting("units", ("lj",)),
         Setting("dimension", (2,)),
         Setting("atom_style", ("sphere",)),
@@ -63,7 +64,7 @@ def interactions(geom: SiloGeometry) -> list[Command]:
     g = s.grains
     gamma_s = g.gamma_s if g.transverse else 0.0
     mu = g.mu if g.transverse else 0.0
-    skin = SKIN
+    skin = SKIN * g.sigma
     if gamma_s > 0.0 and mu > 0.0:
         forces = "Eq. (3) WCA repulsion, Eq. (4) normal damping, Eqs. (5)-(6) transverse damping"
     else:

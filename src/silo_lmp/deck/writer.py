@@ -37,7 +37,9 @@ def header(geom: SiloGeometry) -> list[Command]:
     return [Blank(comment=(
         f"silo-lmp deck for scene '{s.name}' (seed {s.seed}); generated, do not edit\n"
         "Hirshfeld, Radzyner & Rapaport, Phys. Rev. E 56, 4404 (1997): 2D granular flow through an aperture\n"
-        f"grains: {g.n} {g.model}s; container W = {s.container.width:g}, hole D = {s.container.hole:g} sigma, "
+        f"grains: {g.n} {g.model}s (d = {g.diameter:.6g}); container W = {s.container.width:g}, "
+        f"hole D = {s.container.hole:g} (W/d = {s.container.width / g.diameter:.4g}, "
+        f"D/d = {s.container.hole / g.diameter:.4g}),\n"
         f"{s.container.walls.type} side walls; flow: {s.protocol.flow.mode}\n"
         "run: lmp -in in.silo   (or mpirun -np N lmp -in in.silo), from this folder"
     ))]

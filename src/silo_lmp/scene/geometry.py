@@ -1,6 +1,7 @@
 """Derived geometry of a silo scene: wall and plug disk positions, fill region, box.
 
-Conventions (all lengths in sigma, origin at the hole centre on the base):
+Conventions (all lengths in the scene's length unit -- r_c for disks, sigma for
+triangles, Sec. III D -- origin at the hole centre on the base):
 - base_y = 0 is the line of the base-disk centres; a grain has exited when its
   centre of mass falls below it (Sec. III C).
 - x_lo = -W/2, x_hi = W/2: the clear width W between the side walls. Side-wall
@@ -22,13 +23,13 @@ from functools import cached_property
 
 from .model import FILL_PACKING_MAX, Scene, grain_area, settled_height
 
-#: the base level (sigma)
+#: the base level (length unit)
 BASE_Y = 0.0
 #: extra box margin beyond the outermost wall disks, in wall-disk diameters
 BOX_MARGIN_DIAMETERS = 2.0
 #: side walls and box reach this many grain diameters above the top of the fill
 TOP_MARGIN_DIAMETERS = 3.0
-#: tolerance for lattice end points (sigma)
+#: tolerance for lattice end points (length unit)
 EPS = 1.0e-9
 
 

@@ -3,7 +3,10 @@
 Build them from Python (``Scene(grains=Grains(n=500), ...)``) or from a dict /
 YAML (``scene_from_dict``); both go through ``Scene.normalised()``, which fills
 model-dependent defaults (the paper's values, ``defaults.py``) and validates.
-All lengths are in sigma, times in LJ time units, energies in epsilon.
+Units (Sec. III D): energies in epsilon, masses in the disk mass; lengths in the
+paper's unit L, which is r_c for circular grains (default sigma = 2^(-1/6)) and
+sigma for triangular grains (default sigma = 1); times in L sqrt(m/epsilon).
+Every length below is in L.
 """
 
 from __future__ import annotations
@@ -46,7 +49,9 @@ class Grains:
     epsilon, sigma (WCA, Eq. 3), mass (per disk), gamma_n (Eq. 4), gamma_s and
     mu (Eqs. 5-6). ``rotation``/``transverse`` False gives the Fig. 7 "t"
     variant for disks. ``spacing`` (triangles) is the corner-to-corner distance
-    in units of r_c. None means the paper's value for the model.
+    in units of r_c. None means the paper's value for the model; for sigma that
+    is 2^(-1/6) for disks (r_c = 1 is the unit of length, Sec. III D) and 1 for
+    triangles (sigma is the unit of length).
     """
 
     model: str = field(default="disk", metadata={"choices": GRAIN_MODELS})
@@ -54,7 +59,7 @@ class Grains:
     rotation: bool | None = None
     transverse: bool | None = None
     epsilon: float = 1.0
-    sigma: float = 1.0
+    sigma: float | None = None
     mass: float = 1.0
     gamma_n: float | None = None
     gamma_s: float | None = None
@@ -65,6 +70,7 @@ class Grains:
         d = D.model_defaults(self.model)
         g = dataclasses.replace(
             self,
+            sigma=d["sigma"] if self.sigma is None else self.sigma,
             rotation=d["rotation"] if self.rotation is None else self.rotation,
             transverse=d["transverse"] if self.transverse is None else self.transverse,
             gamma_n=d["gamma_n"] if self.gamma_n is None else self.gamma_n,
@@ -108,8 +114,9 @@ class Grains:
 
     @property
     def r_c(self) -> float:
-        """WCA cutoff = disk diameter (sigma)."""
-        return D.WCA_CUT * self.sigma
+        """WCA cutoff = disk diameter, 2^(1/6) sigma (length unit; 1 for default disks)."""
+        sigma = D.model_defaults(self.model)["sigma"] if self.sigma is None else self.sigma
+        return D.WCA_CUT * sigma
 
     @property
     def disks_per_grain(self) -> int:
@@ -121,14 +128,14 @@ class Grains:
 
     @property
     def diameter(self) -> float:
-        """Grain diameter d (sigma): r_c for disks, circumscribed circle for triangles."""
+        """Grain diameter d (length unit): r_c for disks, circumscribed circle for triangles."""
         if self.model == "disk":
             return self.r_c
         return self.r_c * (1.0 + 2.0 * self.spacing / math.sqrt(3.0))
 
     @property
     def moment_of_inertia(self) -> float:
-        """Moment of inertia of one grain about its centre (mass * sigma^2).
+        """Moment of inertia of one grain about its centre (mass * length^2).
 
         Disks: 0.5 m (r_c/2)^2, the solid-disc value fix nve/sphere uses with
         the ``disc`` keyword. Triangles: sum of m r_i^2 over the corners plus
@@ -144,7 +151,11 @@ class Grains:
 
 @dataclass(frozen=True)
 class Walls:
-    """Side-wall kind and wall-disk spacings (sigma). The base is always granular.
+    """Side-wall kind and wall-disk spacings (length unit). The base is always granular.
+
+    Spacings default to the paper's values in units of the scene's sigma
+    (Sec. III B): disks 0.5 sigma on the base and sigma on the side walls,
+    triangles r_c = 2^(1/6) sigma on every wall.
 
     type: granular (fixed disks), rough (stochastic diffusive reflection at
     ``rough_temperature``), elastic (specular, spin unchanged), periodic (no
@@ -156,12 +167,13 @@ class Walls:
     side_spacing: float | None = None
     rough_temperature: float = 0.01
 
-    def normalised(self, model: str) -> "Walls":
+    def normalised(self, model: str, sigma: float) -> "Walls":
+        """Defaults filled in; ``sigma`` is the (normalised) grains.sigma."""
         d = D.model_defaults(model)
         w = dataclasses.replace(
             self,
-            base_spacing=d["base_spacing"] if self.base_spacing is None else self.base_spacing,
-            side_spacing=d["side_spacing"] if self.side_spacing is None else self.side_spacing,
+            base_spacing=d["base_spacing_sigma"] * sigma if self.base_spacing is None else self.base_spacing,
+            side_spacing=d["side_spacing_sigma"] * sigma if self.side_spacing is None else self.side_spacing,
         )
         return w
 
@@ -183,7 +195,8 @@ class Walls:
 
 @dataclass(frozen=True)
 class Container:
-    """width W and hole D (sigma), and side-wall height above the base (None: auto).
+    """width W and hole D, and side-wall height above the base (None: auto); lengths
+    in the scene's unit (r_c for disks, sigma for triangles; Sec. III D).
 
     W is the clear width between the side walls (the x range the grains fill);
     D is the clear gap between the facing surfaces of the two base disks that
@@ -199,7 +212,7 @@ class Container:
 @dataclass(frozen=True)
 class Fill:
     """Random non-overlapping initial placement: area fraction of the fill region
-    (grains counted by circumscribed circle) and rms initial speed (sigma/time)."""
+    (grains counted by circumscribed circle) and rms initial speed (length/time)."""
 
     packing: float = 0.3
     speed: float = 1.0
@@ -238,7 +251,7 @@ class Flow:
 @dataclass(frozen=True)
 class Guards:
     """Run-time stability guards: halt if the closest pair comes nearer than
-    ``min_distance`` (sigma; None: derived, see docs/scenes.md), checked every
+    ``min_distance`` (length unit; None: derived, see docs/scenes.md), checked every
     ``every`` steps."""
 
     min_distance: float | None = None
@@ -274,7 +287,7 @@ class Outputs:
     """Only what is asked: thermo interval, a dump, restart files (None: none).
 
     wall_forces: also dump the container disks (side walls, base, plug) with the
-    force the grains exert on them (fx fy, force units epsilon/sigma), at the
+    force the grains exert on them (fx fy, force units epsilon/length), at the
     grain dump's steps and phases, to ``walls.lammpstrj``: the side-wall pressure
     of Sec. IV C (Figs. 10-11). Needs ``dump`` and granular side walls.
     """
@@ -301,7 +314,7 @@ class Scene:
         g = self.grains.normalised()
         d = D.model_defaults(g.model)
         c = self.container
-        walls = c.walls.normalised(g.model)
+        walls = c.walls.normalised(g.model, g.sigma)
         grav = d["gravity"] if self.gravity is None else self.gravity
         st = self.protocol.settle
         if st.damping is None:
@@ -420,13 +433,13 @@ DEFAULT_COLUMNS = {
 
 
 def grain_area(g: Grains) -> float:
-    """Area of one grain for packing estimates (sigma^2): its circumscribed circle
+    """Area of one grain for packing estimates (length^2): its circumscribed circle
     for triangles (orientation-independent), the disk for circular grains."""
     return math.pi * (0.5 * g.diameter) ** 2
 
 
 def hull_area(g: Grains) -> float:
-    """Area of the convex hull of one grain (sigma^2): the disk itself, or for a
+    """Area of the convex hull of one grain (length^2): the disk itself, or for a
     triangle of corner spacing L and disk radius a, sqrt(3)/4 L^2 + 3 L a + pi a^2."""
     a = 0.5 * g.r_c
     if g.model == "disk":
@@ -436,6 +449,6 @@ def hull_area(g: Grains) -> float:
 
 
 def settled_height(scene: Scene) -> float:
-    """Rough height of the settled column (sigma): N hull areas at SETTLED_PACKING."""
+    """Rough height of the settled column (length unit): N hull areas at SETTLED_PACKING."""
     g = scene.grains
     return g.n * hull_area(g) / (SETTLED_PACKING * scene.container.width)
