@@ -12,8 +12,8 @@ DEFAULT_DUMP_EVERY = 1000
 
 
 def default_scene() -> Scene:
-    """The paper's circular-grain silo (Sec. IV A): N = 3000 disks, W = 50, D = 10,
-    granular walls, continuous feed; a short flow run (DEFAULT_FLOW_STEPS) dumped every
+    """The paper's circular-grain silo (Sec. IV A): N = 3000 disks, W = 50 d, D = 10 d
+    (d = r_c = 1, the paper's unit of length for disks, Sec. III D), granular walls, continuous feed; a short flow run (DEFAULT_FLOW_STEPS) dumped every
     DEFAULT_DUMP_EVERY steps (default columns: positions, velocities, spin)."""
     return Scene(
         name="default_disks_D10_W50_N3000",
