@@ -68,6 +68,14 @@ def _columns(items) -> dict:
     return out
 
 
+def _stress_kinetic(option: str, run_dir) -> str:
+    """``--stress-kinetic``; for our run folders "auto" means "included": silo-lmp decks dump
+    ``compute stress/atom NULL``, whose per-atom stress contains the kinetic term."""
+    if option == "auto" and run_dir is not None:
+        return "included"
+    return option
+
+
 def _steady(v):
     if v == "auto":
         return "auto"
@@ -104,7 +112,8 @@ def _run(args) -> int:
                           cg=args.cg, cg_width=args.cg_width, inertia=args.inertia,
                           pressure_profile=args.pressure_profile, paths_frames=args.paths_frames, profile_dy=args.profile_dy,
                           wall_types=args.wall_types, grain_types=args.grain_types, columns=_columns(args.column),
-                          stress_kinetic=args.stress_kinetic, formats=formats, progress=not args.quiet,
+                          stress_kinetic=_stress_kinetic(args.stress_kinetic, run_dir), formats=formats,
+                          progress=not args.quiet,
                           figures=not (args.no_figures or args.no_run_figures))
         if not args.quiet:
             print(f"[analyze] {dump or log} -> {out / name}", file=sys.stderr)
