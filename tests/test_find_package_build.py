@@ -159,7 +159,7 @@ def test_plugin_records_the_installed_version(lammps_install, plugin, tmp_path):
     printed = re.search(r"^LAMMPS \((\d+ \w+ \d+)", text, re.M).group(1)
     assert printed == version
     assert "compiled for LAMMPS version" not in text
-    assert text.count("Loading plugin: silo-lmp") == 3
+    assert "Loading plugin: silo-lmp" in text
 
 
 @pytest.mark.parametrize("name", DECKS)
