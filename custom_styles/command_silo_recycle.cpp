@@ -44,7 +44,8 @@ void CommandSiloRecycle::command(int narg, char **arg)
       input->one(fmt::format("variable {} atom f_{}[1]", vx, fid));
     if (input->variable->find(vy.c_str()) < 0)
       input->one(fmt::format("variable {} atom f_{}[2]", vy, fid));
-    input->one(fmt::format("displace_atoms {} move v_{} v_{} NULL units box", rec->group_name(), vx, vy));
+    // z displacement 0, not NULL: LAMMPS before 22 Jul 2025 rejects NULL in displace_atoms move
+    input->one(fmt::format("displace_atoms {} move v_{} v_{} 0 units box", rec->group_name(), vx, vy));
   }
   rec->finish_relocation();
 }

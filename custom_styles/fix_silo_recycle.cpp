@@ -530,8 +530,9 @@ bigint FixSiloRecycle::prepare_relocation()
       }
       all.resize(tot);
     }
-    MPI_Gatherv(loc.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0,
-                world);
+    // const_cast: LAMMPS's serial STUBS/mpi.h declares the send buffer non-const
+    MPI_Gatherv(const_cast<double *>(loc.data()), n, MPI_DOUBLE, all.data(), counts.data(),
+                displs.data(), MPI_DOUBLE, 0, world);
     return all;
   };
 
