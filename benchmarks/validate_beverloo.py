@@ -77,16 +77,25 @@ def scene_for(D_over_d: float, flow_steps: int, width: float | None = None, n: i
                                protocol=dataclasses.replace(base.protocol, flow=flow)).normalised()
 
 
-def run_complete(run_dir: Path, flow_steps: int) -> bool:
-    """True if run_dir has a summary.json of a finished run with at least flow_steps of flow."""
+def run_complete(run_dir: Path, flow_steps: int, scene=None) -> bool:
+    """True if run_dir has a summary.json of a finished run with at least flow_steps of flow
+    (and, if ``scene`` is given, the same hole, width and number of grains)."""
     p = run_dir / "summary.json"
     if not p.is_file():
         return False
     try:
         s = json.loads(p.read_text())
         st = s["steps"]
-        return bool(s.get("settled")) and st["final"] - st["hole_opened"] >= flow_steps \
+        ok = bool(s.get("settled")) and st["final"] - st["hole_opened"] >= flow_steps \
             and (run_dir / "exits.log").is_file()
+        if ok and scene is not None:
+            sc = s["scene"]
+            ok = (abs(sc["container"]["hole"] - scene.container.hole) < 1e-9
+                  and abs(sc["container"]["width"] - scene.container.width) < 1e-9
+                  and sc["grains"]["n"] == scene.grains.n)
+            if not ok:
+                print(f"{run_dir}: summary.json is of another scene (hole/width/N differ): rerunning", flush=True)
+        return ok
     except (ValueError, KeyError, TypeError):
         return False
 
@@ -96,13 +105,14 @@ def run_campaign(holes, runs_dir: Path, flow_steps: int, width=None, n=None) -> 
     t_all = time.perf_counter()
     for i, D in enumerate(order, 1):
         rd = runs_dir / f"D{D:g}d"
-        if run_complete(rd, flow_steps):
+        scene = scene_for(D, flow_steps, width, n)
+        if run_complete(rd, flow_steps, scene):
             print(f"[{i}/{len(order)}] D = {D:g} d: complete, skipped ({rd})", flush=True)
             continue
         t0 = time.perf_counter()
         print(f"[{i}/{len(order)}] D = {D:g} d (hole {D * RC:.4f} sigma): running {flow_steps} flow steps ...",
               flush=True)
-        s = run_scene(scene_for(D, flow_steps, width, n), rd, np=1, engine="python", echo=False)
+        s = run_scene(scene, rd, np=1, engine="python", echo=False)
         print(f"[{i}/{len(order)}] D = {D:g} d: done in {time.perf_counter() - t0:.0f} s (settled at step "
               f"{s['steps']['settle']}, total {time.perf_counter() - t_all:.0f} s)", flush=True)
 
