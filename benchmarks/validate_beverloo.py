@@ -2,28 +2,30 @@
 
 One command runs the whole campaign and writes the fit, the tables and the figures:
 
-    /tmp/venv2/bin/python benchmarks/validate_beverloo.py            # runs into /work/runs/validation
+    /tmp/venv2/bin/python benchmarks/validate_beverloo.py            # runs into /work/runs/validation_rc
     /tmp/venv2/bin/python benchmarks/validate_beverloo.py --analyse-only
 
 Protocol (Hirshfeld, Radzyner & Rapaport, PRE 56, 4404 (1997), Secs. III D and IV A): the default
-circular-grain scene (N = 3000 disks, W = 50 sigma, granular walls, continuous feed,
-``silo_lmp.scene.presets.default_scene``) with only the hole D changed; each run settles with the hole
-plugged, then flows for TRANSIENT_STEPS + N_BLOCKS x BLOCK_STEPS steps; the flux, mean exit v_y and mean
-|v_x| are the mean and standard error over the N_BLOCKS blocks of 1e4 steps after the transient,
-measured from the recycler's exit log (every base crossing, exact step, no dump needed).
+circular-grain scene (``silo_lmp.scene.presets.default_scene``: N = 3000 disks, W = 50, granular
+walls, continuous feed) with only the hole D and the flow length changed (and no dump); each run
+settles with the hole plugged, then flows for TRANSIENT_STEPS + N_BLOCKS x BLOCK_STEPS steps; the
+flux, mean exit v_y and mean |v_x| are the mean and standard error over the N_BLOCKS blocks of 1e4
+steps after the transient, measured from the recycler's exit log (every base crossing, exact step).
 
-Holes are given in grain diameters d = r_c = 2^(1/6) sigma (the paper's unit of length for disks,
-Sec. III D: D = 2..18); our ``container.hole`` is the clear gap between the surfaces of the two base
-disks bounding the hole, in sigma, so hole = (D/d) * r_c. The centre-to-centre distance of those two
-disks is hole + r_c, hence k_centre = k_gap + 1 (d = r_c) for the same data.
+Holes are given in grain diameters d (the paper's D = 2..18 for disks, Sec. IV A);
+``container.hole`` = (D/d) d in the scene's length unit (d = r_c: 1 with the current disk default
+sigma = 2^(-1/6), 2^(1/6) with sigma = 1). ``container.hole`` is the clear gap between the surfaces
+of the two base disks bounding the hole; their centres are one r_c further apart, hence
+k_centre = k_gap + 1 for the same data.
 
-Runs are resumable: a hole whose run folder already holds a summary.json of the requested length is
-skipped. Runs go serially on one core (in-process LAMMPS, one rank); the fit holes (D/d >= 6) run first.
+Runs are resumable: a hole whose run folder already holds a summary.json of the same hole, width
+and N with the requested flow length is skipped. Runs go serially on one core (in-process LAMMPS,
+one rank); the fit holes (D/d >= 6) run first.
 
-Outputs (``--out``, default docs/validation): runs.csv (one row per hole, flux/vy/|vx| with block
+Outputs (``--out``, default docs/validation/rc): runs.csv (one row per hole, flux/vy/|vx| with block
 standard errors, both block lengths), fits.json (every fit variant), flux.png, exit_vy.png,
-exit_vx.png, flux_series.png. Units: lengths sigma (holes also in d), time sigma sqrt(m/epsilon),
-flux grains per unit time.
+exit_vx.png, flux_series.png. Units: those of the scene (length, time = length sqrt(m/epsilon));
+flux in grains per unit time.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ import numpy as np
 
 from silo_lmp.analysis import fit_beverloo, fit_exit_velocity, fit_linear, measure_flux, read_exit_log
 from silo_lmp.runner import run_scene
+from silo_lmp.scene import SiloGeometry
 from silo_lmp.scene.presets import default_scene
 
 #: the paper's hole sizes, in grain diameters (Sec. IV A: D = 2 to 18)
@@ -60,20 +63,25 @@ WALL_RATIO = 2.5
 WALL_MARGIN_D = 30.0
 #: bootstrap resamples of the fits (fixed seed)
 N_BOOTSTRAP = 1000
-RC = 2.0 ** (1.0 / 6.0)
 #: tolerance on D/d for the fit cut (holes are rounded to 1e-6 sigma)
 RATIO_TOL = 1e-4
+
+
+def grain_diameter(scene) -> float:
+    """Grain diameter d of a (normalised) scene in its length unit (disks: r_c = 2^(1/6) sigma)."""
+    return float(SiloGeometry(scene.normalised()).contract()["grain_diameter"])
 
 
 def scene_for(D_over_d: float, flow_steps: int, width: float | None = None, n: int | None = None):
     """Default circular-grain scene with hole = (D/d) r_c sigma (clear gap) and the given flow length;
     optionally another width W (sigma) and number of grains N (side check of the container width)."""
     base = default_scene()
-    hole = round(D_over_d * RC, 6)
+    hole = round(D_over_d * grain_diameter(base), 6)
     flow = dataclasses.replace(base.protocol.flow, steps=flow_steps)
     cont = dataclasses.replace(base.container, hole=hole, width=width or base.container.width)
     grains = dataclasses.replace(base.grains, n=n or base.grains.n)
-    return dataclasses.replace(base, name=f"D{D_over_d:g}d", container=cont, grains=grains,
+    outputs = dataclasses.replace(base.outputs, dump=None)  # the flux comes from the exit log
+    return dataclasses.replace(base, name=f"D{D_over_d:g}d", container=cont, grains=grains, outputs=outputs,
                                protocol=dataclasses.replace(base.protocol, flow=flow)).normalised()
 
 
@@ -110,7 +118,7 @@ def run_campaign(holes, runs_dir: Path, flow_steps: int, width=None, n=None) -> 
             print(f"[{i}/{len(order)}] D = {D:g} d: complete, skipped ({rd})", flush=True)
             continue
         t0 = time.perf_counter()
-        print(f"[{i}/{len(order)}] D = {D:g} d (hole {D * RC:.4f} sigma): running {flow_steps} flow steps ...",
+        print(f"[{i}/{len(order)}] D = {D:g} d (hole {scene.container.hole:.4f}): running {flow_steps} flow steps ...",
               flush=True)
         s = run_scene(scene, rd, np=1, engine="python", echo=False)
         print(f"[{i}/{len(order)}] D = {D:g} d: done in {time.perf_counter() - t0:.0f} s (settled at step "
@@ -298,15 +306,16 @@ def figures(rows, res, out: Path) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--runs", type=Path, default=Path("/work/runs/validation"), help="run folders (not committed)")
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "validation",
+    ap.add_argument("--runs", type=Path, default=Path("/work/runs/validation_rc"), help="run folders (not committed)")
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "validation" / "rc",
                     help="small results: runs.csv, fits.json, figures")
     ap.add_argument("--holes", type=float, nargs="+", default=list(PAPER_HOLES_D), help="D in grain diameters d")
     ap.add_argument("--transient", type=int, default=TRANSIENT_STEPS, help="steps discarded after opening")
     ap.add_argument("--flow-steps", type=int, default=None,
                     help=f"flow steps per run (default transient + {N_BLOCKS} x {BLOCK_STEPS})")
     ap.add_argument("--min-ratio", type=float, default=PAPER_MIN_RATIO, help="fit holes with D/d >= this")
-    ap.add_argument("--width", type=float, default=None, help="container width W in sigma (default scene: 50)")
+    ap.add_argument("--width", type=float, default=None,
+                    help="container width W in the scene's length unit (default scene: 50)")
     ap.add_argument("--n", type=int, default=None, help="number of grains (default scene: 3000)")
     ap.add_argument("--analyse-only", action="store_true", help="no runs; analyse the complete ones")
     a = ap.parse_args(argv)
