@@ -258,7 +258,7 @@ def figures(rows, res, out: Path) -> None:
     rx.set_xlabel("D / d  (clear gap, d = r_c)")
     rx.legend(fontsize=7)
     ax.set_ylabel("flux dN/dt (grains / time)")
-    ax.set_title(f"Fig. 2: flux against hole size (W = {res['width']:.4g} sigma)")
+    ax.set_title(f"Fig. 2: flux against hole size (W = {res['width'] / d:.3g} d)")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "flux.png", dpi=110)
