@@ -80,3 +80,14 @@ def test_linear_fit_matches_polyfit():
     f = fit_linear(D, y)
     b, a = np.polyfit(D[D >= 5], y[D >= 5], 1)
     assert f.params["a"] == pytest.approx(a, rel=1e-9) and f.params["b"] == pytest.approx(b, rel=1e-9)
+
+
+def test_hole_written_with_six_digits_is_not_dropped_by_the_cut():
+    """D = 6 d with d = r_c = 1.12246 sigma, stored to 6 digits (6.73477 / 1.122462 = 5.9999986): it
+    must count as D/d >= 6, while D/d = 5.99 must not."""
+    from silo_lmp.analysis.beverloo import _select
+
+    d = 1.122462
+    D = np.array([6.73477, 5.99 * d, 8.0 * d])
+    _, _, _, inc = _select(D, np.ones(3), None, d, 6.0)
+    assert inc.tolist() == [True, False, True]

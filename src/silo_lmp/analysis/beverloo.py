@@ -27,6 +27,8 @@ from scipy.optimize import curve_fit
 #: triangles (Sec. IV A 2) but D <= 5 for disks (Sec. IV A 1): use min_ratio just above 5 for
 #: the disks' exact choice (e.g. --min-ratio 5.01)
 MIN_RATIO = 5.0
+#: relative tolerance of the D/d >= min_ratio cut (holes written with 6-7 significant digits)
+RATIO_RTOL = 1e-6
 #: Beverloo exponent in 2D
 BEVERLOO_EXPONENT = 1.5
 #: exit-velocity exponent (flux divided by the effective aperture)
@@ -95,7 +97,8 @@ def _select(D, y, err, d, min_ratio):
             raise ValueError("fit: errors must be finite and > 0 (use None for an unweighted fit)")
     if not d > 0:
         raise ValueError(f"fit: grain diameter d must be > 0, got {d}")
-    inc = (D / d >= min_ratio) & np.isfinite(y)
+    # relative slack: a hole of n d rounded in a file (e.g. 6 d to 1e-6) must not fall below the cut
+    inc = (D / d >= min_ratio * (1.0 - RATIO_RTOL)) & np.isfinite(y)
     return D, y, err, inc
 
 
