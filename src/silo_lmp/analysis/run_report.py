@@ -116,16 +116,28 @@ def analyze_exit_log(geometry, out_dir, exit_log, run_dir, options: RunOptions |
     summary: dict = {"dump": None, "geometry": g.to_dict(), "t_start": t_start, "t_end": t_end,
                      "wall_time_per_step": wall_step, "flux_source": "log",
                      "exits_log": {"file": str(exit_log), "n_total": len(ev_log)}}
-    fl = measure_flux(ev_log, t_start, t_end, dt, block_steps=o.block_steps, n_blocks=o.n_blocks,
-                      steady=o.steady, sample_steps=o.sample_steps, method=o.method,
-                      wall_per_time=wall_step / dt if wall_step else None)
-    summary["flux_log"] = fl.to_dict()
-    write_csv(out / "flux_series_log.csv", fl.series.to_columns())
+    kw = dict(block_steps=o.block_steps, n_blocks=o.n_blocks, steady=o.steady, sample_steps=o.sample_steps,
+              method=o.method, wall_per_time=wall_step / dt if wall_step else None)
+    fl = _measure(summary, "log", ev_log, t_start, t_end, dt, kw, out)
     figs: list = []
-    _flux_outputs(fl, out, o, figs)
+    if fl is not None:
+        _flux_outputs(fl, out, o, figs)
     summary["figures"] = [str(p) for p in figs]
     write_json(out / "analysis.json", _public(summary))
     return summary
+
+
+def _measure(summary, source, events, t_start, t_end, dt, kw, out):
+    """measure_flux of one event source ("dump" or "log") into summary["flux_<source>"] and
+    flux_series_<source>.csv; the error text instead when the run is too short. Returns the result or None."""
+    try:
+        f = measure_flux(events, t_start, t_end, dt, **kw)
+    except ValueError as exc:
+        summary[f"flux_{source}"] = {"error": str(exc)}
+        return None
+    summary[f"flux_{source}"] = f.to_dict()
+    write_csv(out / f"flux_series_{source}.csv", f.series.to_columns())
+    return f
 
 
 def _flux_outputs(flux, out, o, figs) -> None:
@@ -165,27 +177,14 @@ def _analyze(traj, g, out, exit_log, run_dir, o, walls=None) -> dict:
     summary["exits_dump"] = {"n": len(ev_dump), "crossings": ex.results.n_crossings,
                              "hidden_by_jump": ex.results.n_jump_exits}
     figs = []
-    flux_main = None
-    try:
-        fd = measure_flux(ev_dump, t_start, t_last, dt, **kw)
-        summary["flux_dump"] = fd.to_dict()
-        write_csv(out / "flux_series_dump.csv", fd.series.to_columns())
-        flux_main = fd
-    except ValueError as exc:
-        summary["flux_dump"] = {"error": str(exc)}
+    flux_main = _measure(summary, "dump", ev_dump, t_start, t_last, dt, kw, out)
     if exit_log is not None:
         ev_log = read_exit_log(exit_log, dt)
         in_span = ev_log.window(t_first, t_last)
         ev_dump_span = ev_dump.window(t_first, t_last)
         summary["exits_log"] = {"file": str(exit_log), "n_total": len(ev_log), "n_in_dump_span": len(in_span),
                                 "dump_minus_log_in_span": len(ev_dump_span) - len(in_span)}
-        try:
-            fl = measure_flux(ev_log, t_start, t_last, dt, **kw)
-            summary["flux_log"] = fl.to_dict()
-            write_csv(out / "flux_series_log.csv", fl.series.to_columns())
-            flux_main = fl
-        except ValueError as exc:
-            summary["flux_log"] = {"error": str(exc)}
+        flux_main = _measure(summary, "log", ev_log, t_start, t_last, dt, kw, out) or flux_main
     summary["flux_source"] = "log" if exit_log is not None and "error" not in summary.get("flux_log", {}) else "dump"
     if flux_main is not None:
         _flux_outputs(flux_main, out, o, figs)
