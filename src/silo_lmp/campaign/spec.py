@@ -153,6 +153,27 @@ class CampaignSpec:
     source: str | None = None
     scene_file: str | None = None
 
+    def __post_init__(self) -> None:
+        """Validate a campaign built in Python (or by ``dataclasses.replace``) exactly like a
+        campaign file: the same checks and the same errors naming the key."""
+        src = self.source or "campaign (built in Python)"
+        _check_name(self.name, src)
+        if not isinstance(self.scene, Scene):
+            raise CampaignError("scene", type(self.scene).__name__, "a silo_lmp Scene (load_scene, Scene.replace)", src)
+        for attr, cls in (("sweep", Sweep), ("run", RunOptions), ("measure", Measure), ("analysis", Analysis)):
+            if not isinstance(getattr(self, attr), cls):
+                raise CampaignError(attr, getattr(self, attr), f"a {cls.__name__} (silo_lmp.campaign.spec)", src)
+        if self.cluster is not None and not isinstance(self.cluster, Cluster):
+            raise CampaignError("cluster", self.cluster, "a Cluster (silo_lmp.campaign.spec) or None", src)
+        # the typed round trip checks field types (e.g. run.ranks = "2") as a file's values are checked
+        _check_sweep(self.sweep.to_dict(), src)
+        for attr, cls in (("run", RunOptions), ("measure", Measure), ("analysis", Analysis)):
+            _typed(cls, to_dict(getattr(self, attr)), attr, src)
+        if self.cluster is not None:
+            _typed(Cluster, to_dict(self.cluster), "cluster", src)
+        _check_run(self.run, self.scene, self.sweep, src)
+        _check_sections(self.measure, self.analysis, self.cluster, src)
+
     def to_dict(self) -> dict:
         """The normalised campaign (base scene with every default), as written to DIR/campaign.yaml."""
         return {"name": self.name, "scene": to_dict(self.scene), "sweep": self.sweep.to_dict(),
@@ -162,6 +183,11 @@ class CampaignSpec:
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None)
+
+
+def _check_name(name, source) -> None:
+    if not isinstance(name, str) or not name or any(c.isspace() or c in "/\\" for c in name):
+        raise CampaignError("name", name, "a non-empty name without spaces or slashes", source)
 
 
 def _flags_to_sections(data, section: str, keys: tuple, source):
@@ -296,8 +322,7 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
         if k not in TOP_KEYS:
             raise CampaignError(str(k), data[k], f"unknown key; allowed keys here: {', '.join(TOP_KEYS)}", source)
     name = data.get("name", default_name)
-    if not isinstance(name, str) or not name or any(c.isspace() or c in "/\\" for c in name):
-        raise CampaignError("name", name, "a non-empty name without spaces or slashes", source)
+    _check_name(name, source)
     if "scene" not in data:
         raise CampaignError("scene", None, "the base scene: a scene file (path) or a mapping of scene keys", source)
     raw = data["scene"]
@@ -326,9 +351,7 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
     cluster = None
     if data.get("cluster") is not None:
         cluster = _typed(Cluster, data["cluster"], "cluster", source)
-    _check_run(run, scene, sweep, source)
-    _check_sections(measure, analysis, cluster, source)
-    return CampaignSpec(name, scene, sweep, run, measure, analysis, cluster, source, scene_file)
+    return CampaignSpec(name, scene, sweep, run, measure, analysis, cluster, source, scene_file)  # validates
 
 
 def load_campaign(path: str | os.PathLike) -> CampaignSpec:
