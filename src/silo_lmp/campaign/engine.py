@@ -40,20 +40,32 @@ def local_workers(ranks: int, n_tasks: int, workers: int | None = None) -> int:
     return max(1, min(n, max(1, n_tasks)))
 
 
-def _jobqueue_cluster(spec: Cluster, ranks: int, n_tasks: int, folder: Path):
-    try:
-        import dask_jobqueue
-    except ImportError:  # pragma: no cover - it is a dependency, but an install may lack it
-        raise RuntimeError("--cluster needs dask-jobqueue: pip install dask-jobqueue") from None
-    cls = getattr(dask_jobqueue, JOBQUEUE_CLASSES[spec.kind])
+def _lsf_walltime(walltime: str) -> str:
+    """LSF's ``-W`` takes [hours:]minutes: "01:30:00" (Slurm/PBS/SGE style) -> "01:30",
+    a remainder of seconds rounded up to the next minute."""
+    parts = [int(x) for x in str(walltime).split(":")]
+    if len(parts) != 3:
+        return str(walltime)
+    h, m, sec = parts
+    m += 1 if sec else 0
+    return f"{h + m // 60:02d}:{m % 60:02d}"
+
+
+def jobqueue_options(spec: Cluster, ranks: int, folder: Path) -> tuple[str, dict]:
+    """The dask-jobqueue class name and its keyword arguments for ``spec``: one Dask thread per
+    job, the run's MPI ranks booked as CPUs (``cores``, default ``ranks``) in each scheduler's own
+    way (Slurm ``--cpus-per-task``, PBS ``select=1:ncpus=N:mem=M``, LSF ``-n N``; SGE through
+    ``job_extra``: the parallel environment's name is site-specific)."""
     cpus = spec.cores or ranks
-    kw = dict(cores=1, processes=1, memory=spec.memory, walltime=spec.walltime,
+    walltime = _lsf_walltime(spec.walltime) if spec.kind == "lsf" else spec.walltime
+    kw = dict(cores=1, processes=1, memory=spec.memory, walltime=walltime,
               job_extra_directives=list(spec.job_extra), log_directory=str(folder / "cluster-logs"),
               local_directory=str(folder / "cluster-logs"))
     if spec.queue:
         kw["queue"] = spec.queue
     if spec.account:
-        kw["account"] = spec.account
+        # SGE and LSF call it the project (#$ -P, #BSUB -P); Slurm and PBS the account (-A)
+        kw["project" if spec.kind in ("sge", "lsf") else "account"] = spec.account
     if spec.interface:
         kw["interface"] = spec.interface
     # book the run's MPI ranks: the Dask worker itself uses one thread
@@ -63,10 +75,19 @@ def _jobqueue_cluster(spec: Cluster, ranks: int, n_tasks: int, folder: Path):
         kw["ncpus"] = cpus
     elif spec.kind == "pbs":
         kw["resource_spec"] = f"select=1:ncpus={cpus}:mem={spec.memory}"
-    elif cpus > 1:
+    elif cpus > 1 and not any("-pe " in x for x in spec.job_extra):
         logging.getLogger(__name__).warning("sge: book %d CPUs per job through cluster.job_extra (e.g. '-pe smp %d')",
                                             cpus, cpus)
-    cluster = cls(**kw)
+    return JOBQUEUE_CLASSES[spec.kind], kw
+
+
+def _jobqueue_cluster(spec: Cluster, ranks: int, n_tasks: int, folder: Path):
+    try:
+        import dask_jobqueue
+    except ImportError:  # pragma: no cover - it is a dependency, but an install may lack it
+        raise RuntimeError("--cluster needs dask-jobqueue: pip install dask-jobqueue") from None
+    name, kw = jobqueue_options(spec, ranks, folder)
+    cluster = getattr(dask_jobqueue, name)(**kw)
     cluster.scale(jobs=spec.jobs or min(max(1, n_tasks), MAX_DEFAULT_JOBS))
     return cluster
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -121,6 +122,8 @@ class Cluster:
     interface: str | None = None
 
 
+#: accepted cluster.walltime: [days-]hours[:minutes[:seconds]] (converted for LSF by the engine)
+WALLTIME = re.compile(r"^(\d+-)?\d+(:\d{1,2}){0,2}$")
 #: default number of batch jobs when cluster.jobs is not given
 MAX_DEFAULT_JOBS = 4
 
@@ -306,6 +309,9 @@ def _check_sections(measure: Measure, analysis: Analysis, cluster: Cluster | Non
     if analysis.single_pass is not None and not analysis.single_pass.bin_time > 0:
         raise CampaignError("analysis.single_pass.bin_time", analysis.single_pass.bin_time, "> 0 (time units)", source)
     if cluster is not None:
+        if not WALLTIME.match(str(cluster.walltime)):
+            raise CampaignError("cluster.walltime", cluster.walltime, "a wall time such as \"01:30:00\" "
+                                "(hours:minutes:seconds; Slurm also days-hours:minutes:seconds)", source)
         for k in ("cores", "jobs"):
             v = getattr(cluster, k)
             if v is not None and v < 1:
