@@ -54,6 +54,8 @@ from silo_lmp.scene import (  # noqa: E402
 
 #: dt / dt_max ratios of the map
 RATIOS = (0.5, 0.8, 1.25, 1.6, 2.5)
+#: weakly damped disks between the elastic switch and gamma = 10 (the check's dt_max jumps there)
+WEAK_GAMMAS = (0.3, 0.5, 1.0, 2.0, 5.0)
 #: time units of settling (at most) and of flow, disks and triangles
 DISK_SETTLE, DISK_CHUNK, DISK_FLOW = 6.0, 0.5, 2.0
 TRI_SETTLE, TRI_CHUNK, TRI_FLOW = 20.0, 2.0, 2.0
@@ -103,6 +105,12 @@ def map_cases():
         base = disk_scene(gamma_n=gamma, gamma_s=gamma)
         ratios = RATIOS if gamma < 1e4 else (0.5, 0.8, 1.25)
         for r in ratios:
+            out.append((f"gamma{gamma:g}_r{r:g}", "gamma", f"gamma_n = gamma_s = {gamma:g}", base, r))
+    # weak damping between the elastic switch (restitution 0.9 at gamma ~ 0.36) and gamma = 10: the
+    # check's dt_max jumps there from the elastic impact mode to the damped pile mode
+    for gamma in WEAK_GAMMAS:  # closed high like elastic grains: they bounce far above the fill
+        base = disk_scene(gamma_n=gamma, gamma_s=gamma, height=ELASTIC_HEIGHT)
+        for r in (0.5, 0.8, 1.25, 1.6):
             out.append((f"gamma{gamma:g}_r{r:g}", "gamma", f"gamma_n = gamma_s = {gamma:g}", base, r))
     fixed = []  # transverse damping and its cap at fixed dt (the cap's strength decides)
     for gs in (100.0, 1000.0):
