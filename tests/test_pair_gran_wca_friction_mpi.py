@@ -9,15 +9,13 @@ the single-rank physics.
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 from conftest import dense_lattice, write_data
 from test_pair_gran_wca_friction import DT, KT, PHI_FLIP, REL_ROUNDOFF, pair_disks
 from test_pair_gran_wca_friction import _current_plugin  # noqa: F401  (autouse fixture)
+
+from support.mpi_decks import run_grid
 
 pytestmark = pytest.mark.mpi
 
@@ -74,36 +72,12 @@ write_dump all custom ${{out}}.end id x y vx vy omegaz fx fy tqz modify sort id 
 """
 
 
-def run_all(tmp, name, deck_text):
-    bindir = os.path.dirname(sys.executable)
-    mpirun, lmp = os.path.join(bindir, "mpirun"), os.path.join(bindir, "lmp")
-    if not (os.path.exists(mpirun) and os.path.exists(lmp)):
-        pytest.skip("mpirun/lmp not next to the Python interpreter")
-    import silo_lmp.lmp  # noqa: F401  (sets LD_LIBRARY_PATH for libmpi when imported)
-    from silo_lmp._plugin import preload_mpi
-
-    preload_mpi()
-    deck = tmp / f"in.{name}"
-    deck.write_text(deck_text)
-    tags = {}
-    for nproc in (1, 2):
-        for newton in ("on", "off"):
-            tag = tmp / f"{name}_np{nproc}_{newton}"
-            cmd = [mpirun, "-np", str(nproc), lmp, "-in", str(deck), "-log", f"{tag}.log",
-                   "-screen", "none", "-var", "newton", newton, "-var", "out", str(tag)]
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-            assert proc.returncode == 0, (proc.stdout[-2000:], proc.stderr[-2000:],
-                                          open(f"{tag}.log").read()[-2000:])
-            tags[(nproc, newton)] = str(tag)
-    return tags
-
-
 def test_history_follows_contact_across_ranks(tmp_path):
     # disk 1 right of x = 6, disk 2 up-left of it across the boundary: the moves carry
     # disk 2, then both, into the right-hand subdomain
     data = write_data(tmp_path / "pair.data", pair_disks(x0=6.2, y0=5.0, box=12.0,
                                                          phi=PHI_FLIP))
-    tags = run_all(tmp_path, "pair", pair_deck(data))
+    tags = run_grid(tmp_path, "pair", pair_deck(data))
     mag = KT * DRIVE_STEPS * DRIVE_U * DT
     expected = mag * np.array([-np.sin(PHI_FLIP), np.cos(PHI_FLIP)])
     e = np.array([np.cos(PHI_FLIP), np.sin(PHI_FLIP)])
@@ -124,7 +98,7 @@ def test_dense_frictional_run_identical_across_ranks_and_newton(tmp_path):
     disks = dense_lattice(np.random.default_rng(2027), 24, 20, v_scale=2.0, w_scale=4.0)
     disks.v[:, 0] += DRIFT_SPEED
     data = write_data(tmp_path / "dense.data", disks)
-    tags = run_all(tmp_path, "dense", dense_deck(data))
+    tags = run_grid(tmp_path, "dense", dense_deck(data))
     base = np.loadtxt(f"{tags[(1, 'on')]}.end", skiprows=9)
     half = 0.5 * (disks.box[0, 0] + disks.box[0, 1])
     x0 = disks.x[:, 0]
@@ -133,3 +107,81 @@ def test_dense_frictional_run_identical_across_ranks_and_newton(tmp_path):
     for key, tag in tags.items():
         d = np.loadtxt(f"{tag}.end", skiprows=9)
         assert np.all(np.abs(d[:, 1:] - base[:, 1:]) <= REL_AFTER_RUN * scale), key
+
+
+#: steps before and after the restart file of the restart test
+HALF_STEPS = 150
+#: a restart without the springs (the same state from a data file, which holds no contact
+#: history) must differ from the uninterrupted run by far more than REL_AFTER_RUN: the lost
+#: springs are O(k_t xi) ~ O(1) forces; measured 0.2 relative after HALF_STEPS steps (the restarts: 3e-12)
+REL_WITHOUT_SPRINGS = 1.0e-6
+
+RESTART_READ = """\
+units lj
+dimension 2
+processors * 1 1
+read_restart ${{restart}}
+comm_modify vel yes
+neighbor 0.3 bin
+neigh_modify every 1 delay 0 check yes
+timestep {dt}
+fix nve all nve/sphere disc
+fix 2d all enforce2d
+run {steps}
+write_dump all custom ${{out}}.end id x y vx vy omegaz fx fy tqz modify sort id format float %.17g
+"""
+
+DATA_READ = HEAD.replace("read_data {data}", "read_data ${{restart}}") + """\
+fix nve all nve/sphere disc
+fix 2d all enforce2d
+run {steps}
+write_dump all custom ${{out}}.end id x y vx vy omegaz fx fy tqz modify sort id format float %.17g
+"""
+
+
+def test_restart_carries_history_across_rank_counts(tmp_path):
+    """A dense frictional packing drifting across ranks: run HALF_STEPS on 2 ranks, write_restart,
+    run on. The restart read on 1 and on 2 ranks and run for HALF_STEPS equals the uninterrupted
+    run (1e-9, as across ranks), with newton on and off; the same state read from a data file
+    (no springs) does not (control)."""
+    from support.mpi_decks import read_dump, run_deck
+
+    disks = dense_lattice(np.random.default_rng(2029), 24, 20, v_scale=2.0, w_scale=4.0)
+    disks.v[:, 0] += DRIFT_SPEED
+    data = write_data(tmp_path / "dense.data", disks)
+    write = tmp_path / "in.write"
+    write.write_text(HEAD.format(data=data, kt=KT, coeff="1.0 1.0 100.0 100.0 0.5", dt=DT) + f"""\
+fix nve all nve/sphere disc
+fix 2d all enforce2d
+run {HALF_STEPS}
+write_restart ${{out}}.restart
+write_data ${{out}}.data nocoeff
+run {HALF_STEPS}
+write_dump all custom ${{out}}.end id x y vx vy omegaz fx fy tqz modify sort id format float %.17g
+""")
+    read = tmp_path / "in.read"
+    read.write_text(RESTART_READ.format(dt=DT, steps=HALF_STEPS))
+    from_data = tmp_path / "in.data"
+    from_data.write_text(DATA_READ.format(data="", kt=KT, coeff="1.0 1.0 100.0 100.0 0.5", dt=DT,
+                                          steps=HALF_STEPS))
+    ref_tag = tmp_path / "w_np1_on"
+    run_deck(write, ref_tag, 1, {"newton": "on"})
+    base = read_dump(f"{ref_tag}.end")
+    scale = np.abs(base[:, 1:]).max(axis=0) + 1.0
+    half = 0.5 * (disks.box[0, 0] + disks.box[0, 1])
+    assert np.sum((disks.x[:, 0] < half) != (base[:, 1] < half)) >= 3   # disks migrated between ranks
+
+    def deviation(path):
+        return np.max(np.abs(read_dump(path)[:, 1:] - base[:, 1:]) / scale)
+
+    for newton in ("on", "off"):
+        w = tmp_path / f"w_np2_{newton}"
+        run_deck(write, w, 2, {"newton": newton})
+        assert deviation(f"{w}.end") <= REL_AFTER_RUN, ("uninterrupted", newton)
+        for nproc in (1, 2):
+            r = tmp_path / f"r_{newton}_np{nproc}"
+            run_deck(read, r, nproc, {"restart": f"{w}.restart"})
+            assert deviation(f"{r}.end") <= REL_AFTER_RUN, ("restart", newton, nproc)
+    c = tmp_path / "from_data"
+    run_deck(from_data, c, 2, {"newton": "on", "restart": f"{tmp_path / 'w_np2_on'}.data"})
+    assert deviation(f"{c}.end") >= REL_WITHOUT_SPRINGS

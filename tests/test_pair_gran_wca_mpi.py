@@ -7,13 +7,12 @@ Reduced LJ units.  Fixed seeds.
 
 from __future__ import annotations
 
-import subprocess
-
 import numpy as np
 import pytest
 from conftest import dense_lattice, write_data
 
 from support import reference_wca as ref
+from support.mpi_decks import read_dump, run_grid
 
 pytestmark = pytest.mark.mpi
 
@@ -55,43 +54,17 @@ write_dump all custom ${{out}}.1 id x y vx vy omegaz fx fy tqz modify sort id fo
 """
 
 
-def read_dump(path):
-    return np.loadtxt(path, skiprows=9)
-
-
 @pytest.fixture(scope="module")
 def mpi_runs(tmp_path_factory, request):
     """Run the deck on {1, 2} ranks x newton {on, off}; return dumps and the disks."""
-    import os
-    import sys
-
-    bindir = os.path.dirname(sys.executable)
-    mpirun, lmp = os.path.join(bindir, "mpirun"), os.path.join(bindir, "lmp")
-    if not (os.path.exists(mpirun) and os.path.exists(lmp)):
-        pytest.skip("mpirun/lmp not next to the Python interpreter")
-    import silo_lmp.lmp  # noqa: F401  (sets LD_LIBRARY_PATH for libmpi when imported)
-    from silo_lmp._plugin import preload_mpi
-
-    preload_mpi()
     tmp = tmp_path_factory.mktemp("mpi")
     disks = dense_lattice(np.random.default_rng(2026), 24, 20, v_scale=2.0, w_scale=4.0)
     # uniform drift (untouched by the relative damping): the packing slides by
     # DRIFT_SPEED * RUN_STEPS * dt = 1.5 sigma, so disks migrate between ranks
     disks.v[:, 0] += DRIFT_SPEED
     data = write_data(tmp / "dense.data", disks)
-    deck = tmp / "in.wca"
-    deck.write_text(DECK.format(data=data, coeff=PAPER, steps=RUN_STEPS))
-    out = {}
-    for nproc in (1, 2):
-        for newton in ("on", "off"):
-            tag = tmp / f"np{nproc}_{newton}"
-            cmd = [mpirun, "-np", str(nproc), lmp, "-in", str(deck), "-log", f"{tag}.log",
-                   "-screen", "none", "-var", "newton", newton, "-var", "out", str(tag)]
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-            assert proc.returncode == 0, (proc.stdout[-2000:], proc.stderr[-2000:])
-            out[(nproc, newton)] = (read_dump(f"{tag}.0"), read_dump(f"{tag}.1"))
-            log = open(f"{tag}.log").read()
-            assert f"on {nproc} procs" in log or f"{nproc} by " in log
+    tags = run_grid(tmp, "wca", DECK.format(data=data, coeff=PAPER, steps=RUN_STEPS))
+    out = {key: (read_dump(f"{tag}.0"), read_dump(f"{tag}.1")) for key, tag in tags.items()}
     return disks, out
 
 
