@@ -60,3 +60,21 @@ def test_bad_budget_is_refused(kw, message):
         budget_hooks(SCENE, FlowBudget(**kw))
     with pytest.raises(ValueError, match="steady flux"):
         budget_hooks(SCENE.replace({"protocol.flow.mode": "single"}), FlowBudget(target_error=0.1))
+
+
+def test_a_jam_ends_an_error_target_run_and_is_reported_with_its_time_to_jam(tmp_path):
+    """A hole little wider than a grain (1.2 d) clogs: the error-target loop runs in the deck's
+    jam windows, so the run stops at the jam (far before max_steps) and the summary reports a
+    jammed flow with its time to jam, as the deck's own flow loop does."""
+    s = SCENE.replace({"container.hole": 1.2})
+    b = FlowBudget(target_error=0.01, block_steps=1000, min_blocks=3, max_steps=400000, transient_steps=1000)
+    window = 1000
+    out = run_scene(s, tmp_path / "j", echo=False, hooks=budget_hooks(s, b),
+                    variables={**budget_variables(), "jam_steps": window}).summary
+    fb = out.extra["flow_budget"]
+    assert (fb["stopped"], fb["reached"]) == ("jammed", False)
+    assert out.flow.state == "jammed" and out.flow.time_to_jam is not None and out.flow.time_to_jam >= 0
+    # the last window had no exit and the run stopped right after it
+    last = out.flow.last_exit_step if out.flow.last_exit_step is not None else out.steps.hole_opened
+    assert window <= out.flow.step - last < 2 * window
+    assert fb["flow_steps"] < b.max_steps // 10

@@ -12,9 +12,9 @@ import math
 from dataclasses import dataclass
 
 from ..run_folder.files import EXIT_LOG
-from ..run_folder.log_lines import EMPTIED, FLOW_DONE, FLOW_START, JAMMED
+from ..run_folder.log_lines import EMPTIED, FLOW_DONE, FLOW_START, JAMMED, UNJAM_KICK
 from ..scene.geometry import BASE_Y, SiloLayout
-from .commands import Blank, Command, If, Jump, Label, Print, Setting, Variable
+from .commands import Blank, Command, If, Jump, Label, Print, Setting, Variable, words
 from .control import thermo_output
 from .recycle import RecycleFix, RecycleRun
 
@@ -24,12 +24,17 @@ RECYCLE_SEED_OFFSET = 11
 #: one grain diameter (20 sqrt(d/g) = 6.3 time units for the paper's disks, 34 for its
 #: triangles; a flowing D = 5 d disk silo has ~90 exits in that time)
 JAM_FALL_TIMES = 20.0
+#: seed offset of the unjam kicks (kick k uses seed + UNJAM_SEED_OFFSET + k)
+UNJAM_SEED_OFFSET = 13
 
 
 def jam_steps(geom: SiloLayout) -> int:
-    """Default jam window in steps (a multiple of protocol.flow.every): JAM_FALL_TIMES sqrt(d/g)."""
+    """Default jam window in steps (a multiple of protocol.flow.every): protocol.flow.jam_time,
+    else JAM_FALL_TIMES sqrt(d/g)."""
     s = geom.scene
-    t = JAM_FALL_TIMES * math.sqrt(s.grains.diameter / s.gravity)
+    t = s.protocol.flow.jam_time
+    if t is None:
+        t = JAM_FALL_TIMES * math.sqrt(s.grains.diameter / s.gravity)
     every = s.protocol.flow.every
     return every * max(1, math.ceil(t / s.dt / every))
 
@@ -77,9 +82,12 @@ class RecyclerStage:
         s = self.geom.scene
         rest = "v_flow_steps-(step-v_flow_start)"
         jammed = JAMMED.deck(step="$(step)", steps="${flow_n}", exits="$(f_recycle)")
+        jam = "$(f_recycle) == ${exits_prev} && ${flow_n} == ${jam_steps}"
+        unjam = s.protocol.flow.unjam
         cmds: list[Command] = [
             Blank(comment="flow in chunks of ${jam_steps} steps: a whole chunk in which no grain exits stops the "
                   "run as jammed\n(the recycler's count f_recycle is the number of exits)"),
+            *(self.unjam_setup() if unjam is not None else []),
             _immediate("flow_start", "$(step)"),
             Variable("flow_chunks", "equal", "ceil(v_flow_steps/v_jam_steps)"),
             Variable("flow_i", "loop", "$(ternary(v_flow_chunks>1,v_flow_chunks,1))"),
@@ -88,9 +96,12 @@ class RecyclerStage:
             _immediate("flow_n", f"$(ternary(v_jam_steps<{rest},v_jam_steps,{rest}))"),
             If("${flow_n} <= 0", ("jump SELF flow_end",)),
             run,
-            If("$(f_recycle) == ${exits_prev} && ${flow_n} == ${jam_steps}",
-               (f"print '{jammed}'", "jump SELF flow_end")),
         ]
+        if unjam is None:
+            cmds.append(If(jam, (f"print '{jammed}'", "jump SELF flow_end")))
+        else:
+            cmds += [If(f"{jam} && ${{unjam_k}} >= {unjam.max_kicks}", (f"print '{jammed}'", "jump SELF flow_end")),
+                     If(jam, self.unjam_kick())]
         if s.protocol.flow.mode == "single":
             emptied = EMPTIED.deck(step="$(step)", n=s.grains.n)
             cmds.append(If(f"$(f_recycle) >= {s.grains.n}", (f"print '{emptied}'", "jump SELF flow_end")))
@@ -101,6 +112,39 @@ class RecyclerStage:
             Label("flow_end"),
         ]
         return cmds
+
+
+    def unjam_setup(self) -> list[Command]:
+        """The kick's region (a circle of protocol.flow.unjam.radius around the hole centre), its
+        (empty) groups, the temperature compute that scales it, the kick counter."""
+        u = self.geom.scene.protocol.flow.unjam
+        return [
+            Setting("region", ("unjam_zone", "sphere", 0.0, BASE_Y, 0.0, u.radius, "side", "in", "units", "box"),
+                    comment=(f"jams are restarted (protocol.flow.unjam, beyond the paper): after a whole window "
+                             f"without an exit, the grains within {u.radius:g}\nof the hole centre get a random "
+                             f"velocity kick, Gaussian with rms {u.speed:g} per component; at most "
+                             f"{u.max_kicks} kicks")),
+            Setting("group", ("unjam_near", "empty")),
+            Setting("group", ("unjam_kick", "empty")),
+            Setting("compute", ("unjam_temp", "unjam_kick", "temp")),
+            Setting("compute_modify", ("unjam_temp", "extra/dof", 0),
+                    comment="temperature m v^2 / 2 per component and grain: velocity create scales the kick to it"),
+            Variable("unjam_k", "equal", 0),
+        ]
+
+    def unjam_kick(self) -> tuple[str, ...]:
+        """Commands of one kick (inside the jam test's ``if``: no double quotes)."""
+        s = self.geom.scene
+        u = s.protocol.flow.unjam
+        temp = s.grains.grain_mass * u.speed ** 2
+        line = UNJAM_KICK.deck(kick="$(v_unjam_k)", step="$(step)", steps="${flow_n}", exits="$(f_recycle)",
+                               grains="$(count(unjam_kick))")
+        return ("variable unjam_k equal $(v_unjam_k+1)",
+                "group unjam_near clear", "group unjam_near region unjam_zone",
+                "group unjam_kick clear", "group unjam_kick intersect unjam_near grains",
+                words("velocity", "unjam_kick", "create", temp, f"$({s.seed + UNJAM_SEED_OFFSET}+v_unjam_k)",
+                      "dist", "gaussian", "mom", "no", "rot", "no", "sum", "yes", "temp", "unjam_temp"),
+                f"print '{line}'")
 
 
 def flow(geom: SiloLayout) -> list[Command]:

@@ -16,7 +16,8 @@ from functools import cached_property
 #: every line printed by a silo-lmp deck starts with this
 MARK = "silo-lmp:"
 #: what a field matches in the printed log: integers for steps and atom counts, else any token
-FIELD_PATTERNS = {"step": r"\d+", "atoms": r"\d+", "steps": r"\d+", "chunk": r"\d+", "chunks": r"\d+"}
+FIELD_PATTERNS = {"step": r"\d+", "atoms": r"\d+", "steps": r"\d+", "chunk": r"\d+", "chunks": r"\d+",
+                  "kick": r"\d+", "grains": r"\d+"}
 ANY_TOKEN = r"\S+"
 
 
@@ -63,5 +64,9 @@ FLOW_START = LogLine("flow of {steps} steps from step {step}")
 FLOW_DONE = LogLine("flow done at step {step}")
 #: a flow that stopped: no grain exited for a whole jam window (deck/flow.py)
 JAMMED = LogLine("jammed at step {step}: no exit in the last {steps} steps ({exits} exits in all)")
+#: a jam restarted by a kick (protocol.flow.unjam, deck/flow.py): kick number, step, window, exits so far and
+#: how many grains were kicked
+UNJAM_KICK = LogLine("kick {kick} at step {step} after no exit in {steps} steps ({exits} exits in all) to "
+                     "{grains} grains near the hole")
 #: a single pass after which every grain has exited (deck/flow.py)
 EMPTIED = LogLine("silo empty at step {step}: all {n} grains have exited")

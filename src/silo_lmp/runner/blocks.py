@@ -10,6 +10,11 @@ block of ``block_steps`` after the transient; the relative standard error sem / 
 block fluxes (sem = std / sqrt(n), ddof = 1, as in ``analysis.statistics.block_stats``) is
 compared with ``target_error``. It stops at the target or when the flow reaches ``max_steps``.
 
+Jams are detected as in the deck's own flow loop (deck/flow.py): each chunk runs in windows of
+the deck's ``jam_steps``; a whole window without an exit prints the deck's JAMMED line and ends
+the flow (``stopped: "jammed"``), so the runner reports the jam and its time to jam instead of
+running a clogged silo to ``max_steps``.
+
 The summary gets ``flow_budget``: the target, why it stopped, the error reached and, per
 check, flow steps, simulated time (time units), wall time since the flow started (s), flux
 (grains / time) and its relative error. Plain-``lmp`` decks keep a fixed length
@@ -26,7 +31,7 @@ import numpy as np
 
 from ..deck.writer import build
 from ..run_folder.files import EXIT_LOG
-from ..run_folder.log_lines import FLOW_DONE
+from ..run_folder.log_lines import FLOW_DONE, JAMMED
 from ..scene.model import Scene
 from .hooks import RunHooks
 
@@ -116,27 +121,42 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
     if scene.protocol.flow.mode not in STEADY_FLOW_MODES:
         raise ValueError(f"protocol.flow.mode = {scene.protocol.flow.mode!r}: an error target needs a steady flux "
                          f"({', '.join(STEADY_FLOW_MODES)})")
+    if scene.protocol.flow.unjam is not None:
+        raise ValueError("protocol.flow.unjam: an error target measures a steady flux, and kicks that restart "
+                         "jams (clogging statistics) are not one: drop run.flow (fixed length) or the unjam")
     line = flow_command(scene)
     dt = scene.dt
 
     def after_deck(lmp) -> dict:
         t_flow = time.perf_counter()
         opened = int(lmp.extract_global("ntimestep"))
+        lmp.command("variable jam_window equal ${jam_steps}")   # the deck's jam window (steps)
+        window = int(lmp.extract_variable("jam_window"))
         done, history, per_step, rel = 0, [], None, math.inf
         chunk = budget.transient + budget.min_blocks * budget.block_steps
         reason = "max_steps"
-        while done < budget.max_steps:
+        exits = 0
+        while done < budget.max_steps and reason != "jammed":
             n = min(chunk, budget.max_steps - done)
-            lmp.command(f"variable flow_n equal {n}")
-            lmp.command(line)
+            ran = 0
+            while ran < n:   # the deck's jam windows: a whole window without an exit is a jam
+                w = min(window, n - ran)
+                lmp.command(f"variable flow_n equal {w}")
+                lmp.command(line)
+                ran += w
+                before, exits = exits, exit_steps(EXIT_LOG).size   # cwd: the run folder
+                if w == window and exits == before:
+                    lmp.command(f'print "{JAMMED.deck(step="$(step)", steps=w, exits=exits)}"')
+                    reason = "jammed"
+                    break
             lmp.command(f'print "{FLOW_DONE.deck(step="$(step)")}"')
-            done += n
-            per_step, rel = block_error(exit_steps(EXIT_LOG), opened, done, budget)  # cwd: the run folder
+            done += ran
+            per_step, rel = block_error(exit_steps(EXIT_LOG), opened, done, budget)
             flux = float(per_step.mean() / dt) if per_step is not None else None
             history.append({"flow_steps": done, "time": done * dt, "wall_s": round(time.perf_counter() - t_flow, 3),
                             "blocks": 0 if per_step is None else int(per_step.size), "flux": flux,
                             "rel_error": rel if math.isfinite(rel) else None})
-            if rel <= budget.target_error:
+            if reason != "jammed" and rel <= budget.target_error:
                 reason = "target"
                 break
             chunk = budget.block_steps

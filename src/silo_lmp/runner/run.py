@@ -33,6 +33,7 @@ from ..lmp import lammps_env
 from ..progress import Progress, as_progress
 from ..run_folder import RunFolder, RunSteps, RunSummary, Seeds, Stability
 from ..run_folder import files as F
+from ..run_folder.log_lines import UNJAM_KICK
 from ..run_folder.ownership import OutputFolder
 from ..scene import SiloLayout, dump_scene, scene_to_dict
 from ..scene.errors import SceneError
@@ -289,6 +290,9 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
             post.append(verdict.message)
         exits = out / F.EXIT_LOG
         flow = flow_outcome(log, scene.dt, exits.read_text(errors="replace") if exits.is_file() else "")
+        kicks = UNJAM_KICK.find_all(log)
+        if kicks:
+            post.append(f"{len(kicks)} jams restarted by a kick (protocol.flow.unjam; the log's 'kick' lines)")
         if flow.state == "jammed":
             window = int(float((variables or {}).get("jam_steps", jam_steps(layout)))) * scene.dt
             post.append(f"the flow jammed: no grain exited for {window:.3g} time units after the last exit "

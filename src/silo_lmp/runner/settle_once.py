@@ -40,8 +40,8 @@ def pile_scene(scene: Scene, hole: float, name: str | None = None) -> Scene:
     """The pile of ``scene``: its grains and container with the hole ``hole`` plugged, no flow,
     no dumps (the settled state is the product)."""
     return scene.replace({"name": name or f"{scene.name}_pile", "container.hole": hole,
-                          "protocol.flow.mode": "none", "outputs.dump": None, "outputs.restart": None,
-                          "outputs.wall_forces": False})
+                          "protocol.flow.mode": "none", "protocol.flow.unjam": None, "protocol.flow.jam_time": None,
+                          "outputs.dump": None, "outputs.restart": None, "outputs.wall_forces": False})
 
 
 def pile_key_dict(scene: Scene) -> dict:

@@ -8,11 +8,11 @@ from .errors import SceneError
 from .geometry import SiloLayout
 from .io import dump_scene, load_scene, scene_from_dict, scene_to_dict, scene_to_yaml
 from .model import (
-    Container, Dump, Fill, Flow, Grains, Guards, Outputs, Protocol, Restart, Scene, Settle, Walls,
+    Container, Dump, Fill, Flow, Grains, Guards, Outputs, Protocol, Restart, Scene, Settle, Unjam, Walls,
 )
 
 __all__ = [
-    "Container", "Dump", "Fill", "Flow", "Grains", "Guards", "Outputs", "Protocol", "Restart",
+    "Container", "Dump", "Fill", "Flow", "Grains", "Guards", "Outputs", "Protocol", "Restart", "Unjam",
     "Scene", "SceneError", "Settle", "SiloLayout", "Walls", "dump_scene", "load_scene",
     "scene_from_dict", "scene_to_dict", "scene_to_yaml",
 ]

@@ -262,10 +262,29 @@ class Settle:
 
 
 @dataclass(frozen=True)
+class Unjam:
+    """Restart a jammed flow by a brief random kick (beyond the paper: clogging statistics,
+    docs/friction.md). When a whole jam window passes without an exit, every grain whose centre
+    lies within ``radius`` of the hole centre (x = 0 on the base line) gets a random velocity
+    added (Gaussian, about ``speed`` rms per component, length/time; LAMMPS ``velocity create``
+    scaled to the temperature m speed^2 over the kicked grains, seeded per kick), and the flow goes
+    on; after ``max_kicks`` kicks a jam ends the flow. None: ``speed`` = sqrt(g d) (the speed of a
+    free fall through half a grain diameter), ``radius`` = D/2 + 2 d (the arch over the hole and
+    the grains just above it)."""
+
+    speed: float | None = None
+    radius: float | None = None
+    max_kicks: int = 1000
+
+
+@dataclass(frozen=True)
 class Flow:
     """After the plug is removed: mode recycle (continuous feed, Sec. III C),
     periodic (vertical coordinate periodic, Figs. 12-13), single (one pass,
-    Figs. 16-17) or none; ``steps`` of flow; recycler knobs (None: defaults)."""
+    Figs. 16-17) or none; ``steps`` of flow; recycler knobs (None: defaults).
+    ``jam_time``: the jam window (time units; None: 20 sqrt(d/g), docs/stability.md):
+    a whole window without an exit is a jam. ``unjam``: restart jams by a kick (``Unjam``;
+    None: a jam ends the flow). Both beyond the paper, left out of scene files while unset."""
 
     mode: str = field(default="recycle", metadata={"choices": FLOW_MODES})
     steps: int = 20000
@@ -273,6 +292,8 @@ class Flow:
     drop_depth: float | None = None
     strips: int | None = None
     entry_speed: float | None = None
+    jam_time: float | None = field(default=None, metadata={OMIT_IF_NONE: True})
+    unjam: Unjam | None = field(default=None, metadata={OMIT_IF_NONE: True})
 
 
 @dataclass(frozen=True)
@@ -368,6 +389,11 @@ class Scene:
             drop_depth=2.0 * g.diameter if fl.drop_depth is None else fl.drop_depth,
             strips=max(1, int(c.width // g.diameter)) if fl.strips is None else fl.strips,
         )
+        if fl.unjam is not None:
+            u = fl.unjam
+            fl = dataclasses.replace(fl, unjam=dataclasses.replace(
+                u, speed=math.sqrt(grav * g.diameter) if u.speed is None else u.speed,
+                radius=0.5 * c.hole + UNJAM_RADIUS_DIAMETERS * g.diameter if u.radius is None else u.radius))
         out = self.outputs
         if out.dump is not None and out.dump.columns is None:
             cols = DEFAULT_SCENE_COLUMNS[g.model]
@@ -416,6 +442,15 @@ class Scene:
         _positive("protocol.flow.entry_speed", fl.entry_speed)   # the recycler needs a speed > 0 (None: measured)
         if fl.strips is not None and fl.strips < 1:
             raise SceneError("protocol.flow.strips", fl.strips, "must be a positive integer")
+        _positive("protocol.flow.jam_time", fl.jam_time)
+        if fl.unjam is not None:
+            _positive("protocol.flow.unjam.speed", fl.unjam.speed)
+            _positive("protocol.flow.unjam.radius", fl.unjam.radius)
+            if fl.unjam.max_kicks < 1:
+                raise SceneError("protocol.flow.unjam.max_kicks", fl.unjam.max_kicks, "must be a positive integer")
+            if g.model != "disk":
+                raise SceneError("protocol.flow.unjam", to_plain(fl.unjam),
+                                 "the kick acts on single atoms and would break rigid triangles: disks only")
         gd = self.protocol.guards
         _positive("protocol.guards.min_distance", gd.min_distance)
         if gd.every < 1:
@@ -485,6 +520,10 @@ def _check_applies(s: "Scene") -> None:
             "for D above about 5 d) or protocol.flow.mode: none for a pile at rest",
         )
     if fl.mode == "none":
+        for key, v in (("protocol.flow.unjam", fl.unjam), ("protocol.flow.jam_time", fl.jam_time)):
+            if v is not None:
+                raise SceneError(key, to_plain(v), "protocol.flow.mode = none has no flow, so nothing can jam: "
+                                 "drop it or choose a flow mode")
         if o.restart is not None:
             raise SceneError("outputs.restart", to_plain(o.restart),
                              "restart files are written during the flow, but protocol.flow.mode = none "
@@ -532,6 +571,8 @@ def _check_cost(s: "Scene") -> None:
         )
 
 
+#: default unjam kick radius: D/2 + this many grain diameters around the hole centre
+UNJAM_RADIUS_DIAMETERS = 2.0
 #: default rest criterion: KE per grain below this fraction of m_grain g d
 REST_KE_FRACTION = 1.0e-4
 

@@ -1,0 +1,335 @@
+"""The static-friction experiments of docs/friction.md (beyond the paper), one command each:
+
+    python benchmarks/friction_experiments.py janssen  --out /work/runs/friction-exp/janssen
+    python benchmarks/friction_experiments.py clogging --out /work/runs/friction-exp/clogging
+    python benchmarks/friction_experiments.py flux     --out /work/runs/friction-exp/flux
+
+Each runs its committed campaign (campaigns/friction_<name>.yaml; resumable: rerunning skips the
+finished runs; ``--workers`` Dask workers, default 1), then its analysis, and writes the small
+results table ``docs/friction/<name>.json`` and the figures ``docs/friction/<name>*.png``
+(``--figures DIR`` elsewhere; ``--analyze-only`` re-analyzes finished runs). Run it under ``nice``
+on a shared machine. Units: the disks' reduced units (r_c = d = 1, m = 1, epsilon = 1, g = 10).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+FIGURES = ROOT / "docs" / "friction"
+
+#: Janssen: depth strips (d), and the fitted depth range: below the top layer, above the base row
+#: (whose disks are not side-wall disks; the lowest 3 d feel the corner of base and wall)
+JANSSEN_DY = 2.0
+JANSSEN_H_MIN = 2.0
+JANSSEN_BOTTOM = 3.0
+#: clogging: the times (time units) of "the probability of a jam within T"
+JAM_TIMES = (1.0, 5.0, 20.0)
+#: Beverloo fit over D/d >= this, as in the paper (Sec. IV A)
+BEVERLOO_MIN_RATIO = 6.0
+
+
+def _write_json(path: Path, data) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    os.replace(tmp, path)
+
+
+def campaign(name: str, out: Path, workers: int, analyze_only: bool) -> dict:
+    """Run (or only read) campaign friction_<name>; returns its index."""
+    from silo_lmp.campaign import load_campaign
+    from silo_lmp.campaign.driver import run_campaign
+
+    if not analyze_only:
+        spec = load_campaign(ROOT / "campaigns" / f"friction_{name}.yaml")
+        run_campaign(spec, out, workers=workers, analysis=False, progress=True)
+    index = json.loads((out / "index.json").read_text())
+    failed = [r["name"] for r in index["runs"] if r["status"] != "done"]
+    if failed:
+        print(f"{name}: runs not done (left out): {', '.join(failed)}", file=sys.stderr)
+    return index
+
+
+def done(index: dict):
+    from silo_lmp.run_folder import RunFolder
+
+    for r in index["runs"]:
+        if r["status"] == "done":
+            yield r, RunFolder(r["folder"])
+
+
+def _mean_sem(values):
+    v = np.asarray(values, float)
+    return float(v.mean()), (float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else float("nan"))
+
+
+# ---------------------------------------------------------------------------------------- Janssen
+def janssen(index: dict, figures: Path) -> dict:
+    from silo_lmp.analysis.janssen import fit_janssen, hydrostatic_slope, janssen as jprofile, read_last_frame
+    from silo_lmp.analysis.janssen import side_wall_profile
+    from silo_lmp.analysis.wall_forces import wall_force_balance
+
+    groups = defaultdict(list)
+    for _, run in done(index):
+        s, geo = run.scene, run.geometry
+        step_g, grains = read_last_frame(run.dump_file)
+        step_w, walls = read_last_frame(run.wall_forces_file)
+        if step_g != step_w:
+            raise ValueError(f"{run.path}: last grain frame at step {step_g}, walls at {step_w}")
+        prof = side_wall_profile(grains, walls, geo, dy=JANSSEN_DY)
+        bal = wall_force_balance(walls, geo, s.grains.n)
+        height = prof.y_surface - geo.base_y
+        groups[(s.container.width, s.grains.friction_kt)].append(
+            {"seed": s.seed, "depth": prof.depth, "p": prof.p, "height": height, "side_fraction": bal["side_fraction"],
+             "load_over_weight": bal["load_over_weight"], "rho": s.grains.n * geo.mass / (s.container.width * height), "g": geo.gravity,
+             "settle_steps": run.summary.steps.settle})
+    rows = []
+    for (w, kt), runs in sorted(groups.items(), key=lambda kv: (kv[0][1] is not None, kv[0][0])):
+        n = min(r["p"].size for r in runs)
+        depth = runs[0]["depth"][:n]
+        ps = np.array([r["p"][:n] for r in runs])
+        p, sem = ps.mean(axis=0), (ps.std(axis=0, ddof=1) / math.sqrt(len(runs)) if len(runs) > 1 else None)
+        h_max = min(r["height"] for r in runs) - JANSSEN_BOTTOM
+        if sem is not None:
+            sem = np.maximum(sem, 0.05 * np.abs(p).mean())   # floor: strips where the seeds happen to agree
+        fit = fit_janssen(depth, p, sigma=sem, h_min=JANSSEN_H_MIN, h_max=h_max)
+        a, da = hydrostatic_slope(depth, p, JANSSEN_H_MIN, h_max)
+        rho, _ = _mean_sem([r["rho"] for r in runs])
+        grav = runs[0]["g"]
+        per_seed = [fit_janssen(r["depth"], r["p"], h_min=JANSSEN_H_MIN, h_max=h_max) for r in runs]
+        side, side_err = _mean_sem([r["side_fraction"] for r in runs])
+        rows.append({"W": w, "friction_kt": kt, "seeds": len(runs), "fit": fit.to_dict(),
+                     "lambda_over_W": fit.lam / w, "hydrostatic_slope": a, "hydrostatic_slope_err": da,
+                     "rho_g": rho * grav, "K_top": fit.slope / (rho * grav),
+                     "side_wall_load_fraction": side, "side_wall_load_fraction_err": side_err,
+                     "lambda_per_seed": [f.lam for f in per_seed], "p_inf_per_seed": [f.p_inf for f in per_seed],
+                     "settle_steps": [r["settle_steps"] for r in runs],
+                     "profile": {"depth": depth.tolist(), "p": p.tolist(),
+                                 "sem": None if sem is None else sem.tolist()}})
+    result = {"experiment": "janssen", "dy": JANSSEN_DY, "h_min": JANSSEN_H_MIN, "rows": rows}
+    _janssen_figures(rows, figures, jprofile)
+    return result
+
+
+def _janssen_figures(rows, figures: Path, jprofile) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
+    for ax, kt in zip(axes, (None, "on")):
+        sel = [r for r in rows if (r["friction_kt"] is None) == (kt is None)]
+        for r in sel:
+            pr = r["profile"]
+            h = np.array(pr["depth"])
+            line = ax.errorbar(h, pr["p"], yerr=pr["sem"], fmt="o", ms=3, label=f"W = {r['W']:g}")
+            f = r["fit"]
+            hh = np.linspace(0, h.max(), 200)
+            ax.plot(hh, jprofile(hh, f["p_inf"], f["lam"]), "-", color=line[0].get_color(), lw=1)
+        ax.set_xlabel("depth h (d)")
+        ax.set_title("paper's model (no static friction)" if kt is None
+                     else f"static friction k_t = {sel[0]['friction_kt']:g}" if sel else "static friction")
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("side-wall pressure (force / length)")
+    fig.tight_layout()
+    fig.savefig(figures / "janssen_profiles.png", dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for kt, mk in ((None, "s"), ("on", "o")):
+        sel = [r for r in rows if (r["friction_kt"] is None) == (kt is None)]
+        if not sel:
+            continue
+        w = np.array([r["W"] for r in sel])
+        lab = "no static friction" if kt is None else "static friction"
+        axes[0].errorbar(w, [r["fit"]["lam"] for r in sel], yerr=[r["fit"]["lam_err"] for r in sel], fmt=mk,
+                         label=lab)
+        axes[1].errorbar(w, [r["fit"]["p_inf"] for r in sel], yerr=[r["fit"]["p_inf_err"] for r in sel], fmt=mk,
+                         label=lab)
+    axes[0].set_yscale("log")
+    axes[1].set_yscale("log")
+    axes[0].set_xlabel("W (d)")
+    axes[1].set_xlabel("W (d)")
+    axes[0].set_ylabel("lambda (d)")
+    axes[1].set_ylabel("p_inf (force / length)")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(figures / "janssen_fits.png", dpi=120)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------- clogging
+def clogging(index: dict, figures: Path) -> dict:
+    from silo_lmp.analysis.clogging import ccdf, exponential_tail, intervals_from_run, jam_probability
+
+    rows, dists = [], {}
+    for _, run in done(index):
+        s = run.scene
+        iv = intervals_from_run(run.path)
+        sizes = iv.avalanche_sizes
+        started = iv.size > 0
+        started[0] = True          # the hole opening always starts a flow
+        t, j = iv.time_to_jam[started], iv.jammed[started]
+        tail1 = exponential_tail(sizes, 1)
+        med = int(np.median(sizes)) if sizes.size else 1
+        tail_m = exponential_tail(sizes, max(1, med))
+        flowing = float(np.sum(t))
+        rows.append({"D": s.container.hole, "W": s.container.width, "N": s.grains.n,
+                     "friction_kt": s.grains.friction_kt, "flow_time": (run.summary.steps.final
+                                                                       - run.summary.steps.hole_opened) * s.dt,
+                     "kicks": len(iv) - 1, "failed_kicks": iv.failed_kicks, "jams": int(np.sum(iv.jammed)),
+                     "avalanches": int(sizes.size), "exits": int(iv.size.sum()),
+                     "mean_size": tail1.mean, "mean_size_err": tail1.mean_err,
+                     "tail_s0": tail1.s0, "tail_s0_err": tail1.s0_err,
+                     "tail_from_median": {"s_min": tail_m.s_min, "s0": tail_m.s0, "s0_err": tail_m.s0_err,
+                                          "n": tail_m.n},
+                     "mean_time_to_jam": float(np.mean(iv.time_to_jam[iv.jammed & (iv.size > 0)]))
+                     if np.any(iv.jammed & (iv.size > 0)) else None,
+                     "flux_while_flowing": float(iv.size.sum() / flowing) if flowing > 0 else None,
+                     "p_jam_within": {f"{T:g}": jam_probability(t, j, T) for T in JAM_TIMES},
+                     "ended": run.summary.flow.state})
+        dists[s.container.hole] = ccdf(sizes) if sizes.size else (np.array([]), np.array([]))
+    rows.sort(key=lambda r: r["D"])
+    # mean avalanche size against D: ln <s> = a + b D^2 (the form of Janda et al. 2008), weighted
+    fit = None
+    pts = [r for r in rows if r["avalanches"] >= 3 and r["mean_size_err"] and r["mean_size_err"] > 0]
+    if len(pts) >= 3:
+        D = np.array([r["D"] for r in pts])
+        y = np.log([r["mean_size"] for r in pts])
+        ey = np.array([r["mean_size_err"] / r["mean_size"] for r in pts])
+        A = np.vstack([np.ones_like(D), D ** 2]).T / ey[:, None]
+        coef, *_ = np.linalg.lstsq(A, y / ey, rcond=None)
+        cov = np.linalg.inv(A.T @ A)
+        chi2 = float(np.sum(((y - (coef[0] + coef[1] * D ** 2)) / ey) ** 2))
+        fit = {"form": "ln<s> = a + b D^2", "a": float(coef[0]), "b": float(coef[1]),
+               "a_err": float(math.sqrt(cov[0, 0])), "b_err": float(math.sqrt(cov[1, 1])),
+               "chi2_dof": chi2 / max(1, len(pts) - 2), "holes": D.tolist()}
+    _clogging_figures(rows, dists, fit, figures)
+    return {"experiment": "clogging", "jam_times": list(JAM_TIMES), "rows": rows, "mean_size_fit": fit}
+
+
+def _clogging_figures(rows, dists, fit, figures: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    for D, (s, frac) in sorted(dists.items()):
+        if s.size:
+            axes[0].semilogy(s, frac, ".-", ms=3, label=f"D = {D:g} d")
+    axes[0].set_xlabel("avalanche size s (grains)")
+    axes[0].set_ylabel("fraction of avalanches >= s")
+    axes[0].legend(fontsize=8)
+    ok = [r for r in rows if r["avalanches"] > 0]
+    D = np.array([r["D"] for r in ok])
+    axes[1].errorbar(D, [r["mean_size"] for r in ok], yerr=[r["mean_size_err"] for r in ok], fmt="o", label="runs")
+    if fit:
+        dd = np.linspace(D.min(), D.max(), 100)
+        axes[1].plot(dd, np.exp(fit["a"] + fit["b"] * dd ** 2), "-", label="exp(a + b D^2)")
+    axes[1].set_yscale("log")
+    axes[1].set_xlabel("D (d)")
+    axes[1].set_ylabel("mean avalanche size")
+    axes[1].legend(fontsize=8)
+    for T in JAM_TIMES:
+        axes[2].plot([r["D"] for r in rows], [r["p_jam_within"][f"{T:g}"] for r in rows], "o-",
+                     label=f"T = {T:g}")
+    axes[2].set_xlabel("D (d)")
+    axes[2].set_ylabel("P(jam within T)")
+    axes[2].set_ylim(-0.02, 1.02)
+    axes[2].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(figures / "clogging.png", dpi=120)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------- flux
+def flux(index: dict, figures: Path) -> dict:
+    from silo_lmp.analysis.beverloo import fit_beverloo
+
+    groups = defaultdict(list)
+    for r, run in done(index):
+        res = r.get("result") or {}
+        s = run.scene
+        groups[s.grains.friction_kt].append({"D": s.container.hole, "flux": res.get("flux"),
+                                             "flux_sem": res.get("flux_sem"), "state": run.summary.flow.state,
+                                             "n_blocks": res.get("n_blocks")})
+    out = []
+    for kt, pts in sorted(groups.items(), key=lambda kv: kv[0] is not None):
+        pts.sort(key=lambda p: p["D"])
+        good = [p for p in pts if p["state"] == "flowing" and p["flux"] and p["flux_sem"]]
+        D = np.array([p["D"] for p in good])
+        y = np.array([p["flux"] for p in good])
+        e = np.array([p["flux_sem"] for p in good])
+        row = {"friction_kt": kt, "points": pts}
+        for key, expo in (("fixed_3_2", 1.5), ("free_exponent", None)):
+            try:
+                f = fit_beverloo(D, y, e, d=1.0, min_ratio=BEVERLOO_MIN_RATIO, exponent=expo, n_bootstrap=0)
+                row[key] = {"params": f.params, "errors": f.errors, "chi2": f.chi2, "dof": f.dof}
+            except ValueError as exc:
+                row[key] = {"error": str(exc)}
+        out.append(row)
+    _flux_figure(out, figures)
+    return {"experiment": "flux", "min_ratio": BEVERLOO_MIN_RATIO, "rows": out}
+
+
+def _flux_figure(rows, figures: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for r, mk in zip(rows, ("s", "o")):
+        lab = "no static friction" if r["friction_kt"] is None else f"static friction k_t = {r['friction_kt']:g}"
+        pts = [p for p in r["points"] if p["flux"]]
+        D = np.array([p["D"] for p in pts])
+        y = np.array([p["flux"] for p in pts])
+        e = np.array([p["flux_sem"] or 0 for p in pts])
+        line = axes[0].errorbar(D, y, yerr=e, fmt=mk, label=lab)
+        axes[1].errorbar(D, y ** (2 / 3), yerr=(2 / 3) * y ** (-1 / 3) * e, fmt=mk, label=lab)
+        f = r.get("fixed_3_2", {})
+        if "params" in f:
+            C, k = f["params"]["C"], f["params"]["k"]
+            dd = np.linspace(k, D.max(), 100)
+            axes[0].plot(dd, C * (dd - k) ** 1.5, "-", color=line[0].get_color(), lw=1)
+            axes[1].plot(dd, C ** (2 / 3) * (dd - k), "-", color=line[0].get_color(), lw=1)
+    axes[0].set_xlabel("D (d)")
+    axes[0].set_ylabel("flux (grains / time)")
+    axes[1].set_xlabel("D (d)")
+    axes[1].set_ylabel("flux^(2/3): linear in D, zero at k d")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(figures / "flux.png", dpi=120)
+    plt.close(fig)
+
+
+EXPERIMENTS = {"janssen": janssen, "clogging": clogging, "flux": flux}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("experiment", choices=sorted(EXPERIMENTS))
+    ap.add_argument("--out", type=Path, required=True, help="campaign folder (outside the repository)")
+    ap.add_argument("--figures", type=Path, default=FIGURES, help="where the table and figures go")
+    ap.add_argument("--workers", type=int, default=1, help="Dask workers (default 1: one run at a time)")
+    ap.add_argument("--analyze-only", action="store_true", help="analyze the finished runs only")
+    a = ap.parse_args(argv)
+    index = campaign(a.experiment, a.out.resolve(), a.workers, a.analyze_only)
+    a.figures.mkdir(parents=True, exist_ok=True)
+    result = EXPERIMENTS[a.experiment](index, a.figures)
+    result["campaign"] = f"campaigns/friction_{a.experiment}.yaml"
+    _write_json(a.figures / f"{a.experiment}.json", result)
+    print(json.dumps(result, indent=1, default=float)[:4000])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,162 @@
+"""Janssen's saturation of the pressure with depth in a pile at rest (beyond the paper, docs/friction.md).
+
+In a column of width W whose side walls carry part of the load by friction, the vertical stress
+obeys d sigma_yy / dh = rho g - 2 mu_w K sigma_yy / W (2D: two walls per width), so
+
+    p(h) = p_inf (1 - exp(-h / lambda)),   lambda = W / (2 mu_w K),   p_inf = rho g lambda,
+
+for every stress proportional to sigma_yy (the wall's normal stress sigma_xx = K sigma_yy
+too). Without wall friction lambda -> infinity and p(h) -> rho g h (hydrostatic).
+``fit_janssen`` fits the equivalent form p = s lambda (1 - exp(-h / lambda)) with the initial
+slope s = p_inf / lambda, which stays well-conditioned as lambda grows past the depth range (the
+hydrostatic limit; then only a lower bound on lambda is meaningful, ``JanssenFit.saturated``).
+
+``side_wall_profile`` is the side-wall estimate of the pressure (the paper's "direct sidewall
+measurement", Figs. 10-11): the horizontal force of the grains on the side-wall disks (from a run's
+``walls.lammpstrj``, scene ``outputs.wall_forces``) summed over depth strips of height ``dy`` and
+divided by dy, averaged over both walls: sigma_xx(h), force per length (2D). Depth h is measured
+from the free surface (``pressure_profile.free_surface_height`` of the grain centres).
+Units: those of the run (reduced: force epsilon / r_c, lengths r_c).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .dumpfile import HEADER_LINES, scan_dump
+from .pressure_profile import SURFACE_STRIP_DIAMETERS, free_surface_height
+from .wall_forces import side_wall_masks
+
+#: lambda beyond this multiple of the deepest fitted depth cannot be told from the hydrostatic
+#: line p = s h within the fit's errors (the curvature over [0, h_max] is h_max / (2 lambda))
+SATURATION_DEPTHS = 3.0
+
+
+def read_last_frame(path) -> tuple[int, dict]:
+    """(step, columns) of the last frame of a LAMMPS text dump (arrays by column name)."""
+    idx = scan_dump(path)
+    k = idx.n_frames - 1
+    with open(path, "rb") as fh:
+        fh.seek(int(idx.offsets[k]))
+        lines = [fh.readline() for _ in range(HEADER_LINES + idx.n_atoms)][HEADER_LINES:]
+    data = np.loadtxt(lines, ndmin=2)
+    return int(idx.steps[k]), {c: data[:, i] for i, c in enumerate(idx.columns)}
+
+
+@dataclass(frozen=True)
+class SideWallProfile:
+    """depth h (strip centres below the free surface), p (mean of both walls), p_left, p_right,
+    y_surface; strips from ``h_min`` down to the base."""
+
+    depth: np.ndarray
+    p: np.ndarray
+    p_left: np.ndarray
+    p_right: np.ndarray
+    y_surface: float
+
+
+def side_wall_profile(grains: dict, walls: dict, geometry, dy: float = 2.0) -> SideWallProfile:
+    """Side-wall pressure against depth from one frame: ``grains`` (columns x, y of the grain dump),
+    ``walls`` (columns x, y, type, fx of ``walls.lammpstrj``), the run's ``RunGeometry``; strips of
+    height ``dy`` (length) counted down from the free surface."""
+    g = geometry
+    inside = (grains["x"] >= g.x_lo) & (grains["x"] <= g.x_hi)
+    ys = free_surface_height(grains["x"][inside], grains["y"][inside], g.x_lo, g.x_hi,
+                             SURFACE_STRIP_DIAMETERS * g.grain_diameter)
+    left, right = side_wall_masks(walls, g)
+    n = int(math.ceil((ys - g.base_y) / dy))
+    # depth strips [k dy, (k+1) dy) below the surface
+    depth = dy * (np.arange(n) + 0.5)
+
+    def per_strip(mask):
+        k = np.floor((ys - walls["y"][mask]) / dy).astype(int)
+        ok = (k >= 0) & (k < n)
+        return np.bincount(k[ok], np.abs(walls["fx"][mask])[ok], n) / dy
+
+    pl, pr = per_strip(left), per_strip(right)
+    return SideWallProfile(depth, 0.5 * (pl + pr), pl, pr, float(ys))
+
+
+@dataclass(frozen=True)
+class JanssenFit:
+    """p(h) = p_inf (1 - exp(-h / lambda)) fitted over depths [h_min, h_max]: lam (lambda), p_inf,
+    slope (p_inf / lambda, the hydrostatic slope rho g K at the top), their standard errors (from
+    the fit's covariance, scaled by the residual variance when ``sigma`` was not given), chi2 per
+    degree of freedom, the number of points; ``saturated``: lambda below SATURATION_DEPTHS h_max
+    (else the profile is indistinguishable from a straight line and lam is a lower bound)."""
+
+    lam: float
+    lam_err: float
+    p_inf: float
+    p_inf_err: float
+    slope: float
+    slope_err: float
+    chi2_dof: float
+    n: int
+    h_min: float
+    h_max: float
+
+    @property
+    def saturated(self) -> bool:
+        return self.lam < SATURATION_DEPTHS * self.h_max
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "saturated": self.saturated}
+
+
+def janssen(h, p_inf, lam):
+    """The Janssen profile p_inf (1 - exp(-h / lam))."""
+    return p_inf * -np.expm1(-np.asarray(h, float) / lam)
+
+
+def fit_janssen(h, p, sigma=None, h_min: float = 0.0, h_max: float | None = None) -> JanssenFit:
+    """Least-squares fit of the Janssen profile to p(h) over h_min <= h <= h_max (scipy
+    ``curve_fit`` on (slope, lambda); lambda > 0). ``sigma``: standard errors of p (absolute)."""
+    from scipy.optimize import curve_fit
+
+    h, p = np.asarray(h, float), np.asarray(p, float)
+    sel = (h >= h_min) & (h <= (h.max() if h_max is None else h_max)) & np.isfinite(p)
+    sg = None if sigma is None else np.asarray(sigma, float)[sel]
+    x, y = h[sel], p[sel]
+    if x.size < 3:
+        raise ValueError(f"fit_janssen: {x.size} points in [{h_min}, {h_max}], need at least 3")
+
+    def model(hh, s, lam):
+        return s * lam * -np.expm1(-hh / lam)
+
+    s0 = max(np.polyfit(x, y, 1)[0], 1e-12)
+    best = None
+    for lam0 in (0.3 * x.max(), x.max(), 3 * x.max(), 10 * x.max()):
+        try:
+            par, cov = curve_fit(model, x, y, p0=(s0, lam0), sigma=sg, absolute_sigma=sg is not None,
+                                 bounds=([0.0, 1e-6 * x.max()], [np.inf, 1e6 * x.max()]))
+        except RuntimeError:
+            continue
+        res = np.sum(((y - model(x, *par)) / (1.0 if sg is None else sg)) ** 2)
+        if best is None or res < best[2]:
+            best = (par, cov, res)
+    if best is None:
+        raise ValueError("fit_janssen: the fit did not converge")
+    (s, lam), cov, res = best
+    ds, dl = np.sqrt(np.diag(cov))
+    p_inf = s * lam
+    # p_inf = s lam: first-order error with the covariance of (s, lam)
+    var_p = (lam * ds) ** 2 + (s * dl) ** 2 + 2 * s * lam * cov[0, 1]
+    dof = max(1, x.size - 2)
+    return JanssenFit(lam=float(lam), lam_err=float(dl), p_inf=float(p_inf), p_inf_err=float(math.sqrt(max(var_p, 0.0))),
+                      slope=float(s), slope_err=float(ds), chi2_dof=float(res / dof), n=int(x.size),
+                      h_min=float(x.min()), h_max=float(x.max()))
+
+
+def hydrostatic_slope(h, p, h_min: float = 0.0, h_max: float | None = None) -> tuple[float, float]:
+    """(slope, standard error) of p = a h fitted through the origin (the hydrostatic line)."""
+    h, p = np.asarray(h, float), np.asarray(p, float)
+    sel = (h >= h_min) & (h <= (h.max() if h_max is None else h_max)) & np.isfinite(p)
+    x, y = h[sel], p[sel]
+    a = float(np.dot(x, y) / np.dot(x, x))
+    r = y - a * x
+    err = float(math.sqrt(np.dot(r, r) / max(1, x.size - 1) / np.dot(x, x)))
+    return a, err
