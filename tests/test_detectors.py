@@ -139,3 +139,11 @@ def test_an_initial_fill_that_overlaps_is_stopped_at_step_0(tmp_path):
         os.chdir(cwd)
     det, msg = diagnose(str(ei.value), RunContext(scene()))
     assert det == "initial_overlap" and "step 0" in msg
+
+
+def test_weakly_damped_pile_within_the_limit_is_not_blamed_on_the_integration():
+    """gamma = 0.5 disks stayed agitated the same way at dt = 5e-4 and 1e-3 (docs/stability.md): the
+    verdict says they cool slowly, not that dt is too large."""
+    v = settle_verdict(settle_log([50, 30, 25, 26, 24, 25, 26, 25]), RunContext(scene(gamma_n=0.5, gamma_s=0.5)))
+    assert v.state == "boiling" and v.failed
+    assert "weakly damped" in v.message and "grains.gamma_n = 0.5" in v.message and "lower dt" not in v.message

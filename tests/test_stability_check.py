@@ -102,3 +102,43 @@ def test_cli_deck_refuses_then_writes_an_unchecked_deck_with_a_warning(tmp_path,
     assert cli_main(["deck", str(f), "-o", str(tmp_path / "d"), "--unchecked"]) == 0
     head = (tmp_path / "d" / "in.silo").read_text().splitlines()[0]
     assert head.startswith("# WARNING: unchecked deck:") and "stability limit" in head
+
+
+def map_scene(dt, gamma):
+    """The stability map's disk silo (benchmarks/stability_map.py): 300 disks, W = 15, D = 5, fill
+    packing 0.45, side walls 250 high (weakly damped grains bounce far above the fill)."""
+    from silo_lmp.scene import Fill, Protocol
+
+    return Scene(name="map", dt=dt, grains=Grains(n=300, gamma_n=gamma, gamma_s=gamma),
+                 container=Container(width=15, hole=5, height=250.0),
+                 protocol=Protocol(fill=Fill(packing=0.45))).normalised()
+
+
+MEASURED_WEAK = [  # gamma (restitution 0.88 ... 0.33), dt measured stable (or None), dt measured failing
+    (0.5, None, 2.5e-3),   # lost atoms (the dt above it boils)
+    (1.0, 1.6e-3, 3.75e-3),  # settling at 1.6e-3; lost atoms at 3.75e-3, excessive overlap at 6e-3
+    (2.0, 1.6e-3, 3.0e-3),   # lost atoms at 3e-3 (stable at 2e-3 and 2.5e-3: the check is strict there)
+    (4.0, None, 5.8e-3),     # excessive overlap at 0.8 of the two-body impact limit
+]
+
+
+@pytest.mark.parametrize("gamma,stable,failing", MEASURED_WEAK)
+def test_weakly_damped_grains_get_the_many_contact_impact_limit(gamma, stable, failing):
+    """Weak damping (restitution >= WEAK_RESTITUTION) failed below the old two-body limit: the check
+    refuses every measured failure and accepts the measured stable dt."""
+    if stable is not None:
+        check_timestep(SiloLayout(map_scene(stable, gamma)))
+    with pytest.raises(StabilityError) as ei:
+        check_timestep(SiloLayout(map_scene(failing, gamma)))
+    assert "grains.gamma_n" in ei.value.keys and "weakly damped" in str(ei.value)
+
+
+def test_strong_enough_damping_keeps_the_two_body_impact_as_accuracy_only():
+    """gamma = 10 (restitution 0.01) ran stably at 5.4e-3 in the map: above its impact limit, so that
+    limit only warns."""
+    from silo_lmp.deck.stability import WEAK_RESTITUTION
+    from silo_lmp.physics.contact import contact_stiffness, linear_restitution
+
+    assert linear_restitution(10.0, contact_stiffness(1.0, 2 ** (-1 / 6)), 0.5) < WEAK_RESTITUTION
+    with pytest.warns(RuntimeWarning, match="impact"):
+        check_timestep(SiloLayout(map_scene(5.4e-3, 10.0)))

@@ -22,7 +22,12 @@ Modes (derivations in ``silo_lmp.physics.modes``):
   ACCURACY limit (warned, deliberately strict). Nearly elastic grains (linear
   restitution at first contact >= ELASTIC_RESTITUTION, no settling damping) keep their
   fall energy: deep contacts then meet in a many-contact pile, w^2 = 3 k(r_imp)/m_r, and
-  the limit guards STABILITY (the energy runs away beyond it).
+  the limit guards STABILITY (the energy runs away beyond it). Weakly damped grains
+  (restitution >= WEAK_RESTITUTION) get the same many-contact impact limit as a STABILITY
+  limit: their contacts return a fair part of the approach speed, so the error of an
+  under-resolved deep impact is carried into the next contacts of a dense, still bouncing pile
+  instead of being damped within the contact (measured: gamma = 0.5-4 failed at 0.4-0.8 of the
+  two-body limit, docs/stability.md).
 * **transverse (spin) mode** of rotating disks: every disk spinning the same way,
   c = 4 z gamma_s / m for z contacts per disk (24 gamma_s/m in the lattice, z = 6;
   z gamma_s/m without rotation); the limit uses a typical pile, z = MEAN_COORDINATION.
@@ -83,6 +88,11 @@ MU_CAP_MAX = 1.0
 MEAN_COORDINATION = 4.5
 #: contacts at least this elastic (linear restitution at first contact) keep the fall energy
 ELASTIC_RESTITUTION = 0.9
+#: contacts at least this elastic carry a deep impact's integration error into the next contacts:
+#: their impact limit (with the pile factor) guards stability. The stability map failed at
+#: restitution 0.33-0.88 (gamma = 0.5-4) below the two-body limit and never at <= 0.24 (gamma >= 5);
+#: 0.2 keeps a margin below the lowest failing restitution
+WEAK_RESTITUTION = 0.2
 
 STABILITY = "stability"
 ACCURACY = "accuracy"
@@ -266,7 +276,8 @@ def analyze(geom: SiloLayout) -> Stability:
     # impact: the deepest contact, two-body (damped grains) or in a dense gas (elastic grains)
     restitution = linear_restitution(g.gamma_n, contact_stiffness(eps, sig), m_r)
     elastic = restitution >= ELASTIC_RESTITUTION and viscous == 0.0
-    factor = NORMAL_PILE_FACTOR if elastic else 1.0
+    weak = not elastic and restitution >= WEAK_RESTITUTION and viscous == 0.0
+    factor = NORMAL_PILE_FACTOR if (elastic or weak) else 1.0
     w2 = factor * k_imp / m_r
     c = factor * g.gamma_n / m_r + viscous
     h = verlet_limit(w2, c)
@@ -276,6 +287,12 @@ def analyze(geom: SiloLayout) -> Stability:
                             (("grains.gamma_n", g.gamma_n),) + imp_keys + (("grains.epsilon", eps),),
                             f"{cause}; nearly elastic contacts (restitution {restitution:.2f} at first contact) "
                             "keep the fall energy, so deep contacts meet in a many-contact pile"))
+    elif weak:
+        limits.append(Limit("impact mode of weakly damped grains", h,
+                            (("grains.gamma_n", g.gamma_n),) + imp_keys + (("grains.epsilon", eps),),
+                            f"{cause}; weakly damped contacts (restitution {restitution:.2f} at first contact, "
+                            f">= {WEAK_RESTITUTION:g}) carry a deep impact's integration error into the next "
+                            "contacts of a bouncing many-contact pile"))
     else:
         limits.append(Limit("two-body impact", h, imp_keys + (("grains.epsilon", eps),),
                             f"{cause}; the deepest contact lasts a few steps and damping removes the "

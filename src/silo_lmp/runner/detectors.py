@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 
 from ..deck.preflight import PERIODIC_MIN_LAYERS
-from ..deck.stability import ELASTIC_RESTITUTION, Stability
+from ..deck.stability import ELASTIC_RESTITUTION, WEAK_RESTITUTION, Stability
 from ..physics.contact import contact_stiffness, linear_restitution
 from ..run_folder.log_lines import EMPTIED, HOLE_OPENED, JAMMED, SETTLE_CHECK
 from ..run_folder.summary import FlowState
@@ -35,6 +35,12 @@ class RunContext:
 
     scene: Scene
     stability: Stability | None = None
+
+    @property
+    def restitution(self) -> float:
+        """Linear restitution of a grain-grain contact at first contact (0..1)."""
+        g = self.scene.grains
+        return linear_restitution(g.gamma_n, contact_stiffness(g.epsilon, g.sigma), 0.5 * g.mass)
 
     @property
     def elastic(self) -> bool:
@@ -111,6 +117,12 @@ def settle_verdict(text: str, ctx: RunContext) -> SettleVerdict:
     if s.container.walls.type == "rough" and s.container.walls.rough_temperature > rest:
         cause = (f"the rough walls' temperature container.walls.rough_temperature = "
                  f"{s.container.walls.rough_temperature:g} keeps the grains agitated")
+    elif (ctx.restitution >= WEAK_RESTITUTION and not s.protocol.settle.damping
+          and (ctx.stability is None or s.dt <= ctx.stability.dt_max)):
+        # measured (docs/stability.md): gamma = 0.5-1 disks stay agitated the same way at dt = 5e-4 and 1e-3
+        cause = (f"the grains are weakly damped (restitution {ctx.restitution:.2f} at first contact, grains.gamma_n = "
+                 f"{g.gamma_n:g}) and, within the stability limit, cool only slowly: add protocol.settle.damping, "
+                 "raise grains.gamma_n or protocol.settle.max_chunks" + ctx.dt_note())
     else:
         cause = "it boils: the integration keeps pumping energy in; lower dt" + ctx.dt_note()
     return SettleVerdict(state, f"the pile never settles: KE per grain stays ~{level:.3g} over the last "
