@@ -23,7 +23,7 @@ from pathlib import Path
 
 import yaml
 
-from ..scene.schema import to_dict
+from ..scene.schema import differences, to_dict
 from .errors import CampaignError
 from .execute import execute
 from .index import (ANALYSIS_DIR, CAMPAIGN_FILE, INDEX_FILE, PILES_DIR, RUNS_DIR, STATE_DIR, count,
@@ -49,24 +49,13 @@ class CampaignResult:
         return all(r["status"] == "done" for r in self.index["runs"])
 
 
-def _diff(old, new, prefix="") -> list[str]:
-    out = []
-    for k in sorted(set(old) | set(new)):
-        a, b = old.get(k), new.get(k)
-        if isinstance(a, dict) and isinstance(b, dict):
-            out += _diff(a, b, f"{prefix}{k}.")
-        elif a != b:
-            out.append(f"{prefix}{k}: {a!r} -> {b!r}")
-    return out
-
-
 def prepare_folder(spec: CampaignSpec, out: Path, rerun_all: bool) -> None:
     """Create or check the campaign folder and write the normalised campaign file."""
     out.mkdir(parents=True, exist_ok=True)
     stored = out / CAMPAIGN_FILE
     if stored.is_file():
         old = yaml.safe_load(stored.read_text()) or {}
-        diffs = _diff(old.get("scene") or {}, to_dict(spec.scene))
+        diffs = [f"{k}: {a!r} -> {b!r}" for k, a, b in differences(old.get("scene") or {}, to_dict(spec.scene))]
         if diffs and not rerun_all:
             shown = "; ".join(diffs[:5]) + (f"; and {len(diffs) - 5} more" if len(diffs) > 5 else "")
             raise CampaignError("scene", spec.scene_file or "(inline)",

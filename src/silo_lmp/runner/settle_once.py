@@ -28,6 +28,7 @@ from pathlib import Path
 
 from ..run_folder.files import DATA_FILE, SUMMARY_FILE
 from ..scene.model import Scene
+from ..scene.schema import differences
 from .hooks import RunHooks
 
 #: the settled pile, written by write_data in the pile's run folder
@@ -56,17 +57,6 @@ def pile_key_dict(scene: Scene) -> dict:
     d["container"].pop("hole", None)
     d["protocol"].pop("flow", None)
     return d
-
-
-def _differences(a: dict, b: dict, prefix: str = "") -> list[str]:
-    out = []
-    for k in sorted(set(a) | set(b)):
-        x, y = a.get(k), b.get(k)
-        if isinstance(x, dict) and isinstance(y, dict):
-            out += _differences(x, y, f"{prefix}{k}.")
-        elif x != y:
-            out.append(f"{prefix}{k} {x!r} (pile) != {y!r}")
-    return out
 
 
 def settle_pile(scene: Scene, out, np: int = 1, engine: str = "auto", summary: dict | None = None,
@@ -179,7 +169,8 @@ def from_pile_hooks(scene: Scene, pile_dir) -> RunHooks:
         raise ValueError(f"{pile_dir}: not a settled pile (summary.json has no '{PILE_KEY}' entry)")
     from ..scene import scene_from_dict
 
-    diff = _differences(pile_key_dict(scene_from_dict(summ["scene"])), pile_key_dict(scene))
+    diff = [f"{k} {x!r} (pile) != {y!r}" for k, x, y in
+            differences(pile_key_dict(scene_from_dict(summ["scene"])), pile_key_dict(scene))]
     if diff:
         raise ValueError(f"{pile_dir}: this pile is of another scene ({'; '.join(diff[:4])}): only the hole and "
                          "the flow may differ")

@@ -195,3 +195,16 @@ def to_dict(obj) -> dict:
             v = list(v)
         out[f.name] = v
     return out
+
+
+def differences(a: dict, b: dict, prefix: str = "") -> list[tuple[str, object, object]]:
+    """Every dotted key whose value differs between two nested dicts (e.g. two scenes'
+    ``to_dict``), as (key, value in a, value in b); a key missing on one side gives None there."""
+    out: list[tuple[str, object, object]] = []
+    for k in sorted(set(a) | set(b)):
+        x, y = a.get(k), b.get(k)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += differences(x, y, f"{prefix}{k}.")
+        elif x != y:
+            out.append((f"{prefix}{k}", x, y))
+    return out
