@@ -293,6 +293,15 @@ def current_ratios(results: dict) -> None:
             r["ratio"] = r["dt"] / r["dt_max"]
 
 
+def _log_dt_axis(ax) -> None:
+    """A log dt axis with plain scientific tick labels."""
+    import matplotlib.ticker
+
+    ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(matplotlib.ticker.LogFormatterSciNotation())
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+
+
 def plot(results: dict) -> None:
     import matplotlib
 
@@ -349,9 +358,7 @@ def plot(results: dict) -> None:
                      if r["family"] == "flux" and r.get("gamma") == gamma and r.get("dt") == d]
             for d, f, w in zip(dts, fl, walls):
                 ax.annotate(f"{w:.0f} s", (d, f), textcoords="offset points", xytext=(4, 6), fontsize=7, color=col)
-    ax.set_xscale("log")
-    ax.xaxis.set_major_formatter(matplotlib.ticker.LogFormatterSciNotation())
-    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    _log_dt_axis(ax)
     ax.set_xlabel("dt (dotted: the check's dt_max; labels: wall time of 10 time units, shared cores)")
     ax.set_ylabel("exit flux (grains / time unit)")
     ax.set_title("accuracy: flux against dt (W = 15, D = 5)")
@@ -364,9 +371,7 @@ def plot(results: dict) -> None:
             dts, eg = map(np.array, zip(*pts))
             ax.plot(dts, 100 * eg, "o-", color=col, label=f"elastic grains, {walls} side walls, 5 time units")
     ax.axvline(dt_max(disk_scene(gamma_n=0.0, gamma_s=0.0)), color="k", ls=":", label="check: dt_max")
-    ax.set_xscale("log")
-    ax.xaxis.set_major_formatter(matplotlib.ticker.LogFormatterSciNotation())
-    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    _log_dt_axis(ax)
     ax.set_xlabel("dt")
     ax.set_ylabel("mechanical energy change (%)")
     ax.set_title("accuracy: energy drift without damping")

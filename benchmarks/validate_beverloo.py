@@ -178,6 +178,23 @@ def write_table(rows, path: Path) -> None:
             w.writerow([f"{r[k]:.6g}" if isinstance(r[k], float) else r[k] for k in keys])
 
 
+def _velocity_figure(rows, key, Dd, x_curve, y_curve, curve_label, ylabel, title, path) -> None:
+    """One exit-velocity figure: the runs' ``key`` with its standard errors against D/d and a fitted curve."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.errorbar(Dd, np.array([r[key] for r in rows]), np.array([r[key + "_sem"] for r in rows]), fmt="o", color="k")
+    ax.plot(x_curve, y_curve, "C0-", label=curve_label)
+    ax.set_xlabel("D / d")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def figures(rows, res, out: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -218,31 +235,12 @@ def figures(rows, res, out: Path) -> None:
     fig.savefig(out / "flux.png", dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    vy, ve = np.array([r["vy"] for r in rows]), np.array([r["vy_sem"] for r in rows])
-    ax.errorbar(Dd, vy, ve, fmt="o", color="k")
     A = res["vy_sqrt_same_k"]["params"]["A"]
-    ax.plot(xs / d, A * np.sqrt(np.clip(xs - p["k"] * d, 0, None)), "C0-", label=f"A (D-kd)^0.5, same k")
-    ax.set_xlabel("D / d")
-    ax.set_ylabel("mean exit v_y")
-    ax.set_title("Fig. 3: exit v_y")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "exit_vy.png", dpi=110)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    vx, xe = np.array([r["abs_vx"] for r in rows]), np.array([r["abs_vx_sem"] for r in rows])
-    ax.errorbar(Dd, vx, xe, fmt="o", color="k")
+    _velocity_figure(rows, "vy", Dd, xs / d, A * np.sqrt(np.clip(xs - p["k"] * d, 0, None)),
+                     "A (D-kd)^0.5, same k", "mean exit v_y", "Fig. 3: exit v_y", out / "exit_vy.png")
     lp = res["abs_vx_linear"]["params"]
-    ax.plot(xs / d, lp["a"] + lp["b"] * xs, "C0-", label="linear fit (D/d >= min)")
-    ax.set_xlabel("D / d")
-    ax.set_ylabel("mean exit |v_x|")
-    ax.set_title("Fig. 4: exit |v_x|")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "exit_vx.png", dpi=110)
-    plt.close(fig)
+    _velocity_figure(rows, "abs_vx", Dd, xs / d, lp["a"] + lp["b"] * xs, "linear fit (D/d >= min)",
+                     "mean exit |v_x|", "Fig. 4: exit |v_x|", out / "exit_vx.png")
 
     fig, ax = plt.subplots(figsize=(6.5, 4))
     for r in rows:
