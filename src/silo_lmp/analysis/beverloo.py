@@ -13,7 +13,9 @@ Holes with D/d below ``min_ratio`` (default 5, as in the paper) are excluded.
 d is the grain diameter: r_c for disks, the circumscribed 2.85 r_c for triangles (docs/units.md).
 Also: a free-exponent fit (C, k, beta), the exit-velocity fit
 v_y = A (D - k d)^(1/2) with k fixed from the flux fit (linear in A, closed
-form), and a straight line for mean |v_x| (Fig. 4).
+form), the 3/2 law with k fixed (e.g. at the paper's value: how well it describes the data), and a
+straight line for mean |v_x| (Fig. 4). The liquid's head law v = (c1 H + c2)^(1/2) (Fig. 8) is a
+``FitResult`` too (``analysis.head``).
 """
 
 from __future__ import annotations
@@ -71,6 +73,8 @@ class FitResult:
             return p["A"] * np.clip(D - p["k"] * self.d, 0, None) ** VELOCITY_EXPONENT
         if self.model == "linear":
             return p["a"] + p["b"] * D
+        if self.model == "torricelli":  # D is the head H here (analysis.head)
+            return np.sqrt(np.clip(p["c1"] * D + p["c2"], 0, None))
         raise ValueError(self.model)
 
     def to_dict(self) -> dict:
@@ -175,6 +179,27 @@ def fit_beverloo(D, flux, flux_err=None, d: float = 1.0, min_ratio: float = MIN_
     return FitResult("beverloo", names, params_model,
                      dict(zip(names, map(float, np.sqrt(np.diag(cov))))), cov, chi2, int(inc.sum() - npar),
                      inc, float(d), boot)
+
+
+def fit_fixed_k(D, flux, flux_err=None, k: float = 0.0, d: float = 1.0, min_ratio: float = MIN_RATIO,
+                exponent: float = BEVERLOO_EXPONENT) -> FitResult:
+    """Fit dN/dt = C (D - k d)^exponent with k fixed (e.g. the paper's k): linear least squares in C.
+
+    Units as ``fit_beverloo``. chi2/dof (weighted when errors are given) says whether the fixed k
+    describes the data; holes with D <= k d are left out.
+    """
+    D, y, err, inc = _select(D, flux, flux_err, d, min_ratio)
+    inc &= D - k * d > 0
+    if inc.sum() < 1:
+        raise ValueError(f"fit_fixed_k: no holes with D/d >= {min_ratio} and D > k d")
+    x = (D[inc] - k * d) ** exponent
+    w = 1.0 / err[inc] ** 2 if err is not None else np.ones(inc.sum())
+    C = float(np.sum(w * x * y[inc]) / np.sum(w * x * x))
+    chi2 = float(np.sum(w * (y[inc] - C * x) ** 2))
+    dof = int(inc.sum() - 1)
+    var = 1.0 / np.sum(w * x * x) if err is not None else (chi2 / dof if dof > 0 else np.nan) / np.sum(x * x)
+    return FitResult("beverloo", ("C",), {"C": C, "k": float(k), "beta": float(exponent)},
+                     {"C": float(np.sqrt(var))}, np.array([[var]]), chi2, dof, inc, float(d))
 
 
 def fit_exit_velocity(D, vy, vy_err=None, k: float = 0.0, d: float = 1.0, min_ratio: float = MIN_RATIO) -> FitResult:

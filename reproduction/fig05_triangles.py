@@ -1,0 +1,122 @@
+"""Figs. 5-6 of Hirshfeld, Radzyner & Rapaport (1997): triangular grains, flux and exit v_y against D/d.
+
+    python reproduction/fig05_triangles.py [--runs DIR] [--no-run]
+
+Runs campaigns/fig05_triangles.yaml through silo_lmp.campaign (resumable, one run at a time by
+default; every hole opens from one settled pile), then fits dN/dt = C (D - k d)^(3/2) over
+D/d >= 5 (weighted by the block standard errors, and unweighted as the paper's "simple
+least-squares fit"), the same law with the paper's k = 0.71, and exit v_y = A (D - k d)^(1/2) with
+the flux's k (Fig. 6); d = 2.85 r_c (the circumscribed circle), D the clear gap between the base
+disks. The run at a doubled N checks the reduced head. Writes docs/reproduction/fig05_06_triangles.png,
+fig05_triangles.csv and .json.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _flux_common import campaign_wall, parse_args, run, runs_table  # noqa: E402
+
+from silo_lmp.analysis import fit_beverloo, fit_exit_velocity, fit_fixed_k  # noqa: E402
+from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa: E402
+from silo_lmp.plotting._axes import get_axes  # noqa: E402
+
+PAPER_K = 0.71
+MIN_RATIO = 5.0
+BOOT = 1000
+
+
+def _fit_dict(f):
+    return {"params": f.params, "errors": f.errors, "chi2": f.chi2, "dof": f.dof,
+            "chi2_per_dof": f.chi2 / f.dof if f.dof > 0 else None}
+
+
+def main():
+    args = parse_args(__doc__, "fig05_triangles.yaml", "runs/fig05_triangles")
+    wall = run(args)
+    rows = [r for r in runs_table(args.runs) if isinstance(r.get("flux"), float) and not math.isnan(r["flux"])]
+    n_base = min(r["n"] for r in rows)
+    main_rows = sorted((r for r in rows if r["n"] == n_base), key=lambda r: r["hole"])
+    d = main_rows[0]["grain_diameter"]
+    D = np.array([r["hole"] for r in main_rows])
+    fl, fe = np.array([r["flux"] for r in main_rows]), np.array([r["flux_sem"] for r in main_rows])
+    vy, ve = np.array([r["vy"] for r in main_rows]), np.array([r["vy_sem"] for r in main_rows])
+    w = fit_beverloo(D, fl, fe, d, MIN_RATIO, n_bootstrap=BOOT)
+    uw = fit_beverloo(D, fl, None, d, MIN_RATIO, n_bootstrap=0) if (D / d >= MIN_RATIO - 1e-6).sum() >= 3 else None
+    pk = fit_fixed_k(D, fl, fe, PAPER_K, d, MIN_RATIO)
+    fits = {"flux_weighted": _fit_dict(w), "flux_paper_k": _fit_dict(pk),
+            "vy_same_k": _fit_dict(fit_exit_velocity(D, vy, ve, w.params["k"], d, MIN_RATIO)),
+            "vy_paper_k": _fit_dict(fit_exit_velocity(D, vy, ve, PAPER_K, d, MIN_RATIO)),
+            "k_bootstrap": w.bootstrap.get("k")}
+    if uw is not None:
+        fits["flux_unweighted"] = _fit_dict(uw)
+    try:
+        fits["flux_free_exponent"] = _fit_dict(fit_beverloo(D, fl, fe, d, MIN_RATIO, exponent=None, n_bootstrap=0))
+    except (ValueError, RuntimeError) as exc:
+        fits["flux_free_exponent"] = {"error": str(exc)}
+    vfit = fit_exit_velocity(D, vy, ve, w.params["k"], d, MIN_RATIO)
+    # the reduction check: the same hole with a doubled N (head)
+    check = []
+    for r in rows:
+        if r["n"] != n_base:
+            same = [m for m in main_rows if math.isclose(m["hole"], r["hole"])]
+            if same:
+                m = same[0]
+                check.append({"D_over_d": r["hole"] / d, "n": [m["n"], r["n"]], "flux": [m["flux"], r["flux"]],
+                              "flux_sem": [m["flux_sem"], r["flux_sem"]],
+                              "z": (r["flux"] - m["flux"]) / math.hypot(m["flux_sem"], r["flux_sem"]),
+                              "vy": [m["vy"], r["vy"]], "vy_sem": [m["vy_sem"], r["vy_sem"]]})
+    fig_ax = get_axes(figsize=(10.0, 4.0))
+    fig = fig_ax.figure
+    fig.delaxes(fig_ax)
+    a5, a6 = fig.subplots(1, 2)
+    inc = w.included
+    Dc = np.linspace(max(D.min(), w.params["k"] * d), D.max(), 200)
+    for ax, y, e, fit, ylab, title in ((a5, fl, fe, w, "flux dN/dt (grains per unit time)", "Fig. 5: flux"),
+                                       (a6, -vy, ve, vfit, "exit velocity -v_y (sigma per unit time)",
+                                        "Fig. 6: exit v_y")):
+        ax.errorbar(D[inc] / d, y[inc], yerr=e[inc], fmt="o", color="C0", capsize=2, label=f"N = {n_base:g} (fitted)")
+        if (~inc).any():
+            ax.errorbar(D[~inc] / d, y[~inc], yerr=e[~inc], fmt="o", mfc="none", color="C0", capsize=2,
+                        label="D/d < 5 (not fitted)")
+        sign = 1.0 if fit is w else -1.0
+        ax.plot(Dc / d, sign * fit.predict(Dc), "C1-",
+                label=(f"C (D - k d)^3/2, k = {w.params['k']:.2f} +- {w.errors['k']:.2f}" if fit is w
+                       else f"A (D - k d)^1/2, same k"))
+        pfit = pk if fit is w else fit_exit_velocity(D, vy, ve, PAPER_K, d, MIN_RATIO)
+        Dp = np.linspace(max(D.min(), PAPER_K * d), D.max(), 200)
+        ax.plot(Dp / d, sign * pfit.predict(Dp), "C2--", label=f"paper's k = {PAPER_K} (C or A fitted)")
+        for c in check:
+            yy = c["flux"][1] if fit is w else -c["vy"][1]
+            ee = c["flux_sem"][1] if fit is w else c["vy_sem"][1]
+            ax.errorbar([c["D_over_d"] + 0.08], [yy], yerr=[ee], fmt="^", color="C3", capsize=2,
+                        label=f"N = {c['n'][1]:g} (head x 2)")
+        ax.set_xlabel("hole size D / d (d = 2.85 r_c)")
+        ax.set_ylabel(ylab)
+        ax.set_title(title, fontsize="medium")
+        ax.legend(fontsize="x-small")
+    out = Path(args.out)
+    save_figure(fig, out / "fig05_06_triangles")
+    cols = ("run", "n", "hole", "grain_diameter", "width", "flux", "flux_sem", "n_blocks", "vy", "vy_sem", "abs_vx",
+            "abs_vx_sem", "settle_steps", "flow_steps", "wall_time_s")
+    tab = {k: [r.get(k) for r in rows] for k in cols}
+    tab["D_over_d"] = [r["hole"] / d for r in rows]
+    write_csv(out / "fig05_triangles.csv", tab)
+    res = {"d": d, "min_ratio": MIN_RATIO, "fits": fits, "head_check": check, "k_centre_definition":
+           w.params["k"] + 2 ** (1 / 6) / d,
+           "wall": campaign_wall(args.runs), "driver_wall_s": wall}
+    write_json(out / "fig05_triangles.json", res)
+    for r in rows:
+        print(f"{r['run']}: D/d = {r['hole'] / d:.2f}, flux = {r['flux']:.2f} +- {r['flux_sem']:.2f}, "
+              f"v_y = {r['vy']:.3f} +- {r['vy_sem']:.3f}, blocks {r['n_blocks']:g}")
+    print(json.dumps(res, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""Fig. 8 of Hirshfeld, Radzyner & Rapaport (1997): exit v_y against the head, grains and a liquid.
+
+    python reproduction/fig08_head.py [--runs DIR] [--no-run]
+
+Runs campaigns/fig08_head.yaml through silo_lmp.campaign (resumable, one run at a time by default):
+W = 50 d, D = 10 d, N varied, the paper's circular grains and a simple liquid (same WCA disks,
+no rotation, no transverse force, gamma_n = 2). The head H is the measured height of the flowing
+surface above the base (mean over the flow dump's frames; the settled-height estimate N a / (0.8 W)
+is listed too). Draws -v_y against H with the fit v = (c1 H + c2)^(1/2) to the liquid (and, for
+comparison, to the grains) and writes docs/reproduction/fig08_head.png/.csv/.json.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _flux_common import campaign_wall, parse_args, run, runs_table  # noqa: E402
+
+from silo_lmp.analysis import fit_liquid_velocity, open_trajectory, surface_heights  # noqa: E402
+from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa: E402
+from silo_lmp.plotting._axes import get_axes  # noqa: E402
+from silo_lmp.run_folder import RunFolder  # noqa: E402
+from silo_lmp.scene import scene_from_dict  # noqa: E402
+from silo_lmp.scene.model import settled_height  # noqa: E402
+
+STYLE = {"granular": ("o", "C0", "grains (the paper's disks)"),
+         "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force"),
+         "liquid_weak": ("D", "C2", "liquid: gamma_n = 0.2, no rotation, no transverse force")}
+
+
+def heads(folder, transient: int) -> tuple[float, float, float]:
+    """Measured surface height above the base (mean, std over the frames after the transient) and the
+    settled-height estimate."""
+    rf = RunFolder(folder)
+    summary = json.loads(rf.summary_file.read_text())
+    traj = open_trajectory(rf.dump_file, rf.geometry, check=False)
+    steady = [i for i, st in enumerate(traj.steps) if st >= summary["steps"]["hole_opened"] + transient]
+    h = surface_heights(traj, rf.geometry, frames=steady)
+    s = scene_from_dict(summary["scene"])
+    return float(np.mean(h)), float(np.std(h, ddof=1)) if h.size > 1 else math.nan, settled_height(s)
+
+
+def main():
+    args = parse_args(__doc__, "fig08_head.yaml", "runs/fig08_head")
+    wall = run(args)
+    rows = [r for r in runs_table(args.runs) if isinstance(r.get("vy"), float) and not math.isnan(r["vy"])]
+    from silo_lmp.campaign import load_campaign
+
+    transient = load_campaign(args.campaign).measure.transient_steps
+    for r in rows:
+        r["H"], r["H_std"], r["H_settled"] = heads(Path(args.runs) / "runs" / r["run"], transient)
+    g = rows[0]
+    grav = json.loads((Path(args.runs) / "runs" / g["run"] / "summary.json").read_text())["geometry"]["gravity"]
+    ax = get_axes(figsize=(6.0, 4.5))
+    fits = {}
+    Hc = np.linspace(0, 1.05 * max(r["H"] for r in rows), 200)
+    for mat, (m, c, label) in STYLE.items():
+        sel = sorted((r for r in rows if r["material"] == mat), key=lambda r: r["H"])
+        if not sel:
+            continue
+        H = np.array([r["H"] for r in sel])
+        v = -np.array([r["vy"] for r in sel])
+        e = np.array([r["vy_sem"] for r in sel])
+        ax.errorbar(H, v, yerr=e, xerr=[r["H_std"] for r in sel], fmt=m, color=c, ms=5, capsize=2, label=label)
+        if len(sel) >= 2:
+            f = fit_liquid_velocity(H, v, e)
+            fits[mat] = {"c1": f.params["c1"], "c1_err": f.errors["c1"], "c2": f.params["c2"], "c2_err": f.errors["c2"],
+                         "chi2": f.chi2, "dof": f.dof, "c1_over_2g": f.params["c1"] / (2 * grav)}
+            ax.plot(Hc, f.predict(Hc), ":" if mat == "granular" else "-", color=c, lw=1,
+                    label=f"fit ({mat}): v = (c1 H + c2)^1/2, c1 = {f.params['c1']:.3g}, c2 = {f.params['c2']:.3g}")
+    ax.plot(Hc, np.sqrt(2 * grav * Hc), "--", color="0.6", lw=0.8, label="Torricelli (2 g H)^1/2")
+    ax.set_xlabel("head H: height of the flowing surface above the base (d)")
+    ax.set_ylabel("exit velocity -v_y (d per unit time)")
+    ax.set_title(f"Fig. 8: W = {g['width']:g} d, D = {g['hole']:g} d, N varied", fontsize="medium")
+    ax.set_ylim(0, None)
+    ax.legend(fontsize="x-small")
+    out = Path(args.out)
+    save_figure(ax.figure, out / "fig08_head")
+    cols = ("run", "material", "n", "H", "H_std", "H_settled", "vy", "vy_sem", "flux", "flux_sem", "abs_vx",
+            "n_blocks", "wall_time_s")
+    write_csv(out / "fig08_head.csv", {k: [r.get(k) for r in rows] for k in cols})
+    res = {"fits": fits, "gravity": grav, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
+    write_json(out / "fig08_head.json", res)
+    for r in sorted(rows, key=lambda r: (r["material"], r["n"])):
+        print(f"{r['run']}: H = {r['H']:.1f} +- {r['H_std']:.1f} (settled {r['H_settled']:.1f}), "
+              f"v_y = {r['vy']:.3f} +- {r['vy_sem']:.3f}, flux = {r['flux']:.1f} +- {r['flux_sem']:.1f}")
+    print(json.dumps(res, indent=1))
+
+
+if __name__ == "__main__":
+    main()

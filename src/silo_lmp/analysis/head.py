@@ -1,0 +1,69 @@
+"""Exit velocity against the head (Fig. 8): the liquid's law v = (c1 H + c2)^(1/2).
+
+For a liquid draining through a hole, Torricelli's law gives v^2 = 2 g H (an ideal liquid: c1 = 2 g);
+the paper fits v = (c1 H + c2)^(1/2), the constant c2 coming in part from the nonzero flow speed of
+the upper surface. The fit is weighted linear least squares of v^2 = c1 H + c2, with the error of
+v^2 propagated from that of v (2 |v| sigma_v). H: head (length); v: exit speed (length / time, the
+sign is dropped); c1 in length / time^2, c2 in length^2 / time^2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .beverloo import FitResult
+
+
+def fit_liquid_velocity(H, v, v_err=None) -> FitResult:
+    """Fit |v| = (c1 H + c2)^(1/2); returns a ``FitResult`` (model ``torricelli``, params c1, c2).
+
+    Needs at least 2 heads (3 without errors: the residuals must estimate the noise).
+    """
+    H = np.asarray(H, dtype=float)
+    v2 = np.asarray(v, dtype=float) ** 2
+    if H.shape != v2.shape or H.ndim != 1:
+        raise ValueError("fit_liquid_velocity: H and v must be 1-D arrays of the same length")
+    need = 2 if v_err is not None else 3
+    if H.size < need or np.unique(H).size < 2:
+        raise ValueError(f"fit_liquid_velocity: {H.size} points ({np.unique(H).size} distinct heads); need at "
+                         f"least {need} with 2 distinct heads")
+    if v_err is not None:
+        e = np.asarray(v_err, dtype=float)
+        if e.shape != H.shape or np.any(~np.isfinite(e)) or np.any(e <= 0):
+            raise ValueError("fit_liquid_velocity: errors must be finite, > 0 and one per point")
+        w = 1.0 / (2.0 * np.sqrt(v2) * e) ** 2
+    else:
+        w = np.ones(H.size)
+    X = np.column_stack([H, np.ones(H.size)])
+    A = X.T @ (X * w[:, None])
+    p = np.linalg.solve(A, X.T @ (w * v2))
+    res = v2 - X @ p
+    chi2 = float(np.sum(w * res**2))
+    dof = int(H.size - 2)
+    cov = np.linalg.inv(A)
+    if v_err is None:
+        cov = cov * (chi2 / dof)
+    return FitResult("torricelli", ("c1", "c2"), {"c1": float(p[0]), "c2": float(p[1])},
+                     {"c1": float(np.sqrt(cov[0, 0])), "c2": float(np.sqrt(cov[1, 1]))}, cov, chi2, dof,
+                     np.ones(H.size, bool), 1.0)
+
+
+def surface_heights(trajectory, geometry=None, strip_diameters: float = 2.0, frames=None) -> np.ndarray:
+    """Height of the free surface above the base in every frame (or the ``frames`` indices) of
+    ``trajectory`` (a GrainTrajectory).
+
+    Per frame: the mean over vertical strips of ``strip_diameters`` grain diameters between the side
+    walls of the highest grain centre (``pressure_profile.free_surface_height``), grains above the
+    base only (exited grains falling below it are left out), minus ``base_y``. Length unit of the dump.
+    """
+    from .pressure_profile import free_surface_height
+
+    g = geometry or trajectory.geometry
+    if g is None or g.x_lo is None or g.x_hi is None:
+        raise ValueError("surface_heights: needs a geometry with the side walls (x_lo, x_hi)")
+    out = []
+    for fr in trajectory.iter_frames(frames):
+        up = fr.y > g.base_y
+        out.append(free_surface_height(fr.x[up], fr.y[up], g.x_lo, g.x_hi, strip_diameters * g.grain_diameter)
+                   - g.base_y)
+    return np.asarray(out)
