@@ -3,9 +3,9 @@
 # and for a simple liquid through the same hole. The liquid: the same WCA disks (Eq. 3) with
 # nothing that resists sliding (no rotation, no transverse force: the Fig. 7 "t" model) and a
 # weak normal damping gamma_n = 2 (the paper's own value for triangles; head-on restitution
-# 0.6-0.9 instead of 0 at gamma_n = 100), settled with temporary viscous damping (Sec. III D);
-# and a less viscous one, liquid_weak, with gamma_n = 0.2 (restitution ~0.95). The liquid at
-# N = 4000 is left out: it lost a grain out of the box after 6e4 flow steps (docs/reproduction.md).
+# 0.6-0.9 instead of 0 at gamma_n = 100), settled with temporary viscous damping (Sec. III D).
+# The liquid at N = 4000 is left out: it lost a grain out of the box after 6e4 flow steps, and a
+# less damped liquid (gamma_n = 0.2) boils over the walls (docs/reproduction.md "Fig. 8").
 # Flow: transient 2e4 steps + five blocks of 1e4 (paper: ten); a sparse flow dump (every
 # 1e4 steps) gives the measured height of the flowing surface.
 #   python reproduction/fig08_head.py --runs /work/runs/repro-flux/fig08
@@ -21,13 +21,12 @@ scene:
     dump: {every: 10000, phases: [flow], columns: [id, type, x, y, z, vx, vy, vz]}
 sweep:
   zip:
-    material:                [liquid, granular, liquid, granular, liquid, granular, liquid, granular, granular,
-                              liquid_weak, liquid_weak, liquid_weak]
-    grains.n:                [2000, 2000, 500, 500, 1000, 1000, 3000, 3000, 4000, 2000, 500, 1000]
-    grains.rotation:         [false, true, false, true, false, true, false, true, true, false, false, false]
-    grains.transverse:       [false, true, false, true, false, true, false, true, true, false, false, false]
-    grains.gamma_n:          [2, 100, 2, 100, 2, 100, 2, 100, 100, 0.2, 0.2, 0.2]
-    protocol.settle.damping: [1, 0, 1, 0, 1, 0, 1, 0, 0, 1, 1, 1]
+    material:                [liquid, granular, liquid, granular, liquid, granular, liquid, granular, granular]
+    grains.n:                [2000, 2000, 500, 500, 1000, 1000, 3000, 3000, 4000]
+    grains.rotation:         [false, true, false, true, false, true, false, true, true]
+    grains.transverse:       [false, true, false, true, false, true, false, true, true]
+    grains.gamma_n:          [2, 100, 2, 100, 2, 100, 2, 100, 100]
+    protocol.settle.damping: [1, 0, 1, 0, 1, 0, 1, 0, 0]
   name: "{material}_N{grains.n}"
 run: {ranks: 1, settle_once: false}
 measure: {block_steps: 10000, n_blocks: 5, transient_steps: 20000, sample_steps: 1000}

@@ -30,8 +30,7 @@ from silo_lmp.scene import scene_from_dict  # noqa: E402
 from silo_lmp.scene.model import settled_height  # noqa: E402
 
 STYLE = {"granular": ("o", "C0", "grains (the paper's disks)"),
-         "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force"),
-         "liquid_weak": ("D", "C2", "liquid: gamma_n = 0.2, no rotation, no transverse force")}
+         "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force")}
 
 
 def heads(folder, transient: int) -> tuple[float, float, float]:
