@@ -50,11 +50,11 @@ def test_single_pass_curves_count_every_grain_that_left(tmp_path):
     for r in index["runs"]:
         with open(tmp_path / "analysis" / "single_pass" / f"single_pass_{r['name']}.csv") as f:
             rows = list(csv.DictReader(f))
-        # the area under the flux curve is the number of grains that left while the bins last (bins of
-        # 0.25 time units from the opening; an exit at the very last step falls on the last bin's open edge)
+        # the area under the flux curve is the number of grains that left (bins of 0.25 time units from
+        # the opening; the last bin is closed, so an exit at the very last step counts too)
         area = sum(float(x["flux"]) for x in rows) * 0.25
         ev = read_exit_log(f"{r['folder']}/exits.log", 1e-3)
-        edge = float(rows[-1]["time"]) + 0.125  # centre of the last bin + half a bin: its right edge
-        opened = json.loads(open(f"{r['folder']}/summary.json").read())["steps"]["hole_opened"] * 1e-3
-        assert area == pytest.approx(np.sum((ev.time >= opened) & (ev.time < opened + edge)), abs=1e-9)
+        steps = json.loads(open(f"{r['folder']}/summary.json").read())["steps"]
+        opened, final = steps["hole_opened"] * 1e-3, steps["final"] * 1e-3
+        assert area == pytest.approx(np.sum((ev.time >= opened - 1e-9) & (ev.time <= final + 1e-9)), abs=1e-9)
         assert area > 0

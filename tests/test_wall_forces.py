@@ -12,8 +12,10 @@ independent calculations (raw dump text parsed here, not the analysis reader):
   profile equals the moment of the container forces
   M = sum_walls x_w f_wx + sum_grains x_i f_ix, where the side-wall part of M is
   built from the profile's own side-wall pressure (x_wall * integral p_wall dy),
-  up to the half of the grain-wall pair virial that LAMMPS books on the (not
-  dumped) wall atoms: 0 <= M - integral sigma_xx dA <= (r_c / 2) sum_walls |f_wx|.
+  to dump precision: the profile includes the half of every grain-wall pair virial
+  that LAMMPS books on the wall atom (walls.lammpstrj carries the container disks'
+  stress). Without that half (the grains' stress alone, as before the fix) the
+  integral falls short of M by 0 < M - integral <= (r_c / 2) sum_walls |f_wx|.
 
 Both also on 2 MPI ranks. The run takes ~2 s per rank count.
 """
@@ -81,6 +83,12 @@ def test_deck_only_when_asked_and_nothing_resets_wall_forces(tmp_path):
     assert f"dump walls container custom {EVERY} walls.lammpstrj id type x y z vx vy vz fx fy" in deck
     assert "Sec. IV C, Figs. 10-11" in deck
     assert "setforce" not in deck   # the walls' f is the contact force from the grains
+    # with stress: computed on every atom, the container disks' values (their half of the grain-wall
+    # pair virials) dumped with their forces
+    assert "compute sa all stress/atom NULL" in deck
+    assert "walls.lammpstrj id type x y z vx vy vz fx fy c_sa[1] c_sa[2] c_sa[4]" in deck
+    nostress = write_deck(rest_scene(dump=Dump(every=EVERY, phases=("settle",))), tmp_path / "ns").read_text()
+    assert "stress/atom" not in nostress and "walls.lammpstrj id type x y z vx vy vz fx fy\n" in nostress
     # wall forces stop with the grain dump (settle-only dump)
     assert deck.index("undump walls") > deck.index("undump silo")
 
@@ -142,10 +150,20 @@ def test_side_wall_profile_against_virial_sigma_xx(rest_run):
     moment = (-x_wl * f_left + x_wr * f_right + (walls["x"] * walls["fx"])[~side].sum()
               + (grains["x"] * grains["fx"]).sum())
     area_integral = prof["sigma_xx"].sum() * geo.width * dy
-    half_wall_virial_max = 0.5 * r_c * np.abs(walls["fx"]).sum()
+    assert info["wall_virial_included"] is True and "c_sa[1]" in walls
+    # the grains' own stress (kinetic term m vx vx removed) and the wall disks' halves, from the raw text
+    grain_part = -(grains["c_sa[1]"] + grains["vx"] ** 2).sum()
+    wall_half = -walls["c_sa[1]"].sum()
     tol = DUMP_REL_PRECISION * (np.abs(grains["x"] * grains["fx"]).sum() + np.abs(walls["x"] * walls["fx"]).sum()
-                                + np.abs(grains["c_sa[1]"]).sum())
-    assert moment - half_wall_virial_max - tol <= area_integral <= moment + tol
+                                + np.abs(grains["c_sa[1]"]).sum() + np.abs(walls["c_sa[1]"]).sum())
+    assert area_integral == pytest.approx(grain_part + wall_half, abs=tol)
+    # virial theorem at rest: the whole pair virial (both halves of every grain-wall pair) = the moment
+    assert area_integral == pytest.approx(moment, abs=tol)
+    # the wall half is what the grains' stress alone missed: positive (compression), at most r_c/2 sum |f_wx|,
+    # and not negligible (a few per cent of the integral in this narrow pile)
+    half_wall_virial_max = 0.5 * r_c * np.abs(walls["fx"]).sum()
+    assert 0.02 * area_integral < wall_half <= half_wall_virial_max + tol
+    assert moment - half_wall_virial_max - tol <= grain_part < moment - tol
     # and the test is not empty: the side walls carry most of the moment
     assert -x_wl * f_left + x_wr * f_right > 0.5 * area_integral
 

@@ -52,13 +52,21 @@ class FluxSeries:
 EDGE_TOLERANCE = 1e-9
 
 
-def flux_series(events: ExitEvents, edges) -> FluxSeries:
+def flux_series(events: ExitEvents, edges, closed_last: bool = False) -> FluxSeries:
     """Bin ``events`` by time on ``edges`` (time units, increasing); bins are half-open [lo, hi), an
-    event at an edge (within EDGE_TOLERANCE of the narrowest bin) belongs to the bin it opens."""
+    event at an edge (within EDGE_TOLERANCE of the narrowest bin) belongs to the bin it opens.
+
+    closed_last: the last bin is closed, [lo, hi]: an event at the last edge (within the same
+    tolerance) belongs to the last bin. For a series that ends where the run ends (single pass: an
+    exit at the run's last step is an exit of the run); not for blocks followed by further blocks.
+    """
     e = np.asarray(edges, dtype=float)
     if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0):
         raise ValueError("flux_series: edges must be an increasing 1-D array of >= 2 times")
-    k = np.searchsorted(e, events.time + EDGE_TOLERANCE * float(np.min(np.diff(e))), side="right") - 1
+    tol = EDGE_TOLERANCE * float(np.min(np.diff(e)))
+    k = np.searchsorted(e, events.time + tol, side="right") - 1
+    if closed_last:
+        k[(k == e.size - 1) & (events.time <= e[-1] + tol)] = e.size - 2
     ok = (k >= 0) & (k < e.size - 1)
     k = k[ok]
     nb = e.size - 1

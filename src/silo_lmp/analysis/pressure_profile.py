@@ -17,6 +17,17 @@ wall atoms come from the grain dump (``wall_types``) or from a separate dump of
 the container disks (``walls``: ``walls.lammpstrj`` of a run made with
 ``outputs.wall_forces``), matched frame by frame on the step.
 
+Grain-wall contacts: LAMMPS books half of each pair's virial on each of its two
+atoms, so the grains' stress holds only half of every grain-wall (and grain-base,
+grain-plug) pair. When the container disks carry the per-atom stress too (the
+walls dump of a run with ``outputs.wall_forces`` and ``stress``, or wall atoms with
+stress in the grain dump), their values, the other halves, are added to the strip
+at the wall disk's height (base-row disks to the lowest strip): then the area
+integral of sigma_xx equals the moment of the forces on the container,
+sum_walls x_w f_wx + sum_grains x_i f_ix (virial theorem at rest), exactly.
+Without them (older runs) the virial estimate misses those halves (about 7 % of
+the integral in a W = 12 pile): ``results.wall_virial_included`` says which.
+
 Depth h = y_surface - y, with y_surface the mean over vertical strips (width
 ``SURFACE_STRIP_DIAMETERS`` d) of the highest grain centre, averaged over frames.
 Pressures are force per length (2D).
@@ -62,7 +73,9 @@ class PressureProfile(FrameAnalysis):
     with fx (``open_wall_forces``), holding every analyzed step (then
     ``wall_types``, if given, filters its atom types).
     results: y (strip centres), depth (y_surface - y), p_virial, p_kinetic,
-    p_total, sigma_xx (virial), p_wall (or None), p_wall_left, p_wall_right, y_surface.
+    p_total, sigma_xx (virial), p_wall (or None), p_wall_left, p_wall_right, y_surface,
+    wall_virial_included (the container disks' half of the grain-wall virials is in p_virial and
+    sigma_xx; needs their stress, see the module docstring).
     """
 
     def __init__(self, trajectory, geometry=None, dy: float = 1.0, wall_types=None, y_lo=None, y_hi=None,
@@ -106,6 +119,7 @@ class PressureProfile(FrameAnalysis):
         z = np.zeros(n)
         self._acc = {k: z.copy() for k in ("vir", "vxx", "m", "px", "py", "mv2", "wl", "wr")}
         self._surf = []
+        self._wall_virial = None   # decided on the first frame: do the container atoms carry stress?
 
     def _single_frame(self, fr):
         g = self.geometry
@@ -135,6 +149,28 @@ class PressureProfile(FrameAnalysis):
                 raise ValueError(f"{src}: no wall atoms{kinds} near x_lo={g.x_lo} or x_hi={g.x_hi}")
             add("wl", np.abs(at["fx"][left]), at["y"][left])
             add("wr", np.abs(at["fx"][right]), at["y"][right])
+            self._add_wall_virial(at, add)
+
+    def _container_mask(self, at) -> np.ndarray:
+        """The container atoms of a frame's atom arrays: every atom of the walls dump, or the atoms of
+        ``wall_types`` in the grain dump."""
+        if self._walls is not None:
+            return np.ones(at["x"].size, bool)
+        return np.isin(at["type"].astype(str), sorted(self.wall_types))
+
+    def _add_wall_virial(self, at, add) -> None:
+        """Add the container atoms' half of the grain-wall pair virials (their per-atom stress), at their
+        height clipped into the strips (base-row disks sit on the lowest edge)."""
+        if self._wall_virial is None:
+            self._wall_virial = all(k in at for k in ("sxx", "syy"))
+        if not self._wall_virial:
+            return
+        m = self._container_mask(at)
+        e = self._edges
+        yw = np.clip(at["y"][m], e[0], e[-1] - 0.5 * self.dy)
+        sw = np.column_stack([at["sxx"][m], at["syy"][m]])
+        add("vir", -(sw[:, 0] + sw[:, 1]) / 2.0, yw)
+        add("vxx", -sw[:, 0], yw)
 
     def _conclude(self):
         nf = self.n_frames
@@ -150,6 +186,7 @@ class PressureProfile(FrameAnalysis):
         r.p_kinetic = 0.5 * (a["mv2"] - u2) / area
         r.p_total = r.p_virial + r.p_kinetic
         r.sigma_xx = a["vxx"] / area
+        r.wall_virial_included = bool(self._wall_virial)
         if self._use_walls:
             r.p_wall_left = a["wl"] / self.dy
             r.p_wall_right = a["wr"] / self.dy

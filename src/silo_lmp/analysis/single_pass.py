@@ -3,7 +3,7 @@
 The paper scales the flux by D^(-3/2) and the time by D^(3/2), which keeps the
 area under each curve (the number of grains that left) unchanged: scaled flux =
 flux * D^(-3/2), scaled time = (t - t_open) * D^(3/2). D is in the length unit
-of the run (sigma), so both scaled quantities are in mixed units
+of the run (r_c for disks, sigma for triangles), so both scaled quantities are in mixed units
 (grains/time/length^1.5 and time*length^1.5).
 """
 
@@ -45,13 +45,19 @@ class SinglePassCurve:
 
 
 def single_pass_curve(events: ExitEvents, hole: float, t_open: float, t_end: float, bin_time: float) -> SinglePassCurve:
-    """Bin the exits of one single-pass run (bin width ``bin_time``) and scale by the hole size ``hole`` = D."""
+    """Bin the exits of one single-pass run (bin width ``bin_time``) and scale by the hole size ``hole`` = D.
+
+    Every exit with t_open <= time <= t_end is in a bin (the last bin is closed at t_end), so
+    sum(flux * bin width) = sum(scaled_flux * scaled bin width) = the number of those exits.
+    """
     if not hole > 0:
         raise ValueError(f"single_pass_curve: hole must be > 0, got {hole}")
     if not bin_time > 0 or not t_end > t_open:
         raise ValueError("single_pass_curve: need bin_time > 0 and t_end > t_open")
     check_series_size((t_end - t_open) / bin_time, "bin_time", bin_time)
     nb = max(1, int(np.ceil((t_end - t_open) / bin_time - 1e-9)))
-    s = flux_series(events, t_open + bin_time * np.arange(nb + 1))
+    # the last bin is closed: an exit at the run's last step (t_end) is one of the run's exits (the
+    # area under the curve is the number of grains out); it used to fall at the open end and be dropped
+    s = flux_series(events, t_open + bin_time * np.arange(nb + 1), closed_last=True)
     t = s.centres - t_open
     return SinglePassCurve(hole, t, s.flux, t * hole**SCALING_EXPONENT, s.flux * hole**-SCALING_EXPONENT, s.vy, s)

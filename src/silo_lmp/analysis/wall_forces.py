@@ -12,7 +12,12 @@ else contributes). It feeds the side-wall pressure of ``PressureProfile``
 whose sum equals the weight N m g of a pile at rest. With the paper's
 velocity-dependent transverse force (Eqs. 5-6) there is no static friction, so
 at rest the side walls carry only a small share, of either sign (no Janssen
-saturation). Units: those of the dump (reduced LJ: force epsilon/sigma).
+saturation).
+
+With ``stress`` in the grain dump the file also holds the container disks' per-atom
+stress*volume: LAMMPS books half of every pair's virial on each atom of the pair, so these are
+the wall halves of the grain-wall (and grain-base, grain-plug) contacts, which the grain dump
+lacks. ``PressureProfile`` adds them (``results.wall_virial_included``). Units: those of the dump (reduced LJ: force epsilon/sigma).
 """
 
 from __future__ import annotations
@@ -30,9 +35,11 @@ BASE_ROW_TOLERANCE_DIAMETERS = 0.1
 
 
 def open_wall_forces(path, geometry) -> GrainTrajectory:
-    """Open a container-force dump (columns id type x y z vx vy vz fx fy) carrying the run's geometry
-    (its dt and mass); every wall disk is one "grain"."""
-    traj = GrainTrajectory(path, grouping="atom", geometry=geometry)
+    """Open a container-force dump (columns id type x y z vx vy vz fx fy, + c_sa[1] c_sa[2] c_sa[4] when
+    the run dumped stress: the container disks' half of the grain-wall pair virials) carrying the run's
+    geometry (its dt and mass); every wall disk is one "grain". Wall disks never move, so the kinetic
+    term of their stress is zero either way ("included" only avoids the detection's warning)."""
+    traj = GrainTrajectory(path, grouping="atom", geometry=geometry, stress_kinetic="included")
     traj.require(["fx", "fy"], "the forces on the walls (dump the wall atoms with fx fy)")
     return traj
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..run_folder.dump_columns import STRESS_COMPUTE_ID, WALL_FORCE_COLUMNS, lammps_attributes
+from ..run_folder.dump_columns import STRESS_COLUMNS, STRESS_COMPUTE_ID, WALL_FORCE_COLUMNS, lammps_attributes
 from ..run_folder.files import WALL_FORCES_FILE
 from ..scene.geometry import SiloLayout
 from .commands import Blank, Command, Compute, Group, Setting
@@ -17,8 +17,15 @@ def _dump(geom: SiloLayout) -> list[Command]:
     attrs = lammps_attributes(d.columns)
     cmds: list[Command] = [Blank(comment="dump of the grains (walls and plug excluded)")]
     if "stress" in d.columns:
-        cmds.append(Compute(STRESS_COMPUTE_ID, "grains", "stress/atom", ("NULL",),
-                            comment="per-atom stress*volume (virial, Sec. IV: Figs. 9-12): xx yy xy"))
+        if geom.scene.outputs.wall_forces:
+            # on every atom: the container disks' values are their half of each grain-wall pair virial
+            # (LAMMPS books half of a pair on each atom), dumped in walls.lammpstrj; the grains' are unchanged
+            cmds.append(Compute(STRESS_COMPUTE_ID, "all", "stress/atom", ("NULL",),
+                                comment="per-atom stress*volume (virial, Sec. IV: Figs. 9-12): xx yy xy; on the\n"
+                                        "container disks too: their half of the grain-wall virial (Figs. 10-11)"))
+        else:
+            cmds.append(Compute(STRESS_COMPUTE_ID, "grains", "stress/atom", ("NULL",),
+                                comment="per-atom stress*volume (virial, Sec. IV: Figs. 9-12): xx yy xy"))
     cmds += [
         Setting("dump", (DUMP_ID, "grains", "custom", d.every, d.file, *attrs)),
         Setting("dump_modify", (DUMP_ID, "sort", "id")),
@@ -31,12 +38,13 @@ def _dump(geom: SiloLayout) -> list[Command]:
 def _wall_dump(geom: SiloLayout) -> list[Command]:
     """Forces of the grains on the container disks, at the grain dump's steps (outputs.wall_forces)."""
     d = geom.scene.outputs.dump
+    cols = WALL_FORCE_COLUMNS + (STRESS_COLUMNS if "stress" in d.columns else ())
     return [
         Blank(comment="forces of the grains on the container disks (side walls, base, plug): side-wall pressure,\n"
                       "Sec. IV C, Figs. 10-11. The walls are not integrated and no fix resets their force,\n"
                       "so f is the contact force from the grains (plug: zero once the hole is open)"),
         Group("container", ("union", "walls", "plug")),
-        Setting("dump", (WALL_DUMP_ID, "container", "custom", d.every, WALL_FORCES_FILE, *WALL_FORCE_COLUMNS)),
+        Setting("dump", (WALL_DUMP_ID, "container", "custom", d.every, WALL_FORCES_FILE, *cols)),
         Setting("dump_modify", (WALL_DUMP_ID, "sort", "id")),
     ]
 

@@ -413,5 +413,6 @@ def _profile(traj, g, o, out, figs, walls=None, window=None) -> dict:
         figs += save_figure(ax.figure, out / "pressure_depth", o.formats)
     return {"y_surface": pp.results.y_surface, "wall": pp.results.p_wall is not None,
             "wall_source": None if pp.results.p_wall is None else ("walls dump" if walls is not None else "grain dump"),
+            "wall_virial_included": pp.results.wall_virial_included,
             "frames": [int(traj.steps[0 if start is None else start]),
                        int(traj.steps[-1 if stop is None else stop - 1])], "_table": table}
