@@ -177,3 +177,30 @@ def test_packing_fraction_counts_the_disks_of_rigid_grains(tmp_path):
                    disk_diameter=rc).run()
     np.testing.assert_allclose(fm.number_density, 1 / 16.0, rtol=1e-12)
     np.testing.assert_allclose(fm.packing_fraction, 4 * np.pi * rc**2 / 4 / 16.0, rtol=1e-12)
+
+
+def test_side_wall_pressure_is_force_per_wall_length_whatever_the_strip(tmp_path):
+    """Wall disks 0.9 apart, each pushed by P0 x 0.9 (a uniform pressure P0 on the wall), strips of 1:
+    a strip holds one or two disks, yet the side-wall pressure is P0 in every strip (sum |f_x| / dy
+    would give 0.9 P0 or 1.8 P0: the aliasing of the strip height against the disk spacing)."""
+    p0, s = 5.0, 0.9
+    x, y = lattice()
+    n = x.size
+    wy = np.arange(0.2, L * A, s)
+    nw = wy.size
+    cols = {"id": np.arange(1, n + 2 * nw + 1), "type": np.r_[np.ones(n), np.full(2 * nw, 2.0)],
+            "x": np.r_[x, np.full(nw, -0.5), np.full(nw, L * A + 0.5)], "y": np.r_[y, wy, wy],
+            "z": np.zeros(n + 2 * nw), "vx": np.zeros(n + 2 * nw), "vy": np.zeros(n + 2 * nw),
+            "vz": np.zeros(n + 2 * nw), "fx": np.r_[np.zeros(n), np.full(nw, -p0 * s), np.full(nw, p0 * s)],
+            "c_sa[1]": np.r_[np.full(n, -1.0), np.zeros(2 * nw)], "c_sa[2]": np.r_[np.full(n, -1.0), np.zeros(2 * nw)],
+            "c_sa[4]": np.zeros(n + 2 * nw)}
+    write_dump(tmp_path / "w", [{"step": 0, "box": ((-1.0, L * A + 1.0), (-1.0, L * A + 2.0), (-0.5, 0.5)),
+                                 "atoms": cols}])
+    tr = GrainTrajectory(tmp_path / "w", grain_types=[1], stress_kinetic="excluded")
+    geo = RunGeometry("disk", 1.0, 0.0, 4.0, 6.0, 0.0, L * A)
+    r = PressureProfile(tr, geo, dy=1.0, wall_types=[2], y_lo=0.0, y_hi=L * A).run().results
+    counts = np.histogram(wy, np.arange(0.0, L * A + 0.5, 1.0))[0]
+    assert set(counts) == {1, 2}                      # the case that aliased
+    np.testing.assert_allclose(r.p_wall, p0, rtol=1e-6)
+    np.testing.assert_allclose(r.f_wall_left, counts * p0 * s, rtol=1e-6)
+    assert r.wall_spacing == pytest.approx((s, s), rel=1e-6)

@@ -137,12 +137,20 @@ def test_side_wall_profile_against_virial_sigma_xx(rest_run):
     info = json.loads((res / "analysis.json").read_text())["pressure_profile"]
     assert info["wall"] and info["wall_source"] == "walls dump"
     dy = float(np.diff(prof["y"])[0])
-    f_left, f_right = prof["p_wall_left"].sum() * dy, prof["p_wall_right"].sum() * dy
+    f_left, f_right = prof["f_wall_left"].sum(), prof["f_wall_right"].sum()
     _, grains = last_frame(run / "dump.lammpstrj")
     _, walls = last_frame(run / "walls.lammpstrj")
     r_c = geo.disk_diameter
     x_wl, x_wr = geo.x_lo - r_c / 2, geo.x_hi + r_c / 2   # side-wall disk centres
     side = walls["y"] > geo.base_y + 0.5
+    # the side-wall pressure is force per wall length: per strip sum |f_x| / (disks in it x their spacing),
+    # not sum |f_x| / dy (strips of d hold one or two disks of spacing 0.891 d)
+    spacing = geo.disk_diameter * 2 ** (-1 / 6)   # default side spacing: sigma
+    n_left = np.histogram(walls["y"][side & (walls["x"] < 0)], np.r_[prof["y"] - dy / 2, prof["y"][-1] + dy / 2])[0]
+    has = n_left > 0
+    # (the analysis measures the spacing on dumped positions, 6 significant digits)
+    assert prof["p_wall_left"][has] == pytest.approx(prof["f_wall_left"][has] / (n_left[has] * spacing), rel=5e-4)
+    assert np.all(np.isnan(prof["p_wall_left"][~has]))
     # the profile's side-wall forces are those of the dumped side-wall disks (all push outward at rest)
     assert f_left == pytest.approx(-walls["fx"][side & (walls["x"] < 0)].sum(), rel=1e-6)
     assert f_right == pytest.approx(walls["fx"][side & (walls["x"] > 0)].sum(), rel=1e-6)

@@ -11,7 +11,12 @@ Also sigma_xx(y) = sum_i -S_xx,i / (W dy), the virial horizontal normal stress
 Side-wall estimate: the horizontal force on the wall atoms (their ``fx`` column:
 the walls must be in the dump with ``fx`` and must not be zeroed by ``fix
 setforce``) summed per strip and divided by the strip height: P_wall(y) =
-sum |f_x| / dy on each wall, averaged over the two walls. This is the normal
+sum |f_x| / (n s) on each wall, averaged over the two walls, where n is the
+number of wall disks in the strip and s their spacing (each disk carries the wall
+length s): with strips of height dy = d and the disk walls' spacing 0.891 d a strip
+holds one or two disks, and the plain sum |f_x| / dy jumped by up to a factor two
+every eighth strip (an aliasing of dy against s). s is the median distance between
+neighbouring disks of each side wall, measured on the first frame. This is the normal
 stress on the wall (sigma_xx), the paper's "direct sidewall measurement". The
 wall atoms come from the grain dump (``wall_types``) or from a separate dump of
 the container disks (``walls``: ``walls.lammpstrj`` of a run made with
@@ -56,6 +61,14 @@ def free_surface_height(x, y, x_lo, x_hi, strip: float) -> float:
     return float(top[ok].mean())
 
 
+def _spacing(y, fallback: float) -> float:
+    """Median distance between neighbouring wall disks at heights ``y`` (``fallback`` for fewer than two)."""
+    y = np.sort(np.asarray(y, float))
+    d = np.diff(y)
+    d = d[d > 0]
+    return float(np.median(d)) if d.size else float(fallback)
+
+
 def _strip_sum(edges, y, w) -> np.ndarray:
     """Sum of ``w`` over the strips [edges[k], edges[k+1]) containing ``y`` (outside points dropped)."""
     k = np.searchsorted(edges, y, side="right") - 1
@@ -73,7 +86,8 @@ class PressureProfile(FrameAnalysis):
     with fx (``open_wall_forces``), holding every analyzed step (then
     ``wall_types``, if given, filters its atom types).
     results: y (strip centres), depth (y_surface - y), p_virial, p_kinetic,
-    p_total, sigma_xx (virial), p_wall (or None), p_wall_left, p_wall_right, y_surface,
+    p_total, sigma_xx (virial), p_wall (or None), p_wall_left, p_wall_right (NaN in strips without a
+    wall disk), f_wall_left, f_wall_right (sum |f_x| per strip), wall_spacing, y_surface,
     wall_virial_included (the container disks' half of the grain-wall virials is in p_virial and
     sigma_xx; needs their stress, see the module docstring).
     """
@@ -117,7 +131,8 @@ class PressureProfile(FrameAnalysis):
         n = max(1, int(np.ceil((hi - lo) / self.dy)))
         self._edges = lo + self.dy * np.arange(n + 1)
         z = np.zeros(n)
-        self._acc = {k: z.copy() for k in ("vir", "vxx", "m", "px", "py", "mv2", "wl", "wr")}
+        self._acc = {k: z.copy() for k in ("vir", "vxx", "m", "px", "py", "mv2", "wl", "wr", "nl", "nr")}
+        self._spacing = None   # side-wall disk spacing (left, right), measured on the first frame
         self._surf = []
         self._wall_virial = None   # decided on the first frame: do the container atoms carry stress?
 
@@ -149,6 +164,10 @@ class PressureProfile(FrameAnalysis):
                 raise ValueError(f"{src}: no wall atoms{kinds} near x_lo={g.x_lo} or x_hi={g.x_hi}")
             add("wl", np.abs(at["fx"][left]), at["y"][left])
             add("wr", np.abs(at["fx"][right]), at["y"][right])
+            add("nl", np.ones(int(left.sum())), at["y"][left])
+            add("nr", np.ones(int(right.sum())), at["y"][right])
+            if self._spacing is None:
+                self._spacing = tuple(_spacing(at["y"][m], self.dy) for m in (left, right))
             self._add_wall_virial(at, add)
 
     def _container_mask(self, at) -> np.ndarray:
@@ -188,9 +207,13 @@ class PressureProfile(FrameAnalysis):
         r.sigma_xx = a["vxx"] / area
         r.wall_virial_included = bool(self._wall_virial)
         if self._use_walls:
-            r.p_wall_left = a["wl"] / self.dy
-            r.p_wall_right = a["wr"] / self.dy
+            sl, sr = self._spacing
+            with np.errstate(invalid="ignore", divide="ignore"):
+                r.p_wall_left = np.where(a["nl"] > 0, a["wl"] / (a["nl"] * sl), np.nan)
+                r.p_wall_right = np.where(a["nr"] > 0, a["wr"] / (a["nr"] * sr), np.nan)
             r.p_wall = 0.5 * (r.p_wall_left + r.p_wall_right)
+            r.f_wall_left, r.f_wall_right = a["wl"], a["wr"]
+            r.wall_spacing = (sl, sr)
         else:
             r.p_wall = None
 
@@ -205,5 +228,6 @@ class PressureProfile(FrameAnalysis):
         cols = {"y": r.y, "depth": r.depth, "p_virial": r.p_virial, "p_kinetic": r.p_kinetic, "p_total": r.p_total,
                 "sigma_xx": r.sigma_xx}
         if r.p_wall is not None:
-            cols.update(p_wall=r.p_wall, p_wall_left=r.p_wall_left, p_wall_right=r.p_wall_right)
+            cols.update(p_wall=r.p_wall, p_wall_left=r.p_wall_left, p_wall_right=r.p_wall_right,
+                        f_wall_left=r.f_wall_left, f_wall_right=r.f_wall_right)
         return cols
