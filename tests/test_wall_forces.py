@@ -183,7 +183,7 @@ def test_python_api_and_step_mismatch(rest_run, tmp_path):
     walls = open_wall_forces(run / "walls.lammpstrj", g)
     pp = PressureProfile(traj, g, dy=g.grain_diameter, walls=walls).run(start=-1)
     prof = np.genfromtxt(res / "pressure_profile.csv", delimiter=",", names=True)
-    assert np.allclose(pp.results.p_wall, prof["p_wall"], rtol=1e-9)
+    assert np.allclose(pp.results.p_wall, prof["p_wall"], rtol=1e-9, equal_nan=True)   # NaN: no wall disk
     # a walls dump that misses the grain dump's steps is refused, naming the file
     first = open(run / "walls.lammpstrj").read().split("ITEM: TIMESTEP\n")[1]
     bad = tmp_path / "walls.lammpstrj"
