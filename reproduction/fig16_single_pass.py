@@ -25,6 +25,8 @@ CAMPAIGN = "fig16_single_pass.yaml"
 EARLY_FRACTION = 0.7
 #: bin of the exit v_y against time (Fig. 17), time units
 VY_BIN = 1.0
+#: k of the paper-protocol 3/2-law fit (docs/validation.md), in d = 1
+K_ANNULUS = 2.16
 
 
 def main(argv=None) -> None:
@@ -63,14 +65,22 @@ def main(argv=None) -> None:
         events = [by_hole[c.hole] for c in curves]
         rows.sort(key=lambda r: r["D"])
         collapse = collapse_measure(curves)
-        fig, ax = figure(1, 5.5, 4.0)
-        for c in curves:
+        # the same with the empty annulus kept: D - k d instead of D in both scalings (k of the Fig. 2 fit)
+        eff = [single_pass_curve(ev, c.hole - K_ANNULUS, c.series.edges[0], c.series.edges[0] + t_span[c.hole],
+                                 a.scaled_bin / (c.hole - K_ANNULUS) ** 1.5) for c, ev in zip(curves, events)]
+        collapse_annulus = collapse_measure(eff)
+        fig, (ax, ax2) = figure(2, 5.0, 4.0)
+        for c, ce in zip(curves, eff):
             ax.plot(c.scaled_time, c.scaled_flux, "-", lw=1, label=f"D = {c.hole:g}")
+            ax2.plot(ce.scaled_time, ce.scaled_flux, "-", lw=1, label=f"D = {c.hole:g}")
         ax.set_xlabel(r"scaled time $t\,D^{3/2}$")
         ax.set_ylabel(r"scaled flux $D^{-3/2}\,dN/dt$")
         ax.set_title("Fig. 16: single pass, N = 2500, W = 50 (disks)", fontsize="small")
         ax.legend(fontsize="small")
-        save(ax.figure, "fig16_single_pass_scaled_flux.png")
+        ax2.set_xlabel(r"$t\,(D - k d)^{3/2}$")
+        ax2.set_ylabel(r"$(D - k d)^{-3/2}\,dN/dt$")
+        ax2.set_title(f"the same with the empty annulus, k = {K_ANNULUS}", fontsize="small")
+        save(fig, "fig16_single_pass_scaled_flux.png")
         fig, ax = figure(1, 5.5, 4.0)
         # v_y in bins of the same plain time (VY_BIN) for every hole: the paper's Fig. 17 axis is plain time
         for c, ev in zip(curves, events):
@@ -88,12 +98,14 @@ def main(argv=None) -> None:
                 cols[k] += list(np.round(v, 6))
             cols["D"] += [c.hole] * c.time.size
         write_csv("fig16_single_pass.csv", {k: np.array(v) for k, v in cols.items()})
-    write_json("fig16_single_pass.json", {"runs": rows, "collapse": collapse, "scaled_bin": a.scaled_bin,
+    write_json("fig16_single_pass.json", {"runs": rows, "collapse": collapse, "collapse_with_annulus_k2.16": collapse_annulus,
+                                          "scaled_bin": a.scaled_bin,
                                           "wall_time_runs_s": round(campaign_wall_time(index), 1),
                                           "wall_time_analysis_s": round(tm.seconds, 1)})
     for r in rows:
         print(r)
     print(collapse)
+    print(collapse_annulus)
 
 
 def collapse_measure(curves) -> dict:
