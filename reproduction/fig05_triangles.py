@@ -41,8 +41,13 @@ def main():
     args = parse_args(__doc__, "fig05_triangles.yaml", "runs/fig05_triangles")
     wall = run(args)
     rows = [r for r in runs_table(args.runs) if isinstance(r.get("flux"), float) and not math.isnan(r["flux"])]
-    n_base = min(r["n"] for r in rows)
-    main_rows = sorted((r for r in rows if r["n"] == n_base), key=lambda r: r["hole"])
+    by_n: dict = {}
+    for r in rows:
+        by_n.setdefault(r["n"], []).append(r)
+    # the main set: the largest N with at least 3 holes; the others check the head reduction
+    n_base = max(n for n, rs in by_n.items() if len(rs) >= 3) if any(len(rs) >= 3 for rs in by_n.values()) \
+        else max(by_n, key=lambda n: len(by_n[n]))
+    main_rows = sorted(by_n[n_base], key=lambda r: r["hole"])
     d = main_rows[0]["grain_diameter"]
     D = np.array([r["hole"] for r in main_rows])
     fl, fe = np.array([r["flux"] for r in main_rows]), np.array([r["flux_sem"] for r in main_rows])
@@ -63,7 +68,7 @@ def main():
     vfit = fit_exit_velocity(D, vy, ve, w.params["k"], d, MIN_RATIO)
     # the reduction check: the same hole with a doubled N (head)
     check = []
-    for r in rows:
+    for r in sorted(rows, key=lambda r: (r["n"], r["hole"])):
         if r["n"] != n_base:
             same = [m for m in main_rows if math.isclose(m["hole"], r["hole"])]
             if same:
@@ -92,11 +97,13 @@ def main():
         pfit = pk if fit is w else fit_exit_velocity(D, vy, ve, PAPER_K, d, MIN_RATIO)
         Dp = np.linspace(max(D.min(), PAPER_K * d), D.max(), 200)
         ax.plot(Dp / d, sign * pfit.predict(Dp), "C2--", label=f"paper's k = {PAPER_K} (C or A fitted)")
-        for c in check:
-            yy = c["flux"][1] if fit is w else -c["vy"][1]
-            ee = c["flux_sem"][1] if fit is w else c["vy_sem"][1]
-            ax.errorbar([c["D_over_d"] + 0.08], [yy], yerr=[ee], fmt="^", color="C3", capsize=2,
-                        label=f"N = {c['n'][1]:g} (head x 2)")
+        for j, n in enumerate(sorted(k for k in by_n if k != n_base)):
+            rs = sorted(by_n[n], key=lambda r: r["hole"])
+            xs = [r["hole"] / d + 0.08 * (j + 1) for r in rs]
+            ys = [r["flux"] if fit is w else -r["vy"] for r in rs]
+            es = [r["flux_sem"] if fit is w else r["vy_sem"] for r in rs]
+            ax.errorbar(xs, ys, yerr=es, fmt="^" if len(rs) == 1 else "s", mfc="none", color=f"C{3 + j}", capsize=2,
+                        label=f"N = {n:g} (head x {n / n_base:.2g})")
         ax.set_xlabel("hole size D / d (d = 2.85 r_c)")
         ax.set_ylabel(ylab)
         ax.set_title(title, fontsize="medium")

@@ -11,6 +11,7 @@ paper's claims checked in numbers.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -25,6 +26,9 @@ LABELS = {"g": "g: granular walls", "r": "r: rough walls", "e": "e: elastic wall
           "t": "t: granular walls, no rotation or transverse damping"}
 #: horizontal offset between the curves' points (d), so overlapping error bars stay readable
 OFFSET = 0.3
+#: a run whose block fluxes scatter by more than this relative standard error is not steady (the W = 12 d
+#: runs: the flux keeps rising through the run); drawn open, left out of the curves and the checks
+MAX_REL_ERROR = 0.03
 #: the paper's "walls negligible for W > 4 D" checked at W >= this many D
 WIDE = 4.0
 
@@ -59,8 +63,10 @@ def main():
     wall = run(args)
     rows = [r for r in runs_table(args.runs) if isinstance(r.get("flux"), float) and not math.isnan(r["flux"])]
     curves: dict = {}
+    unsteady = [r for r in rows if r["rel_error"] > MAX_REL_ERROR]
     for r in rows:
-        curves.setdefault(r["curve"], {})[r["width"]] = r
+        if r["rel_error"] <= MAX_REL_ERROR:
+            curves.setdefault(r["curve"], {})[r["width"]] = r
     hole = rows[0]["hole"]
     ax = get_axes(figsize=(6.0, 4.5))
     for i, c in enumerate(("g", "r", "e", "p", "t")):
@@ -71,23 +77,32 @@ def main():
         ax.errorbar([w + dx for w in ws], [curves[c][w]["flux"] for w in ws], yerr=[curves[c][w]["flux_sem"] for w in ws],
                     fmt="o-" if c != "t" else "s--", ms=4, capsize=2, color=f"C{i}", label=LABELS[c])
         ax.annotate(c, (ws[-1], curves[c][ws[-1]]["flux"]), xytext=(4, 0), textcoords="offset points")
+    failed = [e["name"] for e in json.loads((Path(args.runs) / "index.json").read_text())["runs"] if e["status"] != "done"]
+    note = []
+    if unsteady:
+        note.append("not steady (flux rising): " + ", ".join(f"{r['run']} ({r['flux']:.0f} +- {r['flux_sem']:.0f})"
+                                                           for r in unsteady))
+    if failed:
+        note.append("stopped by a guard: " + ", ".join(failed))
+    if note:
+        ax.text(0.98, 0.98, "\n".join(note), transform=ax.transAxes, fontsize="x-small", color="0.3", ha="right",
+                va="top")
     ax.axvline(WIDE * hole, color="0.6", lw=0.8, ls=":")
     ax.text(WIDE * hole, ax.get_ylim()[0], " W = 4D", color="0.4", fontsize="small", va="bottom")
     ax.set_xlabel("container width W (d)")
     ax.set_ylabel("flux dN/dt (grains per unit time)")
     ax.set_title(f"Fig. 7: D = {hole:g} d, N = 50 W (constant head)", fontsize="medium")
-    ax.legend(fontsize="x-small")
+    ax.legend(fontsize="x-small", loc="center right")
     out = Path(args.out)
     save_figure(ax.figure, out / "fig07_width")
-    cols = ("run", "curve", "container.walls.type", "grains.rotation", "width", "n", "flux", "flux_sem", "n_blocks",
+    cols = ("run", "curve", "rel_error", "container.walls.type", "grains.rotation", "width", "n", "flux", "flux_sem", "n_blocks",
             "vy", "vy_sem", "abs_vx", "wall_time_s")
     write_csv(out / "fig07_width.csv", {k: [r.get(k) for r in rows] for k in cols})
-    res = {"checks": checks(curves, hole), "wall": campaign_wall(args.runs), "driver_wall_s": wall}
+    res = {"checks": checks(curves, hole), "not_steady": [r["run"] for r in unsteady],
+           "failed": failed, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
     write_json(out / "fig07_width.json", res)
     for c in sorted(curves):
         print(c, " ".join(f"W{w:g}: {curves[c][w]['flux']:.1f}+-{curves[c][w]['flux_sem']:.1f}" for w in sorted(curves[c])))
-    import json
-
     print(json.dumps(res, indent=1))
 
 
