@@ -1,8 +1,9 @@
 """The static-friction experiments of docs/friction.md (beyond the paper), one command each:
 
-    python benchmarks/friction_experiments.py janssen  --out /work/runs/friction-exp/janssen
-    python benchmarks/friction_experiments.py clogging --out /work/runs/friction-exp/clogging
-    python benchmarks/friction_experiments.py flux     --out /work/runs/friction-exp/flux
+    python benchmarks/friction_experiments.py janssen  --out runs/friction/janssen
+    python benchmarks/friction_experiments.py clogging --out runs/friction/clogging
+    python benchmarks/friction_experiments.py flux     --out runs/friction/flux
+    python benchmarks/friction_experiments.py clogging_control --out runs/friction/clogging0
 
 Each runs its committed campaign (campaigns/friction_<name>.yaml; resumable: rerunning skips the
 finished runs; ``--workers`` Dask workers, default 1), then its analysis, and writes the small
@@ -107,10 +108,11 @@ def janssen(index: dict, figures: Path) -> dict:
         grav = runs[0]["g"]
         per_seed = [fit_janssen(r["depth"], r["p"], h_min=JANSSEN_H_MIN, h_max=h_max) for r in runs]
         side, side_err = _mean_sem([r["side_fraction"] for r in runs])
+        load, _ = _mean_sem([r["load_over_weight"] for r in runs])
         rows.append({"W": w, "friction_kt": kt, "seeds": len(runs), "fit": fit.to_dict(),
                      "lambda_over_W": fit.lam / w, "hydrostatic_slope": a, "hydrostatic_slope_err": da,
                      "rho_g": rho * grav, "K_top": fit.slope / (rho * grav),
-                     "side_wall_load_fraction": side, "side_wall_load_fraction_err": side_err,
+                     "side_wall_load_fraction": side, "side_wall_load_fraction_err": side_err, "wall_load_over_weight": load,
                      "lambda_per_seed": [f.lam for f in per_seed], "p_inf_per_seed": [f.p_inf for f in per_seed],
                      "settle_steps": [r["settle_steps"] for r in runs],
                      "profile": {"depth": depth.tolist(), "p": p.tolist(),
@@ -149,14 +151,21 @@ def _janssen_figures(rows, figures: Path, jprofile) -> None:
         sel = [r for r in rows if (r["friction_kt"] is None) == (kt is None)]
         if not sel:
             continue
-        w = np.array([r["W"] for r in sel])
         lab = "no static friction" if kt is None else "static friction"
-        axes[0].errorbar(w, [r["fit"]["lam"] for r in sel], yerr=[r["fit"]["lam_err"] for r in sel], fmt=mk,
-                         label=lab)
-        axes[1].errorbar(w, [r["fit"]["p_inf"] for r in sel], yerr=[r["fit"]["p_inf_err"] for r in sel], fmt=mk,
-                         label=lab)
+        sat = [r for r in sel if r["fit"]["saturated"]]
+        bound = [r for r in sel if not r["fit"]["saturated"]]
+        line = axes[0].errorbar([r["W"] for r in sat], [r["fit"]["lam"] for r in sat],
+                                yerr=[r["fit"]["lam_err"] for r in sat], fmt=mk, label=lab)
+        color = line[0].get_color()
+        # not saturated: lambda beyond SATURATION_DEPTHS h_max, drawn as a lower bound
+        axes[0].plot([r["W"] for r in bound], [3.0 * r["fit"]["h_max"] for r in bound], "^", color=color,
+                     mfc="none", label=f"{lab}: lambda > 3 h_max (linear)")
+        axes[1].errorbar([r["W"] for r in sat], [r["fit"]["p_inf"] for r in sat],
+                         yerr=[r["fit"]["p_inf_err"] for r in sat], fmt=mk, color=color, label=lab)
+        axes[1].plot([r["W"] for r in sel], [r["hydrostatic_slope"] * r["fit"]["h_max"] for r in sel], ":",
+                     color=color, label=f"{lab}: linear fit at h_max (hydrostatic reference)")
     axes[0].set_yscale("log")
-    axes[1].set_yscale("log")
+    axes[1].legend(fontsize=7)
     axes[0].set_xlabel("W (d)")
     axes[1].set_xlabel("W (d)")
     axes[0].set_ylabel("lambda (d)")
@@ -168,8 +177,8 @@ def _janssen_figures(rows, figures: Path, jprofile) -> None:
 
 
 # ---------------------------------------------------------------------------------------- clogging
-def clogging(index: dict, figures: Path) -> dict:
-    from silo_lmp.analysis.clogging import ccdf, exponential_tail, intervals_from_run, jam_probability
+def clogging(index: dict, figures: Path, figure: str | None = "clogging.png") -> dict:
+    from silo_lmp.analysis.clogging import ccdf, exponential_tail, intervals_from_run, jam_probability, mean_size
 
     rows, dists = [], {}
     for _, run in done(index):
@@ -183,12 +192,14 @@ def clogging(index: dict, figures: Path) -> dict:
         med = int(np.median(sizes)) if sizes.size else 1
         tail_m = exponential_tail(sizes, max(1, med))
         flowing = float(np.sum(t))
+        ms = mean_size(iv)
         rows.append({"D": s.container.hole, "W": s.container.width, "N": s.grains.n,
                      "friction_kt": s.grains.friction_kt, "flow_time": (run.summary.steps.final
                                                                        - run.summary.steps.hole_opened) * s.dt,
                      "kicks": len(iv) - 1, "failed_kicks": iv.failed_kicks, "jams": int(np.sum(iv.jammed)),
                      "avalanches": int(sizes.size), "exits": int(iv.size.sum()),
-                     "mean_size": tail1.mean, "mean_size_err": tail1.mean_err,
+                     "mean_size": ms.mean, "mean_size_err": ms.err, "mean_size_lower_95": ms.lower_95,
+                     "mean_size_completed": tail1.mean, "mean_size_completed_err": tail1.mean_err,
                      "tail_s0": tail1.s0, "tail_s0_err": tail1.s0_err,
                      "tail_from_median": {"s_min": tail_m.s_min, "s0": tail_m.s0, "s0_err": tail_m.s0_err,
                                           "n": tail_m.n},
@@ -201,7 +212,7 @@ def clogging(index: dict, figures: Path) -> dict:
     rows.sort(key=lambda r: r["D"])
     # mean avalanche size against D: ln <s> = a + b D^2 (the form of Janda et al. 2008), weighted
     fit = None
-    pts = [r for r in rows if r["avalanches"] >= 3 and r["mean_size_err"] and r["mean_size_err"] > 0]
+    pts = [r for r in rows if r["avalanches"] >= 2 and r["mean_size_err"] and r["mean_size_err"] > 0]
     if len(pts) >= 3:
         D = np.array([r["D"] for r in pts])
         y = np.log([r["mean_size"] for r in pts])
@@ -213,27 +224,35 @@ def clogging(index: dict, figures: Path) -> dict:
         fit = {"form": "ln<s> = a + b D^2", "a": float(coef[0]), "b": float(coef[1]),
                "a_err": float(math.sqrt(cov[0, 0])), "b_err": float(math.sqrt(cov[1, 1])),
                "chi2_dof": chi2 / max(1, len(pts) - 2), "holes": D.tolist()}
-    _clogging_figures(rows, dists, fit, figures)
+    if figure:
+        _clogging_figures(rows, dists, fit, figures / figure)
     return {"experiment": "clogging", "jam_times": list(JAM_TIMES), "rows": rows, "mean_size_fit": fit}
 
 
-def _clogging_figures(rows, dists, fit, figures: Path) -> None:
+def _clogging_figures(rows, dists, fit, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    means = {r["D"]: r["mean_size"] for r in rows}
     for D, (s, frac) in sorted(dists.items()):
-        if s.size:
-            axes[0].semilogy(s, frac, ".-", ms=3, label=f"D = {D:g} d")
-    axes[0].set_xlabel("avalanche size s (grains)")
+        if s.size and np.isfinite(means[D]):
+            axes[0].semilogy(s / means[D], frac, ".-", ms=3, label=f"D = {D:g} d")
+    xx = np.linspace(0, 4, 50)
+    axes[0].semilogy(xx, np.exp(-xx), "k:", lw=1, label="exp(-s / <s>)")
+    axes[0].set_xlabel("avalanche size s / mean size <s>")
     axes[0].set_ylabel("fraction of avalanches >= s")
     axes[0].legend(fontsize=8)
     ok = [r for r in rows if r["avalanches"] > 0]
     D = np.array([r["D"] for r in ok])
-    axes[1].errorbar(D, [r["mean_size"] for r in ok], yerr=[r["mean_size_err"] for r in ok], fmt="o", label="runs")
+    axes[1].errorbar(D, [r["mean_size"] for r in ok], yerr=[r["mean_size_err"] for r in ok], fmt="o",
+                     label="mean size (censored flow counted)")
+    lb = [r for r in rows if r["avalanches"] == 0]
+    axes[1].plot([r["D"] for r in lb], [r["mean_size_lower_95"] for r in lb], "^", mfc="none",
+                 label="no jam: 95 % lower bound")
     if fit:
-        dd = np.linspace(D.min(), D.max(), 100)
+        dd = np.linspace(min(fit["holes"]), max(fit["holes"]), 100)
         axes[1].plot(dd, np.exp(fit["a"] + fit["b"] * dd ** 2), "-", label="exp(a + b D^2)")
     axes[1].set_yscale("log")
     axes[1].set_xlabel("D (d)")
@@ -247,7 +266,7 @@ def _clogging_figures(rows, dists, fit, figures: Path) -> None:
     axes[2].set_ylim(-0.02, 1.02)
     axes[2].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(figures / "clogging.png", dpi=120)
+    fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
@@ -311,7 +330,12 @@ def _flux_figure(rows, figures: Path) -> None:
     plt.close(fig)
 
 
-EXPERIMENTS = {"janssen": janssen, "clogging": clogging, "flux": flux}
+def clogging_control(index: dict, figures: Path) -> dict:
+    """The clogging analysis of the frictionless control (no figure: a few numbers)."""
+    return {**clogging(index, figures, figure=None), "experiment": "clogging_control"}
+
+
+EXPERIMENTS = {"janssen": janssen, "clogging": clogging, "clogging_control": clogging_control, "flux": flux}
 
 
 def main(argv=None) -> int:

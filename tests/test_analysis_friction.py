@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from silo_lmp.analysis.clogging import ccdf, exponential_tail, intervals, jam_probability
+from silo_lmp.analysis.clogging import ccdf, exponential_tail, intervals, jam_probability, mean_size
 from silo_lmp.analysis.janssen import SATURATION_DEPTHS, fit_janssen, hydrostatic_slope, janssen, side_wall_profile
 from silo_lmp.run_folder import RunGeometry
 
@@ -96,3 +96,28 @@ def test_exponential_tail_recovers_the_scale():
     assert f.mean == pytest.approx(sizes.mean()) and f.mean_err == pytest.approx(sizes.std(ddof=1) / math.sqrt(400))
     s, frac = ccdf(sizes)
     assert frac[0] == 1.0 and np.all(np.diff(frac) < 0)
+
+
+def test_mean_size_counts_the_censored_interval():
+    # avalanches 3 and 2 ended by jams, then 3 grains of a flow still going: (3 + 2 + 3) / 2
+    iv = intervals([120, 150, 300, 520, 530, 1000, 1100, 1400], [500, 900], 100, 1500, 1e-2, ended_jammed=False)
+    m = mean_size(iv)
+    assert (m.jams, m.exits) == (2, 8) and m.mean == pytest.approx(4.0) and m.err == pytest.approx(4.0 / math.sqrt(2))
+    # no jam: only a lower bound, exits / ln(20)
+    m = mean_size(intervals([120, 150], [], 100, 1500, 1e-2, ended_jammed=False))
+    assert math.isnan(m.mean) and m.lower_95 == pytest.approx(2 / math.log(20.0))
+
+
+def test_censored_mean_size_recovers_the_exponential_mean():
+    """Exponential sizes (mean 30) cut by a fixed budget of grains (the run's length): the
+    censored estimate recovers the mean within its error."""
+    rng = np.random.default_rng(17)
+    sizes = rng.exponential(30.0, 60)
+    budget = 900.0
+    csum = np.cumsum(sizes)
+    done = sizes[csum <= budget]
+    exits = np.concatenate([np.arange(1, budget + 1)])   # one exit per step: steps are grain counts
+    kicks = np.cumsum(done).astype(int) + 1
+    iv = intervals(exits, kicks, 0, int(budget), 1.0, ended_jammed=False)
+    m = mean_size(iv)
+    assert m.jams == done.size and abs(m.mean - 30.0) <= Z * m.err

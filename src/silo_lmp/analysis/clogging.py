@@ -96,6 +96,30 @@ def merge(parts) -> Intervals:
                        ("start", "end", "size", "time_to_jam", "jammed")))
 
 
+@dataclass(frozen=True)
+class MeanSize:
+    """Mean avalanche size with the censored last interval counted: for exponentially distributed
+    sizes the maximum-likelihood mean is (all grains discharged, censored intervals included) /
+    (avalanches ended by a jam), standard error mean / sqrt(jams). With no jam, ``lower_95`` is the
+    one-sided 95 % lower bound exits / 3 (P(no jam) = exp(-exits / mean) = 5 %); else NaN."""
+
+    mean: float
+    err: float
+    jams: int
+    exits: int
+    lower_95: float
+
+
+def mean_size(iv: Intervals) -> MeanSize:
+    """``MeanSize`` of intervals (failed kicks add neither grains nor avalanches)."""
+    jams = int(np.sum(iv.jammed & (iv.size > 0)))
+    exits = int(iv.size.sum())
+    if jams == 0:
+        return MeanSize(float("nan"), float("nan"), 0, exits, exits / -math.log(0.05))
+    m = exits / jams
+    return MeanSize(m, m / math.sqrt(jams), jams, exits, float("nan"))
+
+
 def jam_probability(times, jammed, t) -> float:
     """Kaplan-Meier probability that a flow has jammed within time ``t``: 1 - prod over jam times
     t_i <= t of (1 - d_i / n_i), n_i the intervals still flowing at t_i (censored ones leave the
