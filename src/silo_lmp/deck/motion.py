@@ -20,6 +20,7 @@ def integration(geom: SiloLayout) -> list[Command]:
         cmds.append(Fix("integrate", "grains", "rigid/small", ("molecule", "mol", "tri"),
                         comment="rigid bodies, Eq. (7); rigid/small gives each member disk a sphere's "
                         "inertia 0.4 m (r_c/2)^2"))
+        cmds.append(thermo_temp_dof(g.n, g.disks_per_grain))
     elif g.rotation:
         cmds.append(Fix("integrate", "grains", "nve/sphere", ("disc",),
                         comment="translation + rotation, disc inertia 0.5 m (r_c/2)^2"))
@@ -27,6 +28,26 @@ def integration(geom: SiloLayout) -> list[Command]:
         cmds.append(Fix("integrate", "grains", "nve", comment="no rotation (Fig. 7 't' variant)"))
     cmds.append(Fix("gravity", "grains", "gravity", (s.gravity, "vector", 0, -1, 0)))
     return cmds
+
+
+#: degrees of freedom ``compute temp`` subtracts by default in 2D (the centre of mass)
+TEMP_EXTRA_DOF_2D = 2
+
+
+def thermo_temp_dof(n_bodies: int, disks_per_body: int) -> Command:
+    """Give the thermo temperature back the spin dof that ``fix rigid/small`` removes from it.
+
+    In 2D rigid/small removes 2 n + n_ext - 3 dof per body of n finite-size disks (n_ext = n:
+    their spins), but ``compute temp`` counts only the 2 translational dof per disk, so the
+    default ``thermo_temp`` loses n_ext dof too many per body (9 instead of 5 for a triangle)
+    and LAMMPS stops at step 0 ("Temperature compute degrees of freedom < 0") whenever the
+    container has fewer wall disks than half the grains (periodic-y silos, wide ones). With
+    ``extra/dof`` = 2 - n_bodies n_ext the count is 3 per body (2 translations + 1 rotation)
+    + 2 per wall disk - 2. The thermo KE itself does not depend on the count.
+    """
+    return Setting("compute_modify", ("thermo_temp", "extra/dof", TEMP_EXTRA_DOF_2D - n_bodies * disks_per_body),
+                   comment=f"rigid/small also removes the {disks_per_body} disk spins per grain, which compute temp "
+                   "never counted: give them back (else dof < 0 with few wall disks)")
 
 
 def side_walls(geom: SiloLayout) -> list[Command]:
