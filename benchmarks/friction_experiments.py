@@ -101,7 +101,7 @@ def janssen(index: dict, figures: Path) -> dict:
         p, sem = ps.mean(axis=0), (ps.std(axis=0, ddof=1) / math.sqrt(len(runs)) if len(runs) > 1 else None)
         h_max = min(r["height"] for r in runs) - JANSSEN_BOTTOM
         if sem is not None:
-            sem = np.maximum(sem, 0.05 * np.abs(p).mean())   # floor: strips where the seeds happen to agree
+            sem = np.maximum(sem, 0.05 * np.nanmean(np.abs(p)))   # floor: strips where the seeds happen to agree
         fit = fit_janssen(depth, p, sigma=sem, h_min=JANSSEN_H_MIN, h_max=h_max)
         a, da = hydrostatic_slope(depth, p, JANSSEN_H_MIN, h_max)
         rho, _ = _mean_sem([r["rho"] for r in runs])

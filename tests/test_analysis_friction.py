@@ -121,3 +121,22 @@ def test_censored_mean_size_recovers_the_exponential_mean():
     iv = intervals(exits, kicks, 0, int(budget), 1.0, ended_jammed=False)
     m = mean_size(iv)
     assert m.jams == done.size and abs(m.mean - 30.0) <= Z * m.err
+
+
+def test_side_wall_profile_does_not_alias_against_the_wall_disk_spacing():
+    """A uniform wall pressure p0 on disk walls at the granular walls' spacing 0.891 (each disk
+    carries p0 x spacing) is p0 in every strip of dy = 2, although strips hold 2 or 3 disks; the
+    plain sum / dy jumped between 0.89 p0 and 1.34 p0."""
+    geo = RunGeometry(grain_model="disk", grain_diameter=1.0, base_y=0.0, hole_lo=-2.0, hole_hi=2.0,
+                      x_lo=-5.0, x_hi=5.0, gravity=10.0, dt=1e-3, mass=1.0)
+    gx = np.repeat(np.linspace(-4.5, 4.5, 10), 30)
+    gy = np.tile(np.arange(0.5, 30.5, 1.0), 10)
+    s, p0 = 0.891, 7.0
+    wy = np.arange(0.3, 40.0, s)
+    fx = np.where(wy < 29.5, p0 * s, 0.0)
+    walls = {"x": np.concatenate([np.full(wy.size, -5.5), np.full(wy.size, 5.5)]),
+             "y": np.concatenate([wy, wy]), "type": np.full(2 * wy.size, 2),
+             "fx": np.concatenate([fx, -fx])}
+    prof = side_wall_profile({"x": gx, "y": gy}, walls, geo, dy=2.0)
+    full = prof.depth < 29.5 - 2.0
+    np.testing.assert_allclose(prof.p[full], p0, rtol=1e-9)

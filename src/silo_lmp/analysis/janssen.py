@@ -14,7 +14,10 @@ hydrostatic limit; then only a lower bound on lambda is meaningful, ``JanssenFit
 ``side_wall_profile`` is the side-wall estimate of the pressure (the paper's "direct sidewall
 measurement", Figs. 10-11): the horizontal force of the grains on the side-wall disks (from a run's
 ``walls.lammpstrj``, scene ``outputs.wall_forces``) summed over depth strips of height ``dy`` and
-divided by dy, averaged over both walls: sigma_xx(h), force per length (2D). Depth h is measured
+divided by the wall length of the strip's disks (their number times their spacing: the plain
+division by dy aliased the strips against the disk spacing, +-12 % from strip to strip with
+dy = 2 d and spacing 0.891 d), averaged over both walls: sigma_xx(h), force per length (2D);
+NaN in a strip without a wall disk. Depth h is measured
 from the free surface (``pressure_profile.free_surface_height`` of the grain centres).
 Units: those of the run (reduced: force epsilon / r_c, lengths r_c).
 """
@@ -27,7 +30,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .dumpfile import HEADER_LINES, scan_dump
-from .pressure_profile import SURFACE_STRIP_DIAMETERS, free_surface_height
+from .pressure_profile import SURFACE_STRIP_DIAMETERS, free_surface_height, wall_disk_spacing
 from .wall_forces import side_wall_masks
 
 #: lambda beyond this multiple of the deepest fitted depth cannot be told from the hydrostatic
@@ -74,7 +77,11 @@ def side_wall_profile(grains: dict, walls: dict, geometry, dy: float = 2.0) -> S
     def per_strip(mask):
         k = np.floor((ys - walls["y"][mask]) / dy).astype(int)
         ok = (k >= 0) & (k < n)
-        return np.bincount(k[ok], np.abs(walls["fx"][mask])[ok], n) / dy
+        force = np.bincount(k[ok], np.abs(walls["fx"][mask])[ok], n)
+        count = np.bincount(k[ok], minlength=n)[:n]
+        spacing = wall_disk_spacing(walls["y"][mask], dy)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(count > 0, force / (count * spacing), np.nan)
 
     pl, pr = per_strip(left), per_strip(right)
     return SideWallProfile(depth, 0.5 * (pl + pr), pl, pr, float(ys))
@@ -119,6 +126,8 @@ def fit_janssen(h, p, sigma=None, h_min: float = 0.0, h_max: float | None = None
 
     h, p = np.asarray(h, float), np.asarray(p, float)
     sel = (h >= h_min) & (h <= (h.max() if h_max is None else h_max)) & np.isfinite(p)
+    if sigma is not None:
+        sel &= np.isfinite(np.asarray(sigma, float))
     sg = None if sigma is None else np.asarray(sigma, float)[sel]
     x, y = h[sel], p[sel]
     if x.size < 3:

@@ -61,8 +61,9 @@ def free_surface_height(x, y, x_lo, x_hi, strip: float) -> float:
     return float(top[ok].mean())
 
 
-def _spacing(y, fallback: float) -> float:
-    """Median distance between neighbouring wall disks at heights ``y`` (``fallback`` for fewer than two)."""
+def wall_disk_spacing(y, fallback: float) -> float:
+    """Median distance between neighbouring wall disks at heights ``y`` (``fallback`` for fewer than two):
+    the wall length each disk carries (length)."""
     y = np.sort(np.asarray(y, float))
     d = np.diff(y)
     d = d[d > 0]
@@ -167,7 +168,7 @@ class PressureProfile(FrameAnalysis):
             add("nl", np.ones(int(left.sum())), at["y"][left])
             add("nr", np.ones(int(right.sum())), at["y"][right])
             if self._spacing is None:
-                self._spacing = tuple(_spacing(at["y"][m], self.dy) for m in (left, right))
+                self._spacing = tuple(wall_disk_spacing(at["y"][m], self.dy) for m in (left, right))
             self._add_wall_virial(at, add)
 
     def _container_mask(self, at) -> np.ndarray:
