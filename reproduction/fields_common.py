@@ -14,8 +14,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "docs" / "reproduction"
-#: run folders live outside the repository
-DEFAULT_RUNS = Path(os.environ.get("SILO_REPRO_RUNS", "/work/runs/repro-fields"))
+#: run folders (not committed: runs/ is git-ignored); SILO_REPRO_RUNS moves them elsewhere
+DEFAULT_RUNS = Path(os.environ.get("SILO_REPRO_RUNS", REPO / "runs" / "repro-fields"))
 
 
 def run_scene_once(scene_file: str, folder: Path) -> dict:
