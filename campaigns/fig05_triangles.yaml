@@ -3,10 +3,10 @@
 # transverse force; lengths in sigma, grain diameter d = 2.85 r_c = 3.196 sigma) against the hole
 # D/d, with W = 5 x the largest D, continuous feed, granular walls (spacing r_c). 3/2 law fitted
 # over D/d >= 5 (the paper: k = 0.71), exit v_y = A (D - k d)^(1/2) with the same k.
-# Reduced to fit this machine (docs/reproduction.md "Figs. 5-6"): N = 1000 instead of 7800 (head
-# ~16 d instead of ~100 d), D/d = 4..8, transient 2e4 steps + four blocks of 1e4 (paper: ten);
-# every hole opens from one settled pile (settle once); the last run repeats D = 6 d with the head
-# doubled (N = 2000) to show whether the reduction changes the flux beyond its errors.
+# Reduced to fit this machine (docs/reproduction.md "Figs. 5-6"): N = 3000 instead of 7800 (head
+# ~1/2 of the paper's), D/d = 4..8, transient 2e4 steps + four blocks of 1e4 (paper: ten); every
+# hole opens from one settled pile per N (settle once). The same holes at N = 1000 (and D = 6 d at
+# N = 2000) show how much the head reduction changes the flux.
 # The side walls are made taller than needed (container.height): LAMMPS's thermo "ke" divides by
 # the degrees of freedom of all atoms, and rigid/small removes 9 per 4-disk grain in 2D, so a
 # wide, shallow triangle pile with few wall atoms (wall atoms < N/2) stops with "Temperature
@@ -23,8 +23,8 @@ scene:
   outputs: {thermo: 1000}
 sweep:
   zip:
-    D_over_d: [6, 5, 7, 8, 4, 6]
-    grains.n: [1000, 1000, 1000, 1000, 1000, 2000]
+    D_over_d: [6, 5, 7, 8, 4, 6, 6, 5, 7, 8, 4]
+    grains.n: [1000, 1000, 1000, 1000, 1000, 2000, 3000, 3000, 3000, 3000, 3000]
   derived:
     container.hole: "D_over_d * d"
     container.width: "40 * d"           # 5 x the largest hole (8 d)
@@ -33,5 +33,5 @@ sweep:
 run: {ranks: 1, settle_once: true}
 measure: {block_steps: 10000, n_blocks: 4, transient_steps: 20000, sample_steps: 1000}
 analysis:
-  beverloo: {min_ratio: 5, bootstrap: 1000, prefixes: 0}
+  beverloo: {min_ratio: 5, bootstrap: 0, prefixes: 0}   # the figure script bootstraps the 3/2 law
   error_budget: false

@@ -29,7 +29,7 @@ from silo_lmp.plotting._axes import get_axes  # noqa: E402
 
 PAPER_K = 0.71
 MIN_RATIO = 5.0
-BOOT = 1000
+BOOT = 200
 
 
 def _fit_dict(f):
