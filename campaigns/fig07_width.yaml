@@ -15,20 +15,23 @@ scene:
     flow: {mode: recycle, steps: 50000}
   outputs: {thermo: 1000}
 sweep:
-  zip:       # run order: the granular curve first, then t, r, p, e
-    curve:                [g, g, g, g, g, g, g, t, t, t, r, r, r, r, r, p, p, p, p, e, e, e]
+  zip:       # run order: the granular curve first, then t, r, p, e; two rough-wall runs again with
+             # another seed (the first seed's r_W30 and r_W60 stopped with NaN coordinates)
+    curve:                [g, g, g, g, g, g, g, t, t, t, r, r, r, r, r, p, p, p, p, e, e, e, r, r]
     container.walls.type: [granular, granular, granular, granular, granular, granular, granular,
                            granular, granular, granular, rough, rough, rough, rough,
                            rough, periodic, periodic, periodic, periodic, elastic, elastic,
-                           elastic]
+                           elastic, rough, rough]
     grains.rotation:      [true, true, true, true, true, true, true, false, false, false, true, true, true, true, true,
-                           true, true, true, true, true, true, true]
+                           true, true, true, true, true, true, true, true, true]
     grains.transverse:    [true, true, true, true, true, true, true, false, false, false, true, true, true, true, true,
-                           true, true, true, true, true, true, true]
-    container.width:      [12, 15, 20, 30, 40, 60, 80, 12, 20, 40, 12, 20, 30, 40, 60, 12, 20, 40, 60, 12, 20, 40]
+                           true, true, true, true, true, true, true, true, true]
+    container.width:      [12, 15, 20, 30, 40, 60, 80, 12, 20, 40, 12, 20, 30, 40, 60, 12, 20, 40, 60, 12, 20, 40, 30, 60]
+    tag:                  ["", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "", "_s2", "_s2"]
+    seed:                 [12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 12345, 2, 2]
   derived:
     grains.n: "round(50 * container.width)"     # N proportional to W: the same head for every W
-  name: "{curve}_W{container.width:g}"
+  name: "{curve}_W{container.width:g}{tag}"
 run: {ranks: 1, settle_once: false}
 measure: {block_steps: 10000, n_blocks: 4, transient_steps: 10000, sample_steps: 1000}
 analysis:
