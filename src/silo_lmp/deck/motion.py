@@ -50,6 +50,15 @@ def thermo_temp_dof(n_bodies: int, disks_per_body: int) -> Command:
                    "never counted: give them back (else dof < 0 with few wall disks)")
 
 
+#: rough walls' reflecting planes lie this far (length) outside the grain-centre limits: the
+#: recycler puts a grain against a wall at exactly that limit with v_x = 0, displace_atoms adds
+#: (target - old) to the old x, which can land one rounding error beyond the plane, and LAMMPS's
+#: wall/reflect/stochastic then divides by v_x = 0 (its collision time (x - wall) / v_x) and writes
+#: NaN coordinates (4 of 7 rough-wall runs of Fig. 7 stopped so, docs/reproduction.md). 1e-9 r_c
+#: is far above the rounding error (~1e-15 r_c) and far below anything physical.
+ROUGH_PLANE_MARGIN = 1.0e-9
+
+
 def side_walls(geom: SiloLayout) -> list[Command]:
     """Reflecting side walls (rough / elastic, Sec. III B); granular walls are atoms, periodic none."""
     s = geom.scene
@@ -60,6 +69,7 @@ def side_walls(geom: SiloLayout) -> list[Command]:
                     comment="elastic side walls: specular reflection, spin unchanged (Sec. III B)")]
     if w.type == "rough":
         t = w.rough_temperature
+        lo, hi = lo - ROUGH_PLANE_MARGIN, hi + ROUGH_PLANE_MARGIN
         return [Fix("side_walls", "grains", "wall/reflect/stochastic",
                     ("diffusive", s.seed + ROUGH_SEED_OFFSET, "xlo", lo, t, 0, 0, 0, "xhi", hi, t, 0, 0, 0,
                      "units", "box"),
