@@ -11,7 +11,7 @@
 # the degrees of freedom of all atoms, and rigid/small removes 9 per 4-disk grain in 2D, so a
 # wide, shallow triangle pile with few wall atoms (wall atoms < N/2) stops with "Temperature
 # compute degrees of freedom < 0".
-#   python reproduction/fig05_triangles.py --runs /work/runs/repro-flux/fig05
+#   python reproduction/fig05_triangles.py --runs runs/fig05
 name: fig05_triangles
 scene:
   name: fig05

@@ -5,7 +5,7 @@
 # walls). Paper protocol (settle, open, blocks of 1e4 steps) shortened to fit this machine: a
 # transient of 1e4 steps (the disk flux is steady after 2-5 time units, docs/validation.md) and
 # four blocks instead of ten (docs/reproduction.md "Fig. 7" shows the errors).
-#   python reproduction/fig07_width.py --runs /work/runs/repro-flux/fig07_width
+#   python reproduction/fig07_width.py --runs runs/fig07_width
 name: fig07_width
 scene:
   name: fig07

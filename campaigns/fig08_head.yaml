@@ -8,7 +8,7 @@
 # less damped liquid (gamma_n = 0.2) boils over the walls (docs/reproduction.md "Fig. 8").
 # Flow: transient 2e4 steps + five blocks of 1e4 (paper: ten); a sparse flow dump (every
 # 1e4 steps) gives the measured height of the flowing surface.
-#   python reproduction/fig08_head.py --runs /work/runs/repro-flux/fig08
+#   python reproduction/fig08_head.py --runs runs/fig08
 name: fig08_head
 scene:
   name: fig08
