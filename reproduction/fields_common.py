@@ -29,6 +29,22 @@ def run_scene_once(scene_file: str, folder: Path) -> dict:
     return json.loads(summary.read_text())
 
 
+def open_flow_run(scene_file: str, folder: Path, skip: float):
+    """Run ``scenes/<scene_file>`` into ``folder`` once, open its dump; returns (summary, RunFolder,
+    geometry, trajectory, first frame index ``skip`` time units after the hole opened)."""
+    import numpy as np
+
+    from silo_lmp.analysis import open_trajectory
+    from silo_lmp.run_folder import RunFolder
+
+    summ = run_scene_once(scene_file, folder)
+    run = RunFolder(folder)
+    g = run.geometry
+    traj = open_trajectory(run.dump_file, g)
+    t_open = summ["steps"]["hole_opened"] * g.dt
+    return summ, run, g, traj, int(np.searchsorted(traj.times, t_open + skip))
+
+
 def campaign_done(folder: Path) -> bool:
     """Every run of the campaign in ``folder`` finished (its index says so)."""
     idx = folder / "index.json"

@@ -16,7 +16,7 @@ import argparse
 
 import numpy as np
 
-from fields_common import DEFAULT_RUNS, Timer, figure, run_scene_once, save, write_csv, write_json
+from fields_common import DEFAULT_RUNS, Timer, figure, open_flow_run, save, write_csv, write_json
 
 SCENE = "fig09_disks_flow_D10_W50_N4000.yaml"
 #: bins this close (grain diameters) to a side wall are left out of horizontal averages (the paper:
@@ -33,20 +33,14 @@ def main(argv=None) -> None:
 
     from pathlib import Path
 
-    from silo_lmp.analysis import FieldMaps, Grid, open_trajectory
+    from silo_lmp.analysis import FieldMaps, Grid
     from silo_lmp.analysis.pressure_profile import free_surface_height
     from silo_lmp.plotting import plot_map
-    from silo_lmp.run_folder import RunFolder
 
     folder = Path(a.runs) / "fig09"
-    summ = run_scene_once(SCENE, folder)
     with Timer() as tm:
-        run = RunFolder(folder)
-        g = run.geometry
+        summ, run, g, traj, start = open_flow_run(SCENE, folder, a.skip)
         d = g.grain_diameter
-        traj = open_trajectory(run.dump_file, g)
-        t_open = summ["steps"]["hole_opened"] * g.dt
-        start = int(np.searchsorted(traj.times, t_open + a.skip))
         last = traj.frame(-1)
         inside = (last.x > g.x_lo) & (last.x < g.x_hi)
         y_surf = free_surface_height(last.x[inside], last.y[inside], g.x_lo, g.x_hi, 2.0 * d)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fields_common import DEFAULT_RUNS, Timer, figure, run_scene_once, save, write_csv, write_json
+from fields_common import DEFAULT_RUNS, Timer, figure, open_flow_run, save, write_csv, write_json
 
 SCENE = "fig12_triangles_periodic_D16_W64_N1500.yaml"
 #: two grains "touch" (a chain link) when their centres are closer than this many grain diameters
@@ -52,18 +52,12 @@ def main(argv=None) -> None:
     ap.add_argument("--window", type=int, default=25, help="frames of the trajectory window (Fig. 13)")
     a = ap.parse_args(argv)
 
-    from silo_lmp.analysis import GrainPaths, open_trajectory, stress_snapshot
-    from silo_lmp.run_folder import RunFolder
+    from silo_lmp.analysis import GrainPaths, stress_snapshot
 
     folder = Path(a.runs) / "fig12"
-    summ = run_scene_once(SCENE, folder)
     with Timer() as tm:
-        run = RunFolder(folder)
-        g = run.geometry
+        summ, run, g, traj, start = open_flow_run(SCENE, folder, a.skip)
         d = g.grain_diameter
-        traj = open_trajectory(run.dump_file, g)
-        t_open = summ["steps"]["hole_opened"] * g.dt
-        start = int(np.searchsorted(traj.times, t_open + a.skip))
         fractions, pile_fractions, chains, rnd = [], [], [], []
         rng = np.random.default_rng(0)
         for k in range(start, traj.n_frames):
