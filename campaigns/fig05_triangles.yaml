@@ -7,10 +7,10 @@
 # ~1/2 of the paper's), D/d = 4..8, transient 2e4 steps + four blocks of 1e4 (paper: ten); every
 # hole opens from one settled pile per N (settle once). The same holes at N = 1000 (and D = 6 d at
 # N = 2000) show how much the head reduction changes the flux.
-# The side walls are made taller than needed (container.height): LAMMPS's thermo "ke" divides by
-# the degrees of freedom of all atoms, and rigid/small removes 9 per 4-disk grain in 2D, so a
-# wide, shallow triangle pile with few wall atoms (wall atoms < N/2) stops with "Temperature
-# compute degrees of freedom < 0".
+# The paper's N = 7800 for D/d = 5..8 (added last; four blocks as the others).
+# The side walls are made taller than needed (container.height): the workaround for a package
+# bug since fixed (a wide, shallow triangle pile with few wall atoms stopped with "Temperature
+# compute degrees of freedom < 0", docs/scenes.md); kept so that the finished runs stay valid.
 #   python reproduction/fig05_triangles.py --runs runs/fig05
 name: fig05_triangles
 scene:
@@ -23,8 +23,8 @@ scene:
   outputs: {thermo: 1000}
 sweep:
   zip:
-    D_over_d: [6, 5, 7, 8, 4, 6, 6, 5, 7, 8, 4]
-    grains.n: [1000, 1000, 1000, 1000, 1000, 2000, 3000, 3000, 3000, 3000, 3000]
+    D_over_d: [6, 5, 7, 8, 4, 6, 6, 5, 7, 8, 4, 6, 5, 7, 8]
+    grains.n: [1000, 1000, 1000, 1000, 1000, 2000, 3000, 3000, 3000, 3000, 3000, 7800, 7800, 7800, 7800]
   derived:
     container.hole: "D_over_d * d"
     container.width: "40 * d"           # 5 x the largest hole (8 d)

@@ -135,3 +135,20 @@ def test_campaign_built_in_python_is_validated_like_a_file():
         CampaignSpec("c", dict(BASE))
     ok = CampaignSpec("c", good.scene, sweep=Sweep(grid={"container.hole": [3, 4]}))
     assert len(build_plan(ok).runs) == 2
+
+
+def test_derived_key_can_make_a_swept_scene_valid():
+    """N swept with container.height derived from N (taller walls for more grains): the swept N alone
+    is invalid against the base height, the run's scene (swept + derived) is valid."""
+    base = {**BASE, "container": {"width": 12, "hole": 4, "height": 50}}
+    s = campaign_from_dict({"scene": base, "sweep": {"grid": {"grains.n": [150, 2000]},
+                                                     "derived": {"container.height": "0.2 * grains.n"}}},
+                           source="c.yaml")
+    runs = build_plan(s).runs
+    assert [(r.scene.grains.n, r.scene.container.height) for r in runs] == [(150, 30.0), (2000, 400.0)]
+    # a derived value that does not make it valid is still refused, naming the run
+    bad = campaign_from_dict({"scene": base, "sweep": {"grid": {"grains.n": [2000]},
+                                                       "derived": {"container.height": "0.01 * grains.n"}}},
+                             source="c.yaml")
+    with pytest.raises(CampaignError, match=r"container.height = 20.*grains.n': 2000"):
+        build_plan(bad)

@@ -92,16 +92,36 @@ def run_hash(scene: Scene, options: dict) -> str:
     return canonical_hash({"scene": to_dict(scene), "options": options})
 
 
+def _derived_names(base: Scene, changes: dict, point: dict, src, derived: set) -> dict:
+    """The names derived expressions may use: every key of the scene with the swept changes (its
+    defaults re-derived), the free variables, d and r_c. The swept changes alone may make a scene
+    that only the derived keys make valid (N swept, container.height derived from N): then the
+    names come from the base scene with the swept values set over it, and the run's final scene
+    (swept + derived) is validated as usual."""
+    try:
+        s1 = _replace(base, changes, point, src)
+    except CampaignError as exc:
+        if exc.path in derived or not any(k in derived for k in _flatten(to_dict(base))):
+            raise
+        if any(k.startswith("grains.") and k not in ("grains.n",) for k in changes):
+            raise   # d and r_c follow the grain model: they need the validated scene
+        s1 = base
+        names = _flatten(to_dict(base))
+        names.update(changes)
+    else:
+        names = _flatten(to_dict(s1))
+    names.update({k: v for k, v in point.items() if is_free_variable(k)})
+    names.update({"d": s1.grains.diameter, "r_c": s1.grains.r_c})
+    return names
+
+
 def _values(spec: CampaignSpec, point: dict) -> tuple[dict, dict]:
     """Swept + derived values of one point, and the scene changes they make."""
     src = spec.source
     changes = {k: v for k, v in point.items() if not is_free_variable(k)}
     values = dict(point)
     if spec.sweep.derived:
-        s1 = _replace(spec.scene, changes, point, src)
-        names = _flatten(to_dict(s1))
-        names.update({k: v for k, v in point.items() if is_free_variable(k)})
-        names.update({"d": s1.grains.diameter, "r_c": s1.grains.r_c})
+        names = _derived_names(spec.scene, changes, point, src, set(spec.sweep.derived))
         for key, expr in spec.sweep.derived.items():
             v = expr if not isinstance(expr, str) else evaluate(expr, names, f"sweep.derived.{key}", src)
             values[key] = v
