@@ -132,6 +132,8 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
         opened = int(lmp.extract_global("ntimestep"))
         lmp.command("variable jam_window equal ${jam_steps}")   # the deck's jam window (steps)
         window = int(lmp.extract_variable("jam_window"))
+        # the recycler's exit count (the deck's f_recycle), read without re-parsing the exit log
+        lmp.command("variable budget_exits equal f_recycle")
         done, history, per_step, rel = 0, [], None, math.inf
         chunk = budget.transient + budget.min_blocks * budget.block_steps
         reason = "max_steps"
@@ -144,14 +146,14 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
                 lmp.command(f"variable flow_n equal {w}")
                 lmp.command(line)
                 ran += w
-                before, exits = exits, exit_steps(EXIT_LOG).size   # cwd: the run folder
+                before, exits = exits, int(round(lmp.extract_variable("budget_exits")))
                 if w == window and exits == before:
                     lmp.command(f'print "{JAMMED.deck(step="$(step)", steps=w, exits=exits)}"')
                     reason = "jammed"
                     break
             lmp.command(f'print "{FLOW_DONE.deck(step="$(step)")}"')
             done += ran
-            per_step, rel = block_error(exit_steps(EXIT_LOG), opened, done, budget)
+            per_step, rel = block_error(exit_steps(EXIT_LOG), opened, done, budget)  # cwd: the run folder
             flux = float(per_step.mean() / dt) if per_step is not None else None
             history.append({"flow_steps": done, "time": done * dt, "wall_s": round(time.perf_counter() - t_flow, 3),
                             "blocks": 0 if per_step is None else int(per_step.size), "flux": flux,
