@@ -62,6 +62,18 @@ def test_settle_once_groups_runs_by_pile_with_the_widest_hole():
     assert plan.runs[0].pile is not plan.runs[2].pile  # seeds 1 and 2 fill differently
 
 
+def test_pile_does_not_depend_on_how_long_the_runs_flow():
+    """A campaign that only lengthens the flow (e.g. ten blocks instead of four) reuses the pile."""
+    short = build_plan(spec(sweep={"grid": {"container.hole": [3, 4]}}, run={"settle_once": True}))
+    longer = campaign_from_dict({"scene": {**BASE, "protocol": {"flow": {"steps": 12000}}},
+                                 "sweep": {"grid": {"container.hole": [3, 4]}}, "run": {"settle_once": True}},
+                                source="c.yaml")
+    lp = build_plan(longer)
+    assert (short.piles[0].name, short.piles[0].hash) == (lp.piles[0].name, lp.piles[0].hash)
+    assert short.runs[0].hash != lp.runs[0].hash  # the runs themselves differ
+    assert lp.piles[0].scene.protocol.flow.steps == 0
+
+
 @pytest.mark.parametrize("data, message", [
     ({"scene": BASE, "sweeps": {}}, "c.yaml: sweeps = {}: unknown key; allowed keys here: name, scene, sweep"),
     ({}, "c.yaml: scene = None: the base scene"),

@@ -39,9 +39,12 @@ PILE_KEY = "pile"
 
 def pile_scene(scene: Scene, hole: float, name: str | None = None) -> Scene:
     """The pile of ``scene``: its grains and container with the hole ``hole`` plugged, no flow,
-    no dumps (the settled state is the product)."""
+    no dumps (the settled state is the product). The flow's length and re-entry speed are reset
+    (the pile never flows), so that runs or campaigns differing only in how long they flow share
+    one pile (and its hash)."""
     return scene.replace({"name": name or f"{scene.name}_pile", "container.hole": hole,
-                          "protocol.flow.mode": "none", "protocol.flow.unjam": None, "protocol.flow.jam_time": None,
+                          "protocol.flow.mode": "none", "protocol.flow.steps": 0, "protocol.flow.entry_speed": None,
+                          "protocol.flow.unjam": None, "protocol.flow.jam_time": None,
                           "outputs.dump": None, "outputs.restart": None, "outputs.wall_forces": False})
 
 
