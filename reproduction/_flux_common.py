@@ -14,8 +14,11 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs" / "reproduction"
 
 
-def parse_args(doc: str, campaign: str, default_runs: str) -> argparse.Namespace:
+def parse_args(doc: str, campaign: str, default_runs: str, extra=None) -> argparse.Namespace:
+    """The scripts' common options; ``extra(parser)`` adds a script's own."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    if extra is not None:
+        extra(ap)
     ap.add_argument("--runs", default=default_runs, help=f"campaign folder (default {default_runs})")
     ap.add_argument("--workers", type=int, default=1, help="runs at a time (default 1)")
     ap.add_argument("--no-run", action="store_true", help="only draw from the finished runs in --runs")

@@ -1,18 +1,22 @@
 """Figs. 5-6 of Hirshfeld, Radzyner & Rapaport (1997): triangular grains, flux and exit v_y against D/d.
 
-    python reproduction/fig05_triangles.py [--runs DIR] [--no-run]
+    python reproduction/fig05_triangles.py [--runs DIR] [--paper-runs DIR2] [--no-run]
 
-Runs campaigns/fig05_triangles.yaml through silo_lmp.campaign (resumable, one run at a time by
-default; every hole opens from one settled pile), then fits dN/dt = C (D - k d)^(3/2) over
+Runs campaigns/fig05_triangles_paper.yaml (the paper's N = 7800 and protocol: ten blocks; folder DIR2)
+and campaigns/fig05_triangles.yaml (the reduced-head checks N = 1000-3000 and the N = 7800 four-block
+runs; folder DIR) through silo_lmp.campaign (resumable, one run at a time by default; every hole opens
+from one settled pile per N; copying DIR's N = 7800 pile into DIR2/piles/ reuses it), then fits dN/dt = C (D - k d)^(3/2) over
 D/d >= 5 (weighted by the block standard errors, and unweighted as the paper's "simple
 least-squares fit"), the same law with the paper's k = 0.71, and exit v_y = A (D - k d)^(1/2) with
 the flux's k (Fig. 6); d = 2.85 r_c (the circumscribed circle), D the clear gap between the base
-disks. The run at a doubled N checks the reduced head. Writes docs/reproduction/fig05_06_triangles.png,
+disks, on the ten-block N = 7800 runs when they are there (else on the largest N of DIR). The other
+N check the head; the four-block N = 7800 runs check the protocol (same pile, shorter flow). Writes docs/reproduction/fig05_06_triangles.png,
 fig05_triangles.csv and .json.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -32,21 +36,48 @@ MIN_RATIO = 5.0
 BOOT = 200
 
 
+PAPER_CAMPAIGN = Path(__file__).resolve().parents[1] / "campaigns" / "fig05_triangles_paper.yaml"
+
+
+def _paper_option(ap):
+    ap.add_argument("--paper-runs", default="runs/fig05_triangles_paper",
+                    help="campaign folder of the paper-size, ten-block runs (default runs/fig05_triangles_paper)")
+
+
+def _finished(rows):
+    return [r for r in rows if isinstance(r.get("flux"), float) and not math.isnan(r["flux"])]
+
+
+def _label(r) -> str:
+    """A run set's label: its N and number of blocks (the same N ran with four and ten blocks)."""
+    return f"N = {r['n']:g}, {r['n_blocks']:g} blocks"
+
+
 def _fit_dict(f):
     return {"params": f.params, "errors": f.errors, "chi2": f.chi2, "dof": f.dof,
             "chi2_per_dof": f.chi2 / f.dof if f.dof > 0 else None}
 
 
 def main():
-    args = parse_args(__doc__, "fig05_triangles.yaml", "runs/fig05_triangles")
+    args = parse_args(__doc__, "fig05_triangles.yaml", "runs/fig05_triangles", extra=_paper_option)
     wall = run(args)
-    rows = [r for r in runs_table(args.runs) if isinstance(r.get("flux"), float) and not math.isnan(r["flux"])]
+    paper = argparse.Namespace(**{**vars(args), "runs": args.paper_runs, "campaign": PAPER_CAMPAIGN})
+    wall_paper = run(paper)
+    rows = _finished(runs_table(args.runs))
+    paper_rows = _finished(runs_table(args.paper_runs)) if (Path(args.paper_runs) / "analysis" / "runs.csv").is_file() \
+        else []
     by_n: dict = {}
     for r in rows:
-        by_n.setdefault(r["n"], []).append(r)
-    # the main set: the largest N with at least 3 holes; the others check the head reduction
-    n_base = max(n for n, rs in by_n.items() if len(rs) >= 3) if any(len(rs) >= 3 for rs in by_n.values()) \
-        else max(by_n, key=lambda n: len(by_n[n]))
+        by_n.setdefault(_label(r), []).append(r)
+    if len(paper_rows) >= 3:
+        # the main set: the paper's size and protocol; every run of the reduced campaign is a check
+        n_base = _label(paper_rows[0])
+        by_n[n_base] = paper_rows
+        rows = rows + paper_rows
+    else:
+        # the largest N with at least 3 holes; the others check the head reduction
+        n_base = max(n for n, rs in by_n.items() if len(rs) >= 3) if any(len(rs) >= 3 for rs in by_n.values()) \
+            else max(by_n, key=lambda n: len(by_n[n]))
     main_rows = sorted(by_n[n_base], key=lambda r: r["hole"])
     d = main_rows[0]["grain_diameter"]
     D = np.array([r["hole"] for r in main_rows])
@@ -68,12 +99,13 @@ def main():
     vfit = fit_exit_velocity(D, vy, ve, w.params["k"], d, MIN_RATIO)
     # the reduction check: the same hole with a doubled N (head)
     check = []
-    for r in sorted(rows, key=lambda r: (r["n"], r["hole"])):
-        if r["n"] != n_base:
+    for r in sorted(rows, key=lambda r: (r["n"], r["n_blocks"], r["hole"])):
+        if _label(r) != n_base:
             same = [m for m in main_rows if math.isclose(m["hole"], r["hole"])]
             if same:
                 m = same[0]
-                check.append({"D_over_d": r["hole"] / d, "n": [m["n"], r["n"]], "flux": [m["flux"], r["flux"]],
+                check.append({"D_over_d": r["hole"] / d, "n": [m["n"], r["n"]], "blocks": [m["n_blocks"], r["n_blocks"]],
+                              "flux": [m["flux"], r["flux"]],
                               "flux_sem": [m["flux_sem"], r["flux_sem"]],
                               "z": (r["flux"] - m["flux"]) / math.hypot(m["flux_sem"], r["flux_sem"]),
                               "vy": [m["vy"], r["vy"]], "vy_sem": [m["vy_sem"], r["vy_sem"]]})
@@ -86,7 +118,7 @@ def main():
     for ax, y, e, fit, ylab, title in ((a5, fl, fe, w, "flux dN/dt (grains per unit time)", "Fig. 5: flux"),
                                        (a6, -vy, ve, vfit, "exit velocity -v_y (sigma per unit time)",
                                         "Fig. 6: exit v_y")):
-        ax.errorbar(D[inc] / d, y[inc], yerr=e[inc], fmt="o", color="C0", capsize=2, label=f"N = {n_base:g} (fitted)")
+        ax.errorbar(D[inc] / d, y[inc], yerr=e[inc], fmt="o", color="C0", capsize=2, label=f"{n_base} (fitted)")
         if (~inc).any():
             ax.errorbar(D[~inc] / d, y[~inc], yerr=e[~inc], fmt="o", mfc="none", color="C0", capsize=2,
                         label="D/d < 5 (not fitted)")
@@ -97,13 +129,13 @@ def main():
         pfit = pk if fit is w else fit_exit_velocity(D, vy, ve, PAPER_K, d, MIN_RATIO)
         Dp = np.linspace(max(D.min(), PAPER_K * d), D.max(), 200)
         ax.plot(Dp / d, sign * pfit.predict(Dp), "C2--", label=f"paper's k = {PAPER_K} (C or A fitted)")
-        for j, n in enumerate(sorted(k for k in by_n if k != n_base)):
+        for j, n in enumerate(sorted((k for k in by_n if k != n_base), key=lambda k: (by_n[k][0]["n"], k))):
             rs = sorted(by_n[n], key=lambda r: r["hole"])
             xs = [r["hole"] / d + 0.08 * (j + 1) for r in rs]
             ys = [r["flux"] if fit is w else -r["vy"] for r in rs]
             es = [r["flux_sem"] if fit is w else r["vy_sem"] for r in rs]
             ax.errorbar(xs, ys, yerr=es, fmt="^" if len(rs) == 1 else "s", mfc="none", color=f"C{3 + j}", capsize=2,
-                        label=f"N = {n:g} (head x {n / n_base:.2g})")
+                        label=f"{n} (head x {rs[0]['n'] / main_rows[0]['n']:.2g})")
         ax.set_xlabel("hole size D / d (d = 2.85 r_c)")
         ax.set_ylabel(ylab)
         ax.set_title(title, fontsize="medium")
@@ -117,7 +149,9 @@ def main():
     write_csv(out / "fig05_triangles.csv", tab)
     res = {"d": d, "min_ratio": MIN_RATIO, "fits": fits, "head_check": check, "k_centre_definition":
            w.params["k"] + 2 ** (1 / 6) / d,
-           "wall": campaign_wall(args.runs), "driver_wall_s": wall}
+           "main_set": n_base, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
+    if paper_rows:
+        res.update(wall_paper=campaign_wall(args.paper_runs), driver_wall_paper_s=wall_paper)
     write_json(out / "fig05_triangles.json", res)
     for r in rows:
         print(f"{r['run']}: D/d = {r['hole'] / d:.2f}, flux = {r['flux']:.2f} +- {r['flux_sem']:.2f}, "
