@@ -15,7 +15,7 @@ from conftest import dense_lattice, write_data
 from test_pair_gran_wca_friction import DT, KT, PHI_FLIP, REL_ROUNDOFF, pair_disks
 from test_pair_gran_wca_friction import _current_plugin  # noqa: F401  (autouse fixture)
 
-from support.mpi_decks import run_grid
+from support.mpi_decks import disk_deck_head, run_grid
 
 pytestmark = pytest.mark.mpi
 
@@ -29,28 +29,18 @@ MOVES = 8
 MOVE = 0.3
 DRIVE_U, DRIVE_STEPS = 0.2, 5
 
-HEAD = """\
-units lj
-dimension 2
-atom_style sphere
-atom_modify map array
-boundary p p p
-newton ${{newton}}
-processors * 1 1
-comm_modify vel yes
-read_data {data}
-set group all mass 1.0
-pair_style gran/wca friction {kt}
-pair_coeff 1 1 {coeff}
-neighbor 0.3 bin
-neigh_modify every 1 delay 0 check yes
-timestep {dt}
-thermo_modify norm no
-"""
+#: the dense packing's pair coefficients (the paper's damping)
+DENSE = "1.0 1.0 100.0 100.0 0.5"
+
+
+def head(data, coeff: str = DENSE) -> str:
+    """The decks' opening: the frictional pair style, ranks split along x, the test's time step."""
+    return disk_deck_head(data, f"gran/wca friction {KT}", coeff, processors="* 1 1") + \
+        f"timestep {DT}\nthermo_modify norm no\n"
 
 
 def pair_deck(data):
-    lines = [HEAD.format(data=data, kt=KT, coeff="1.0 1.0 0 0 0.5", dt=DT),
+    lines = [head(data, "1.0 1.0 0 0 0.5"),
              "group two id 2",
              f"velocity two set {-DRIVE_U * np.sin(PHI_FLIP):.17g} "
              f"{DRIVE_U * np.cos(PHI_FLIP):.17g} 0", f"run {DRIVE_STEPS}",
@@ -64,7 +54,7 @@ def pair_deck(data):
 
 
 def dense_deck(data):
-    return HEAD.format(data=data, kt=KT, coeff="1.0 1.0 100.0 100.0 0.5", dt=DT) + f"""\
+    return head(data) + f"""\
 fix nve all nve/sphere disc
 fix 2d all enforce2d
 run {RUN_STEPS}
@@ -131,7 +121,9 @@ run {steps}
 write_dump all custom ${{out}}.end id x y vx vy omegaz fx fy tqz modify sort id format float %.17g
 """
 
-DATA_READ = HEAD.replace("read_data {data}", "read_data ${{restart}}") + """\
+def data_read_deck(steps: int) -> str:
+    """The restart test's control: the same state from the data file ${restart} (no springs)."""
+    return head("${restart}") + f"""\
 fix nve all nve/sphere disc
 fix 2d all enforce2d
 run {steps}
@@ -150,7 +142,7 @@ def test_restart_carries_history_across_rank_counts(tmp_path):
     disks.v[:, 0] += DRIFT_SPEED
     data = write_data(tmp_path / "dense.data", disks)
     write = tmp_path / "in.write"
-    write.write_text(HEAD.format(data=data, kt=KT, coeff="1.0 1.0 100.0 100.0 0.5", dt=DT) + f"""\
+    write.write_text(head(data) + f"""\
 fix nve all nve/sphere disc
 fix 2d all enforce2d
 run {HALF_STEPS}
@@ -162,8 +154,7 @@ write_dump all custom ${{out}}.end id x y vx vy omegaz fx fy tqz modify sort id 
     read = tmp_path / "in.read"
     read.write_text(RESTART_READ.format(dt=DT, steps=HALF_STEPS))
     from_data = tmp_path / "in.data"
-    from_data.write_text(DATA_READ.format(data="", kt=KT, coeff="1.0 1.0 100.0 100.0 0.5", dt=DT,
-                                          steps=HALF_STEPS))
+    from_data.write_text(data_read_deck(HALF_STEPS))
     ref_tag = tmp_path / "w_np1_on"
     run_deck(write, ref_tag, 1, {"newton": "on"})
     base = read_dump(f"{ref_tag}.end")

@@ -12,7 +12,7 @@ import pytest
 from conftest import dense_lattice, write_data
 
 from support import reference_wca as ref
-from support.mpi_decks import read_dump, run_grid
+from support.mpi_decks import disk_deck_head, read_dump, run_grid
 
 pytestmark = pytest.mark.mpi
 
@@ -29,20 +29,9 @@ RUN_STEPS = 300
 DRIFT_SPEED = 5.0
 PAPER = "1.0 1.0 100.0 100.0 0.5"
 
-DECK = """\
-units lj
-dimension 2
-atom_style sphere
-atom_modify map array
-boundary p p p
-newton ${{newton}}
-comm_modify vel yes
-read_data {data}
-set group all mass 1.0
-pair_style gran/wca
-pair_coeff 1 1 {coeff}
-neighbor 0.3 bin
-neigh_modify every 1 delay 0 check yes
+def deck(data, coeff: str, steps: int) -> str:
+    """Forces after run 0 (dump .0), state after ``steps`` damped steps (dump .1)."""
+    return disk_deck_head(data, "gran/wca", coeff) + f"""\
 fix nve all nve/sphere disc
 fix 2d all enforce2d
 timestep 1.0e-3
@@ -63,7 +52,7 @@ def mpi_runs(tmp_path_factory, request):
     # DRIFT_SPEED * RUN_STEPS * dt = 1.5 sigma, so disks migrate between ranks
     disks.v[:, 0] += DRIFT_SPEED
     data = write_data(tmp / "dense.data", disks)
-    tags = run_grid(tmp, "wca", DECK.format(data=data, coeff=PAPER, steps=RUN_STEPS))
+    tags = run_grid(tmp, "wca", deck(data, PAPER, RUN_STEPS))
     out = {key: (read_dump(f"{tag}.0"), read_dump(f"{tag}.1")) for key, tag in tags.items()}
     return disks, out
 

@@ -20,6 +20,20 @@ import pytest
 DECK_TIMEOUT = 120
 
 
+def disk_deck_head(data: str, pair: str, coeff: str, processors: str | None = None) -> str:
+    """The opening of the pair-style tests' 2D disk decks: reduced LJ units, sphere atoms of mass 1
+    read from ``data``, ``pair_style PAIR`` with ``pair_coeff 1 1 COEFF``, newton from the deck
+    variable ``newton``, ghost velocities communicated (the damping needs them), neighbour lists
+    checked every step; ``processors`` (e.g. "* 1 1") fixes the rank grid."""
+    lines = ["units lj", "dimension 2", "atom_style sphere", "atom_modify map array", "boundary p p p",
+             "newton ${newton}"]
+    if processors:
+        lines.append(f"processors {processors}")
+    lines += ["comm_modify vel yes", f"read_data {data}", "set group all mass 1.0", f"pair_style {pair}",
+              f"pair_coeff 1 1 {coeff}", "neighbor 0.3 bin", "neigh_modify every 1 delay 0 check yes"]
+    return "\n".join(lines) + "\n"
+
+
 def mpi_binaries() -> tuple[str, str]:
     """(mpirun, lmp) next to the Python interpreter; skips the test if either is missing. Loads the
     mpich wheel's libmpi first (the lmp script needs it on the loader's path)."""
