@@ -22,6 +22,7 @@ from ..run_folder import GRAIN_MODELS, RunFolder, RunGeometry
 from ..run_folder.files import DUMP_FILE
 from ..run_folder.ownership import OutputFolder
 from ._outdir import check_output_folder
+from ._pairs import parse_pairs
 
 if TYPE_CHECKING:
     from ..reports.run_report import RunReport
@@ -83,18 +84,6 @@ def _geometry(args, run_dir: RunFolder | None) -> RunGeometry:
         raise
 
 
-def _columns(items) -> dict:
-    out = {}
-    for it in items or []:
-        if "=" not in it:
-            raise ValueError(f"--column expects NAME=DUMPCOLUMN (e.g. omegaz=c_spin), got {it!r}")
-        k, v = it.split("=", 1)
-        if k.strip() in out:
-            raise ValueError(f"--column {k.strip()} given twice")
-        out[k.strip()] = v.strip()
-    return out
-
-
 def _stress_kinetic(option: str, run_dir) -> str:
     """``--stress-kinetic``; for our run folders "auto" means "included": silo-lmp decks dump
     ``compute stress/atom NULL``, whose per-atom stress contains the kinetic term."""
@@ -143,7 +132,7 @@ def _prepare(args, i, dump, run_dir, logs):
                       cg=args.cg, cg_width=args.cg_width, inertia=args.inertia,
                       pressure_profile=args.pressure_profile, paths_frames=args.paths_frames,
                       profile_dy=args.profile_dy, wall_types=args.wall_types, grain_types=args.grain_types,
-                      columns=_columns(args.column), stress_kinetic=_stress_kinetic(args.stress_kinetic, run_dir),
+                      columns=parse_pairs(args.column, "--column", "NAME=DUMPCOLUMN (e.g. omegaz=c_spin)"), stress_kinetic=_stress_kinetic(args.stress_kinetic, run_dir),
                       formats=("png", "pdf") if args.pdf else ("png",),
                       figures=not (args.no_figures or args.no_run_figures), overwrite=args.overwrite)
     return geom, log, name, opts

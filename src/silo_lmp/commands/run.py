@@ -12,24 +12,13 @@ from ..analysis.defaults import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS, SAMPLE_STEPS
 from ..run_folder.files import ANALYSIS_DIR, ANALYSIS_FILE
 from ..run_folder.ownership import check_folder
 from ._outdir import check_output_folder
+from ._pairs import parse_pairs
 
 
 #: room left for the transient after the hole opens, in blocks (``--analyze``)
 TRANSIENT_BLOCKS = 2
 #: minimum number of fine flux samples per run for steady-state detection (``--analyze``)
 FINE_SAMPLES = 20
-
-
-def _parse_vars(pairs) -> dict:
-    out = {}
-    for item in pairs or []:
-        if "=" not in item:
-            raise ValueError(f"--var expects NAME=VALUE, got {item!r}")
-        k, v = item.split("=", 1)
-        if k.strip() in out:
-            raise ValueError(f"--var {k.strip()} given twice")
-        out[k.strip()] = v.strip()
-    return out
 
 
 def _run(args) -> int:
@@ -46,7 +35,7 @@ def _run(args) -> int:
         check_folder(Path(args.out) / ANALYSIS_DIR, what="analysis", overwrite=args.overwrite)
     progress = "off" if args.verbose else ("plain" if args.quiet else "auto")
     try:
-        run = run_scene(scene, args.out, np=args.np, engine=args.engine, variables=_parse_vars(args.var),
+        run = run_scene(scene, args.out, np=args.np, engine=args.engine, variables=parse_pairs(args.var, "--var", "NAME=VALUE"),
                         echo=args.verbose, progress=progress, overwrite=args.overwrite, scene_file=args.scene,
                         oversubscribe=args.oversubscribe)
     except RunError as exc:
