@@ -166,13 +166,19 @@ def _janssen_figures(rows, figures: Path, jprofile) -> None:
                      color=color, label=f"{lab}: linear fit at h_max (hydrostatic reference)")
     axes[0].set_yscale("log")
     axes[1].legend(fontsize=7)
-    axes[0].set_xlabel("W (d)")
-    axes[1].set_xlabel("W (d)")
-    axes[0].set_ylabel("lambda (d)")
-    axes[1].set_ylabel("p_inf (force / length)")
+    _finish(fig, axes[:2], ("W (d)", "W (d)"), ("lambda (d)", "p_inf (force / length)"), figures / "janssen_fits.png")
+
+
+def _finish(fig, axes, xlabels, ylabels, path: Path) -> None:
+    """Label the axes (a legend on the first), lay out, save at the figures' 120 dpi, close."""
+    import matplotlib.pyplot as plt
+
+    for ax, xl, yl in zip(axes, xlabels, ylabels):
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(figures / "janssen_fits.png", dpi=120)
+    fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
@@ -320,14 +326,8 @@ def _flux_figure(rows, figures: Path) -> None:
             dd = np.linspace(k, D.max(), 100)
             axes[0].plot(dd, C * (dd - k) ** 1.5, "-", color=line[0].get_color(), lw=1)
             axes[1].plot(dd, C ** (2 / 3) * (dd - k), "-", color=line[0].get_color(), lw=1)
-    axes[0].set_xlabel("D (d)")
-    axes[0].set_ylabel("flux (grains / time)")
-    axes[1].set_xlabel("D (d)")
-    axes[1].set_ylabel("flux^(2/3): linear in D, zero at k d")
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(figures / "flux.png", dpi=120)
-    plt.close(fig)
+    _finish(fig, axes[:2], ("D (d)", "D (d)"), ("flux (grains / time)", "flux^(2/3): linear in D, zero at k d"),
+            figures / "flux.png")
 
 
 def clogging_control(index: dict, figures: Path) -> dict:
