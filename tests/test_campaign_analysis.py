@@ -58,3 +58,45 @@ def test_single_pass_curves_count_every_grain_that_left(tmp_path):
         opened, final = steps["hole_opened"] * 1e-3, steps["final"] * 1e-3
         assert area == pytest.approx(np.sum((ev.time >= opened - 1e-9) & (ev.time <= final + 1e-9)), abs=1e-9)
         assert area > 0
+
+
+def test_flux_against_head_uses_the_measured_surface_when_the_flow_is_dumped(tmp_path):
+    """With a flow dump the head is the measured surface (analysis.head.run_head), not the settled-height
+    estimate (N hull areas at packing 0.8 over W, which is too high for soft disks under g = 10); checked
+    on a flat lattice written into one run's dump: R rows of unit spacing from half a diameter above the
+    base have their surface R - 1/2 above it in every frame."""
+    from silo_lmp.analysis import write_dump
+    from silo_lmp.analysis.head import run_head
+    from silo_lmp.run_folder import RunFolder
+    from silo_lmp.scene import scene_from_dict
+    from silo_lmp.scene.model import settled_height
+
+    dumped = {**BASE, "outputs": {"dump": {"every": 500, "phases": ["flow"]}}}
+    spec = campaign_from_dict({
+        "scene": dumped, "sweep": {"grid": {"container.hole": [3.5, 4.5]}},
+        "measure": {"block_steps": 1000, "n_blocks": 3, "transient_steps": 1000},
+        "analysis": {"flux_vs_head": True, "error_budget": False, "figures": False}}, source="h.yaml")
+    index = _run_all(spec, tmp_path)
+    res = analyze_set(spec, tmp_path, index)["flux_vs_head"]
+    assert set(res["head_source"].values()) == {"measured"}
+    estimate = settled_height(scene_from_dict(BASE))
+    folders = {r["name"]: r["folder"] for r in index["runs"]}
+    for name, row in zip(sorted(folders), sorted(res["rows"], key=lambda r: r[1])):
+        h, spread = run_head(folders[name], 1000)
+        assert row[0] == pytest.approx(h)            # d = 1
+        assert 0 < h < 0.9 * estimate                 # the estimate runs high
+    # the analytic case: a flat lattice in place of one run's dump
+    rf = RunFolder(folders["hole3.5"])
+    g = rf.geometry
+    opened = json.loads(rf.summary_file.read_text())["steps"]["hole_opened"]
+    rows = 7
+    xs, ys = np.meshgrid(np.arange(g.x_lo + 0.5, g.x_hi - 0.49, 1.0), g.base_y + 0.5 + np.arange(rows))
+    n = xs.size
+    atoms = {"id": np.arange(1, n + 1), "type": np.ones(n), "x": xs.ravel(), "y": ys.ravel(), "z": np.zeros(n),
+             "vx": np.zeros(n), "vy": np.zeros(n), "vz": np.zeros(n)}
+    box = ((g.x_lo - 1, g.x_hi + 1), (g.base_y - 5, g.base_y + 30), (-0.5, 0.5))
+    frames = [{"step": opened + 500 * k, "box": box, "atoms": atoms} for k in range(6)]
+    write_dump(rf.dump_file, frames)
+    h, spread = run_head(rf.path, 1000)           # frames at opened + 1000, 1500, 2000, 2500
+    assert (h, spread) == (pytest.approx(rows - 0.5), pytest.approx(0.0, abs=1e-12))
+    assert run_head(rf.path, 10 ** 6) is None     # no frame after such a transient

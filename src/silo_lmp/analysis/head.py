@@ -67,3 +67,30 @@ def surface_heights(trajectory, geometry=None, strip_diameters: float = 2.0, fra
         out.append(free_surface_height(fr.x[up], fr.y[up], g.x_lo, g.x_hi, strip_diameters * g.grain_diameter)
                    - g.base_y)
     return np.asarray(out)
+
+
+def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0):
+    """The measured head of a flowing run folder: (mean, standard deviation) of ``surface_heights``
+    over the grain dump's frames at least ``transient_steps`` after the hole opened (length unit of
+    the dump); None when the run has no grain dump of its flow (then only an estimate is possible,
+    e.g. ``scene.model.settled_height``, which for soft disks under g = 10 runs ~50 % high).
+    """
+    import json
+    import math
+
+    from ..run_folder import RunFolder
+    from .trajectory import open_trajectory
+
+    rf = RunFolder(folder)
+    dump = rf.dump_file
+    if dump is None or not dump.is_file():
+        return None
+    opened = json.loads(rf.summary_file.read_text())["steps"]["hole_opened"]
+    if opened is None:
+        return None
+    traj = open_trajectory(dump, rf.geometry, check=False)
+    steady = [i for i, st in enumerate(traj.steps) if st >= opened + transient_steps]
+    if not steady:
+        return None
+    h = surface_heights(traj, rf.geometry, strip_diameters, frames=steady)
+    return float(np.mean(h)), (float(np.std(h, ddof=1)) if h.size > 1 else math.nan)

@@ -3,9 +3,10 @@
 * ``runs.csv``: one row per finished run (swept values, geometry, flux, errors, wall time);
 * Beverloo (``analysis.beverloo``): ``reports.set_report.beverloo_over_runs`` per group of
   runs that differ only in the hole and seed (``beverloo/`` or ``beverloo_<group>/``);
-* flux against width (``flux_vs_width``) and against head (``flux_vs_head``, head = settled
-  height of N grains, ``scene.model.settled_height``: N grain hull areas at packing 0.8 over W),
-  one curve per hole;
+* flux against width (``flux_vs_width``) and against head (``flux_vs_head``, head = the measured
+  surface height of the run's flow dump after the transient, ``analysis.head.run_head``; for a run
+  without a dump the settled-height estimate ``scene.model.settled_height``, N grain hull areas at
+  packing 0.8 over W, ~50 % high for soft disks; ``head_source`` says which), one curve per hole;
 * single-pass curves (``single_pass``): ``reports.set_report.single_pass_over_runs``;
 * the error budget (``error_budget``, ``campaign.budget``);
 * with settle once: the estimated wall time it saved (``settle_once_saving``).
@@ -22,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.exits import read_exit_log
+from ..analysis.head import run_head
 from ..analysis.outputs import save_figure, write_csv, write_json
 from ..reports.set_report import beverloo_over_runs, single_pass_over_runs
 from ..run_folder import RunGeometry
@@ -107,6 +109,15 @@ def _against(measured, xfun, xlabel: str, name: str, out: Path, figures: bool) -
     return {"x": xlabel, "rows": a.tolist()}
 
 
+def _head(m, transient_steps) -> tuple[float, str]:
+    """(head, "measured" | "estimated") of a run: the mean surface height of its flow dump after the
+    transient (``analysis.head.run_head``), else the settled-height estimate of its scene."""
+    got = run_head(m.folder, transient_steps or 0)
+    if got is not None:
+        return got[0], "measured"
+    return settled_height(scene_from_dict(m.summary["scene"])), "estimated"
+
+
 def settle_once_saving(measured, piles) -> dict:
     """Wall time that settling once saved, estimated: each run opened from a pile would have settled
     about as long as its pile did (same grains and container, its own hole plugged), at its own
@@ -166,9 +177,14 @@ def analyze_set(spec, folder, index: dict) -> dict:
         res["flux_vs_width"] = _against(measured, lambda m: m.geometry["width"] / m.geometry["grain_diameter"],
                                         "W / d", "flux_vs_width", out, a.figures)
     if a.flux_vs_head:
+        heads = {m.name: _head(m, spec.measure.transient_steps) for m in measured if m.flux is not None}
+        measured_all = all(src == "measured" for _, src in heads.values())
         res["flux_vs_head"] = _against(
-            measured, lambda m: settled_height(scene_from_dict(m.summary["scene"])) / m.geometry["grain_diameter"],
-            "head (settled height of N grains) / d", "flux_vs_head", out, a.figures)
+            measured, lambda m: heads[m.name][0] / m.geometry["grain_diameter"],
+            "head (measured surface height) / d" if measured_all else
+            "head / d (estimated where a run has no dump: settled height of N grains)", "flux_vs_head", out,
+            a.figures)
+        res["flux_vs_head"]["head_source"] = {k: src for k, (_, src) in heads.items()}
     if a.single_pass is not None:
         runs = []
         for m in measured:
