@@ -311,6 +311,31 @@ void PairGranWCA::compute(int eflag, int vflag)
   if (vflag_fdotr) virial_fdotr_compute();
 }
 
+// Newton's third law for a pair whose j forces are summed on this rank: -fp on j, and the same
+// torque as on i (Eqs. 5-6: the transverse force acts at the contact point, half way between two
+// disks of equal size); then the energy/virial tally (ev_tally_xyz: fp is the force on i).
+template <int EVFLAG, int NEWTON_PAIR, int SPIN>
+inline void PairGranWCA::react_and_tally(int i, int j, int nlocal, const double fp[3],
+                                         const double tor[3], const double del[3], double evdwl)
+{
+  if (NEWTON_PAIR || j < nlocal) {
+    double *const fj = atom->f[j];
+    fj[0] -= fp[0]; fj[1] -= fp[1]; fj[2] -= fp[2];
+    if (SPIN) {
+      double *const tj = atom->torque[j];
+      tj[0] += tor[0]; tj[1] += tor[1]; tj[2] += tor[2];
+    }
+  }
+  if (EVFLAG)
+    ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, evdwl, 0.0, fp[0], fp[1], fp[2], del[0], del[1], del[2]);
+}
+
+void PairGranWCA::same_position(int i, int j)
+{
+  error->one(FLERR, "Pair gran/wca: atoms {} and {} are at the same position", atom->tag[i],
+             atom->tag[j]);
+}
+
 // The kernel keeps atom i's position, velocity, spin and coefficient rows in locals and
 // sums the force and torque on i locally, written once per i.
 template <int EVFLAG, int NEWTON_PAIR, int SPIN>
@@ -351,22 +376,14 @@ void PairGranWCA::eval()
       const double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
       const int jtype = type[j];
       if (rsq >= cutsqi[jtype] || factor == 0.0) continue;
-      if (rsq == 0.0)
-        error->one(FLERR, "Pair gran/wca: atoms {} and {} are at the same position", atom->tag[i],
-                   atom->tag[j]);
+      if (rsq == 0.0) same_position(i, j);
       PairForce p;
       pair_force<SPIN>(del, rsq, vi, wi, v, omega, j, c, jtype, factor, p);
       if (SPIN) { txi += p.tor[0]; tyi += p.tor[1]; tzi += p.tor[2]; }
       fxi += p.f[0]; fyi += p.f[1]; fzi += p.f[2];
-      if (NEWTON_PAIR || j < nlocal) {
-        f[j][0] -= p.f[0]; f[j][1] -= p.f[1]; f[j][2] -= p.f[2];
-        if (SPIN) { torque[j][0] += p.tor[0]; torque[j][1] += p.tor[1]; torque[j][2] += p.tor[2]; }
-      }
-      if (EVFLAG) {
-        const double evdwl = eflag_either ? pair_energy(p.sr6, c.eps[jtype], factor) : 0.0;
-        ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, evdwl, 0.0, p.f[0], p.f[1], p.f[2], del[0],
-                     del[1], del[2]);
-      }
+      const double evdwl =
+          (EVFLAG && eflag_either) ? pair_energy(p.sr6, c.eps[jtype], factor) : 0.0;
+      react_and_tally<EVFLAG, NEWTON_PAIR, SPIN>(i, j, nlocal, p.f, p.tor, del, evdwl);
     }
     f[i][0] += fxi; f[i][1] += fyi; f[i][2] += fzi;
     if (SPIN) { torque[i][0] += txi; torque[i][1] += tyi; torque[i][2] += tzi; }
@@ -426,9 +443,7 @@ void PairGranWCA::eval_friction()
       const double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
       const int jtype = type[j];
       if (rsq >= cutsqi[jtype] || factor == 0.0) continue;
-      if (rsq == 0.0)
-        error->one(FLERR, "Pair gran/wca: atoms {} and {} are at the same position", tag[i],
-                   tag[j]);
+      if (rsq == 0.0) same_position(i, j);
       double xs[3];
       find_history(h, i, j, tag, rebuilt, xs);
       FrictionForce p;
@@ -443,16 +458,9 @@ void PairGranWCA::eval_friction()
 
       txi += p.tor[0]; tyi += p.tor[1]; tzi += p.tor[2];
       fxi += p.f[0]; fyi += p.f[1]; fzi += p.f[2];
-      if (NEWTON_PAIR || j < nlocal) {
-        f[j][0] -= p.f[0]; f[j][1] -= p.f[1]; f[j][2] -= p.f[2];
-        torque[j][0] += p.tor[0]; torque[j][1] += p.tor[1]; torque[j][2] += p.tor[2];
-      }
-      if (EVFLAG) {
-        const double evdwl =
-            eflag_either ? pair_energy(p.sr6, c.eps[jtype], factor) + p.espring : 0.0;
-        ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, evdwl, 0.0, p.f[0], p.f[1], p.f[2], del[0],
-                     del[1], del[2]);
-      }
+      const double evdwl =
+          (EVFLAG && eflag_either) ? pair_energy(p.sr6, c.eps[jtype], factor) + p.espring : 0.0;
+      react_and_tally<EVFLAG, NEWTON_PAIR, 1>(i, j, nlocal, p.f, p.tor, del, evdwl);
     }
     f[i][0] += fxi; f[i][1] += fyi; f[i][2] += fzi;
     torque[i][0] += txi; torque[i][1] += tyi; torque[i][2] += tzi;

@@ -53,6 +53,12 @@ class PairGranWCA : public Pair {
   template <int EVFLAG, int NEWTON_PAIR, int SPIN> void eval();
   // friction kernel: the spring needs history and spins
   template <int EVFLAG, int NEWTON_PAIR> void eval_friction();
+  // both kernels: the reaction on j (force -fp, the same torque tor) when j's forces are
+  // summed here, and the energy/virial tally of the pair
+  template <int EVFLAG, int NEWTON_PAIR, int SPIN>
+  void react_and_tally(int i, int j, int nlocal, const double fp[3], const double tor[3],
+                       const double del[3], double evdwl);
+  [[noreturn]] void same_position(int i, int j);
 };
 
 }    // namespace LAMMPS_NS
