@@ -7,7 +7,9 @@ run with silo_lmp.runner.run_scene into DIR/fig09 (reused when finished); maps w
 silo_lmp.analysis.FieldMaps over the frames from --skip time units after the opening (the steady
 flow), bins of --bin d. Writes docs/reproduction/fig09_pressure_map.png, fig14_ke_trans_map.png,
 fig15_ke_rot_map.png, fig09_fields.csv (the maps) and fig09_fields.json (the numbers quoted in
-docs/reproduction.md, with the wall times).
+docs/reproduction.md, with the wall times). The pressure map includes the container disks' half of
+every grain-wall pair virial (the run's walls.lammpstrj, scene outputs.wall_forces; FieldMaps(walls=));
+the json also gives the map without it, near the walls, to show what that half changes.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def main(argv=None) -> None:
 
     from pathlib import Path
 
-    from silo_lmp.analysis import FieldMaps, Grid
+    from silo_lmp.analysis import FieldMaps, Grid, open_wall_forces
     from silo_lmp.analysis.pressure_profile import free_surface_height
     from silo_lmp.plotting import plot_map
 
@@ -45,10 +47,12 @@ def main(argv=None) -> None:
         inside = (last.x > g.x_lo) & (last.x < g.x_hi)
         y_surf = free_surface_height(last.x[inside], last.y[inside], g.x_lo, g.x_hi, 2.0 * d)
         grid = Grid.regular(g.x_lo, g.x_hi, g.base_y - 2 * a.bin * d, y_surf + a.bin * d, a.bin * d)
-        maps = FieldMaps(traj, grid).run(start=start)
+        walls = open_wall_forces(run.wall_forces_file, g)
+        maps = FieldMaps(traj, grid, walls=walls).run(start=start)
         res = numbers(maps, g, y_surf)
+        res.update(wall_half_effect(maps, FieldMaps(traj, grid).run(start=start), g))
         res.update(frames=[int(traj.steps[start]), int(traj.steps[-1])], n_frames=int(maps.results.n_frames),
-                   bin=a.bin * d, y_surface=y_surf, virial_check=maps.virial_check())
+                   bin=a.bin * d, y_surface=y_surf)
         empty = maps.number_density == 0
         for field, name, label in (("pressure", "fig09_pressure_map.png", "pressure (force / length)"),
                                    ("ke_trans", "fig14_ke_trans_map.png", "translational KE per grain"),
@@ -65,6 +69,25 @@ def main(argv=None) -> None:
     res["wall_time_analysis_s"] = round(tm.seconds, 1)
     write_json("fig09_fields.json", res)
     print({k: v for k, v in res.items() if not isinstance(v, (list, dict))})
+
+
+def wall_half_effect(maps, grains_only, g) -> dict:
+    """What the walls' half of the grain-wall virials adds: its share of the integral, and the mean pressure
+    of the bins along the side walls (first bin column each side, above the base) and along the base (the
+    row holding the base line, outside the hole) with and without it."""
+    chk = maps.virial_check()
+    x, y = maps.x_centres, maps.y_centres
+    side = np.zeros(x.size, bool)
+    side[[0, -1]] = True
+    above = y > g.base_y + np.diff(maps.y_edges)[0]
+    base_row = (maps.y_edges[:-1] <= g.base_y) & (maps.y_edges[1:] > g.base_y)
+    off_hole = (x < g.hole_lo) | (x > g.hole_hi)
+    out = {"wall_virial_included": bool(maps.wall_virial_included), "virial_check": chk,
+           "wall_half_share_of_virial": chk["direct_walls"] / chk["direct"]}
+    for nm, m in (("with_walls", maps), ("grains_only", grains_only)):
+        out[f"pressure_side_wall_bins_{nm}"] = float(np.nanmean(m.pressure[side][:, above]))
+        out[f"pressure_base_row_bins_{nm}"] = float(np.nanmean(m.pressure[off_hole][:, base_row]))
+    return out
 
 
 def numbers(maps, g, y_surf: float) -> dict:

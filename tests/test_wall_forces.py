@@ -27,7 +27,7 @@ import json
 import numpy as np
 import pytest
 
-from silo_lmp.analysis import PressureProfile, open_trajectory
+from silo_lmp.analysis import FieldMaps, Grid, PressureProfile, open_trajectory
 from silo_lmp.run_folder import RunFolder
 from silo_lmp.analysis.wall_forces import open_wall_forces
 from silo_lmp.cli import main as cli_main
@@ -217,3 +217,73 @@ def test_wall_forces_without_stress_give_the_balance_and_say_why_no_profile(tmp_
     a = json.loads((tmp_path / "out" / "nostress" / "analysis.json").read_text())
     assert "pressure_profile" not in a and "stress" in a["wall_forces"]["note"]
     assert abs(a["wall_forces"]["load_over_weight"] - 1.0) < REST_NET_FORCE_FRACTION
+
+
+def test_pressure_map_includes_the_walls_half_of_grain_wall_virials(rest_run):
+    """The coarse-grained maps (Fig. 9) with ``walls``: the area integral of the map's sigma_xx is the whole
+    pair virial, grains' halves + the container disks' halves (raw text), i.e. the moment of the forces on
+    the container (virial theorem at rest, computed here from the raw forces of both dumps); without the
+    walls it falls short by the wall half. Also what ``silo-lmp analyze`` wrote for the run's maps."""
+    run, res, summ = rest_run
+    g = RunFolder(run).geometry
+    traj = open_trajectory(run / "dump.lammpstrj", g)
+    walls = open_wall_forces(run / "walls.lammpstrj", g)
+    d = g.grain_diameter
+    grid = Grid.regular(g.x_lo, g.x_hi, g.base_y - d, float(traj.frame(-1).y.max()) + d, d)
+    with_w = FieldMaps(traj, grid, walls=walls).run(start=-1)
+    without = FieldMaps(traj, grid).run(start=-1)
+    area = grid.bin_area
+    _, grains = last_frame(run / "dump.lammpstrj")
+    _, wall = last_frame(run / "walls.lammpstrj")
+    grain_part = -(grains["c_sa[1]"] + grains["vx"] ** 2).sum()
+    wall_half = -wall["c_sa[1]"].sum()
+    moment = (wall["x"] * wall["fx"]).sum() + (grains["x"] * grains["fx"]).sum()
+    tol = DUMP_REL_PRECISION * (np.abs(grains["x"] * grains["fx"]).sum() + np.abs(wall["x"] * wall["fx"]).sum()
+                                + np.abs(grains["c_sa[1]"]).sum() + np.abs(wall["c_sa[1]"]).sum())
+    sxx_with = float(np.sum(with_w.virial_stress[..., 0] * area))
+    sxx_without = float(np.sum(without.virial_stress[..., 0] * area))
+    assert with_w.wall_virial_included and not without.wall_virial_included
+    assert sxx_with == pytest.approx(grain_part + wall_half, abs=tol)
+    assert sxx_with == pytest.approx(moment, abs=tol)
+    assert sxx_without == pytest.approx(grain_part, abs=tol)
+    assert sxx_without < moment - 0.02 * moment   # the bias the walls remove: a few per cent in this pile
+    # the pressure (trace) integral: the global check counts the walls' part
+    chk = with_w.virial_check()
+    assert chk["rel_error"] < 1e-9 and chk["direct_walls"] > 0.02 * chk["direct"]
+    assert without.virial_check()["direct_walls"] == 0.0
+    # the wall halves sit in the bins along the walls and the base: the interior is unchanged
+    diff = with_w.pressure_virial - without.pressure_virial
+    inner = (np.abs(grid.x_centres - g.x_lo) > 1.5 * d) & (np.abs(grid.x_centres - g.x_hi) > 1.5 * d)
+    assert np.allclose(diff[inner][:, grid.y_centres > g.base_y + 1.5 * d], 0.0)
+    assert diff[~inner].sum() > 0
+    # results are read-only (freud style)
+    with pytest.raises(ValueError):
+        with_w.pressure[0, 0] = 0.0
+    # silo-lmp analyze used the walls for the run's maps
+    maps = json.loads((res / "analysis.json").read_text())["maps"]
+    assert maps["wall_virial_included"] is True
+    assert maps["virial_check"]["direct_walls"] > 0 and maps["virial_check"]["rel_error"] < 1e-9
+
+
+def test_pressure_map_walls_errors_name_what_is_missing(rest_run, tmp_path):
+    run, _, _ = rest_run
+    g = RunFolder(run).geometry
+    traj = open_trajectory(run / "dump.lammpstrj", g)
+    grid = Grid.regular(g.x_lo, g.x_hi, g.base_y - 1, g.base_y + 10, 1.0)
+    # a walls dump without the stress columns
+    text = open(run / "walls.lammpstrj").read()
+    frames = text.split("ITEM: TIMESTEP\n")[1:]
+    def strip_stress(fr):
+        lines = fr.splitlines()
+        lines[7] = lines[7].replace(" c_sa[1] c_sa[2] c_sa[4]", "")
+        return "\n".join(lines[:8] + [" ".join(ln.split()[:10]) for ln in lines[8:]]) + "\n"
+    nos = tmp_path / "walls.lammpstrj"
+    nos.write_text("".join("ITEM: TIMESTEP\n" + strip_stress(f) for f in frames))
+    with pytest.raises(ValueError, match=r"walls\.lammpstrj.*c_sa\[1\].*outputs\.wall_forces"):
+        FieldMaps(traj, grid, walls=open_wall_forces(nos, g))
+    # a walls dump that misses the analysed step
+    one = tmp_path / "one" / "walls.lammpstrj"
+    one.parent.mkdir()
+    one.write_text("ITEM: TIMESTEP\n" + frames[0])
+    with pytest.raises(ValueError, match=r"walls\.lammpstrj: no frame at step"):
+        FieldMaps(traj, grid, walls=open_wall_forces(one, g)).run(start=-1)

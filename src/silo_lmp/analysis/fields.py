@@ -24,6 +24,21 @@ S of ``compute stress/atom`` (LAMMPS sign: S = -virial; the dumped columns must
 hold the virial part only, ``compute stress/atom NULL virial``) and
 P_kinetic = (<sum m |v|^2 phi> - rho |u|^2) / 2, the velocity fluctuations about
 the local mean flow. Pressure is force per length (2D).
+
+Grain-wall contacts (``walls``): LAMMPS books half of each pair's virial on each
+of its two atoms, so the grains' stress holds only half of every grain-wall (and
+grain-base, grain-plug) pair. Given the container disks with their per-atom
+stress (``walls``: ``open_wall_forces`` of the ``walls.lammpstrj`` of a run made
+with ``outputs.wall_forces`` and ``stress``), their values, the other halves, are
+added to the stress fields (``virial_stress``, ``pressure_virial``, ``pressure``;
+not to the densities or energies: wall disks are not grains) with the same
+kernel at the wall disk's centre, moved onto the grid's boundary when it lies
+outside (side-wall centres sit r_c/2 outside the walls' inner faces, so with a
+grid spanning x_lo..x_hi they go to the outermost bins; the contacts they stand
+for are inside those bins). Then the area integral of the stress fields is the
+whole pair virial, grains' halves plus walls' halves (``virial_check()``), which
+for a pile at rest equals the moment of the forces on the container (virial
+theorem). ``results.wall_virial_included`` says which case a map is.
 """
 
 from __future__ import annotations
@@ -130,13 +145,25 @@ class FieldMaps(FrameAnalysis):
     trajectory geometry's; None there too: no rotational field); disk_diameter:
     diameter r_c of one disk (default the geometry's, else 1); grain_area: area of
     one grain for the packing fraction (default: number of disks of the grain x
-    pi r_c^2 / 4, overlaps of a triangle's disks ignored).
-    ``run(start, stop, step)`` returns self.
+    pi r_c^2 / 4, overlaps of a triangle's disks ignored); walls: a GrainTrajectory of
+    the container disks with per-atom stress (``open_wall_forces``), holding every
+    analysed step: their half of the grain-wall pair virials is added to the stress
+    fields (module docstring); needs the stress in the grain dump too.
+    ``run(start, stop, step)`` returns self. Result arrays are read-only.
     """
 
     def __init__(self, trajectory, grid: Grid, method: str = "bin", width: float | None = None,
-                 inertia: float | None = None, disk_diameter: float | None = None, grain_area: float | None = None):
+                 inertia: float | None = None, disk_diameter: float | None = None, grain_area: float | None = None,
+                 walls=None):
         super().__init__(trajectory)
+        if walls is not None:
+            trajectory.require(["sxx", "syy", "sxy"],
+                               "the pressure maps that the walls' half of the grain-wall virials is added to")
+            walls.require(["sxx", "syy", "sxy"],
+                          "the walls' half of the grain-wall virials in the pressure maps (a run with "
+                          "outputs.wall_forces and 'stress' in outputs.dump.columns)")
+            self._wall_frame = {int(st): k for k, st in enumerate(walls.steps)}
+        self._walls = walls
         g = trajectory.geometry
         if inertia is None and g is not None:
             inertia = g.moment_of_inertia
@@ -151,7 +178,7 @@ class FieldMaps(FrameAnalysis):
 
     def _prepare(self):
         self._acc = {}
-        self._global = {"virial": 0.0, "count": 0}
+        self._global = {"virial": 0.0, "virial_walls": 0.0, "count": 0}
         self._has_stress = self._has_omega = None
         self._done = False
 
@@ -173,8 +200,27 @@ class FieldMaps(FrameAnalysis):
             q["rot"] = 0.5 * self._inertia * fr.omega**2
         self._global["count"] += fr.n_grains
         d = self._cg.densities(fr.x, fr.y, q)
+        if self._walls is not None:
+            for k, v in self._wall_densities(fr).items():
+                d[k] = d[k] + v
         for k, v in d.items():
             self._acc[k] = self._acc.get(k, 0.0) + v
+
+    def _wall_densities(self, fr) -> dict:
+        """Kernel densities of the container disks' stress at the step of grain frame ``fr`` (their half of
+        the grain-wall pair virials), the disks' centres moved onto the grid where they lie outside."""
+        k = self._wall_frame.get(int(fr.step))
+        if k is None:
+            raise ValueError(f"{self._walls.path}: no frame at step {fr.step} of {self._trajectory.path} "
+                             f"(the walls dump must share the grain dump's steps)")
+        wf = self._walls.frame(k)
+        s = wf.stress
+        g = self._grid
+        x = np.clip(wf.x, g.x_edges[0], g.x_edges[-1])
+        y = np.clip(wf.y, g.y_edges[0], g.y_edges[-1])
+        q = {"vxx": -s[:, 0], "vyy": -s[:, 1], "vxy": -s[:, 2], "vir": -(s[:, 0] + s[:, 1]) / DIM}
+        self._global["virial_walls"] += float(np.sum(q["vir"]))
+        return self._cg.densities(x, y, q)
 
     def _conclude(self):
         nf = self.n_frames
@@ -200,7 +246,12 @@ class FieldMaps(FrameAnalysis):
         r.x_centres, r.y_centres = self._grid.x_centres, self._grid.y_centres
         r.method, r.width = self._cg.method, self._cg.width
         r.n_frames = nf
-        self._virial_total = self._global["virial"] / nf
+        r.wall_virial_included = self._walls is not None and bool(self._has_stress)
+        self._virial_grains = self._global["virial"] / nf
+        self._virial_walls = self._global["virial_walls"] / nf
+        for v in r.values():
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)   # freud style: results are read-only views
         self._done = True
 
     # ---------------------------------------------------------- read-only views
@@ -228,6 +279,8 @@ class FieldMaps(FrameAnalysis):
     pressure = property(lambda self: self._get("pressure"))
     pressure_virial = property(lambda self: self._get("pressure_virial"))
     pressure_kinetic = property(lambda self: self._get("pressure_kinetic"))
+    virial_stress = property(lambda self: self._get("virial_stress"))
+    wall_virial_included = property(lambda self: self._get("wall_virial_included"))
 
     def plot(self, field: str = "packing_fraction", ax=None, label: str | None = None, **kw):
         """Filled contours of one field (e.g. "packing_fraction", "ke_trans", "ke_rot", "pressure"), empty
@@ -240,15 +293,17 @@ class FieldMaps(FrameAnalysis):
     def virial_check(self) -> dict:
         """Compare the area integral of the virial pressure field with the direct sum over grains.
 
-        Returns {"integral", "direct", "rel_error"} (pressure*area, frame-averaged);
-        rel_error = |integral - direct| / |direct|. A large error means the grid
-        does not cover the grains (or, Gaussian, is too coarse for the width).
+        Returns {"integral", "direct", "rel_error", "direct_grains", "direct_walls"} (pressure*area,
+        frame-averaged); direct = direct_grains + direct_walls, the walls' part (their half of the
+        grain-wall pair virials) being 0 without ``walls``; rel_error = |integral - direct| / |direct|.
+        A large error means the grid does not cover the grains (or, Gaussian, is too coarse for the width).
         """
         pv = self._get("pressure_virial")
         integral = float(np.sum(pv * self._grid.bin_area))
-        direct = self._virial_total
+        direct = self._virial_grains + self._virial_walls
         rel = abs(integral - direct) / abs(direct) if direct != 0 else float(abs(integral))
-        return {"integral": integral, "direct": direct, "rel_error": rel}
+        return {"integral": integral, "direct": direct, "rel_error": rel, "direct_grains": self._virial_grains,
+                "direct_walls": self._virial_walls}
 
     def tables(self) -> dict:
         """Flat per-bin columns (x, y and every available field) for CSV output."""

@@ -274,7 +274,7 @@ def _analyze(traj, g, out, exit_log, run, o, walls=None) -> RunReport:
     if first >= traj.n_frames:
         first = 0
     if o.maps:
-        summary["maps"] = _maps(traj, g, o, out, figs, first)
+        summary["maps"] = _maps(traj, g, o, out, figs, first, walls)
     summary["paths"] = _paths(traj, g, o, out, figs)
     if traj.has("sxx") and traj.has("syy") and traj.has("sxy"):
         summary["stress_snapshot"] = _snapshot(traj, g, o, out, figs)
@@ -322,19 +322,24 @@ def _grid(traj, g, o, first=0) -> Grid:
     return Grid.regular(x_lo, x_hi, y_lo, y_hi, b)
 
 
-def _maps(traj, g, o, out, figs, first=0) -> dict:
+def _maps(traj, g, o, out, figs, first=0, walls=None) -> dict:
     inertia = o.inertia if o.inertia is not None else g.moment_of_inertia
+    # the container disks' half of the grain-wall virials, when the run's walls dump carries their stress
+    stress = all(traj.has(k) for k in ("sxx", "syy", "sxy"))
+    wall_cg = walls if stress and walls is not None and all(walls.has(k) for k in ("sxx", "syy", "sxy")) else None
     fm = FieldMaps(traj, _grid(traj, g, o, first), o.cg, o.cg_width, inertia=inertia,
-                   disk_diameter=g.disk_diameter or g.grain_diameter).run(start=first, step=o.map_stride,
-                                                                              progress=o.progress)
+                   disk_diameter=g.disk_diameter or g.grain_diameter, walls=wall_cg).run(start=first, step=o.map_stride,
+                                                                                          progress=o.progress)
     write_csv(out / "fields.csv", fm.tables())
     info: dict = {"method": o.cg, "width": o.cg_width, "bin_size": float(np.diff(fm.x_edges)[0]),
                   "first_step": int(traj.steps[first]),
                   "frames": fm.n_frames, "inertia": inertia, "fields": sorted(k for k in fm.results
-                                                                               if k not in ("x_edges", "y_edges"))}
+                                                                               if k not in ("x_edges", "y_edges",
+                                                                                            "wall_virial_included"))}
     if "pressure_virial" in fm.results:
         info["virial_check"] = fm.virial_check()
         info["stress_kinetic"] = traj.stress_kinetic
+        info["wall_virial_included"] = fm.wall_virial_included
     if o.figures:
         todo = [("packing_fraction", "packing fraction", "map_packing"),
                 ("ke_trans", "translational KE per grain", "map_ke_trans"),
