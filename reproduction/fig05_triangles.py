@@ -66,18 +66,14 @@ def main():
     rows = _finished(runs_table(args.runs))
     paper_rows = _finished(runs_table(args.paper_runs)) if (Path(args.paper_runs) / "analysis" / "runs.csv").is_file() \
         else []
+    rows = rows + paper_rows
     by_n: dict = {}
     for r in rows:
         by_n.setdefault(_label(r), []).append(r)
-    if len(paper_rows) >= 3:
-        # the main set: the paper's size and protocol; every run of the reduced campaign is a check
-        n_base = _label(paper_rows[0])
-        by_n[n_base] = paper_rows
-        rows = rows + paper_rows
-    else:
-        # the largest N with at least 3 holes; the others check the head reduction
-        n_base = max(n for n, rs in by_n.items() if len(rs) >= 3) if any(len(rs) >= 3 for rs in by_n.values()) \
-            else max(by_n, key=lambda n: len(by_n[n]))
+    # the main set: the largest N, most blocks, with at least 3 holes (the paper's size and protocol
+    # when its campaign has finished); every other run checks the head or the protocol
+    full = [k for k, rs in by_n.items() if len(rs) >= 3] or list(by_n)
+    n_base = max(full, key=lambda k: (by_n[k][0]["n"], by_n[k][0]["n_blocks"], len(by_n[k])))
     main_rows = sorted(by_n[n_base], key=lambda r: r["hole"])
     d = main_rows[0]["grain_diameter"]
     D = np.array([r["hole"] for r in main_rows])
