@@ -28,17 +28,19 @@ def parse_args(doc: str, campaign: str, default_runs: str, extra=None) -> argpar
     return a
 
 
-def run(args) -> float:
-    """Run (or resume) the campaign into args.runs; returns the driver's wall time in seconds."""
-    t0 = time.time()
-    if not args.no_run:
-        from silo_lmp.campaign import load_campaign
-        from silo_lmp.campaign.driver import run_campaign
+def run(args) -> float | None:
+    """Run (or resume) the campaign into args.runs; returns the driver's wall time in seconds (None with
+    --no-run: a redraw measures nothing)."""
+    if args.no_run:
+        return None
+    from silo_lmp.campaign import load_campaign
+    from silo_lmp.campaign.driver import run_campaign
 
-        res = run_campaign(load_campaign(args.campaign), args.runs, workers=args.workers)
-        failed = [r["name"] for r in res.index["runs"] if r["status"] != "done"]
-        if failed:
-            print(f"not finished: {', '.join(failed)} (see {args.runs}/index.json)")
+    t0 = time.time()
+    res = run_campaign(load_campaign(args.campaign), args.runs, workers=args.workers)
+    failed = [r["name"] for r in res.index["runs"] if r["status"] != "done"]
+    if failed:
+        print(f"not finished: {', '.join(failed)} (see {args.runs}/index.json)")
     return time.time() - t0
 
 

@@ -83,7 +83,7 @@ def main():
         note.append("not steady (flux rising): " + ", ".join(f"{r['run']} ({r['flux']:.0f} +- {r['flux_sem']:.0f})"
                                                            for r in unsteady))
     if failed:
-        note.append("stopped by a guard: " + ", ".join(failed))
+        note.append("stopped before the end (a grain lost, or a guard): " + ", ".join(failed))
     if note:
         ax.text(0.98, 0.98, "\n".join(note), transform=ax.transAxes, fontsize="x-small", color="0.3", ha="right",
                 va="top")
@@ -92,7 +92,7 @@ def main():
     ax.set_xlabel("container width W (d)")
     ax.set_ylabel("flux dN/dt (grains per unit time)")
     ax.set_title(f"Fig. 7: D = {hole:g} d, N = 50 W (constant head)", fontsize="medium")
-    ax.legend(fontsize="x-small", loc="center right")
+    ax.legend(fontsize="x-small", loc="center right", bbox_to_anchor=(1.0, 0.42))   # between the t curve and the rest
     out = Path(args.out)
     save_figure(ax.figure, out / "fig07_width")
     cols = ("run", "curve", "rel_error", "container.walls.type", "grains.rotation", "width", "n", "flux", "flux_sem", "n_blocks",
