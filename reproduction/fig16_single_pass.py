@@ -7,6 +7,10 @@ on one worker into DIR/fig16 (reused when every run is done); curves from each r
 silo_lmp.analysis.single_pass_curve, in bins of the same scaled width (--scaled-bin time x D^(3/2),
 i.e. bin = scaled-bin / D^(3/2) time units). Writes docs/reproduction/fig16_single_pass_scaled_flux.png,
 fig17_single_pass_vy.png (v_y in bins of 1 time unit), fig16_single_pass.csv and fig16_single_pass.json.
+Each run ends when no grain has left for the campaign's jam window (protocol.flow.jam_time): the json
+gives per hole the grains left inside, when the last one left, and from the run's dump (every 10 time
+units) whether the heaps left behind are at rest (count inside unchanged over the last frames, largest
+displacement between the last two, kinetic energy per grain).
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ CAMPAIGN = "fig16_single_pass.yaml"
 EARLY_FRACTION = 0.7
 #: bin of the exit v_y against time (Fig. 17), time units
 VY_BIN = 1.0
+#: Figs. 16-17 show times up to this multiple of the latest end of the early regime
+SHOW_EARLY_TIMES = 3.0
 #: k of the paper-protocol 3/2-law fit (docs/validation.md), in d = 1
 K_ANNULUS = 2.16
 
@@ -56,6 +62,8 @@ def main(argv=None) -> None:
             t_early = float(c.series.edges[1:][np.searchsorted(cum, EARLY_FRACTION * n_out)] - c.series.edges[0])
             early = c.time < t_early
             rows.append({"run": e["name"], "D": D, "n_out": n_out, "n_grains": s["scene"]["grains"]["n"],
+                         **remaining(Path(e["folder"]), s), **left_over_time(ev, st["hole_opened"] * dt,
+                                                                             t_span[D], s["scene"]["grains"]["n"]),
                          "flow_state": (s.get("flow") or {}).get("state"), "t_end": (st["final"] - st["hole_opened"]) * dt,
                          "t_early": t_early, "scaled_t_early": t_early * D**1.5,
                          "scaled_flux_early_mean": float(np.sum(c.series.counts[early]) / (t_early * D**1.5)),
@@ -80,6 +88,11 @@ def main(argv=None) -> None:
         ax2.set_xlabel(r"$t\,(D - k d)^{3/2}$")
         ax2.set_ylabel(r"$(D - k d)^{-3/2}\,dN/dt$")
         ax2.set_title(f"the same with the empty annulus, k = {K_ANNULUS}", fontsize="small")
+        # the runs go on until the heaps stop (hundreds of time units of a sparse trickle, shown in
+        # fig16_single_pass_remaining.png): the panels show the discharge itself
+        t_show = SHOW_EARLY_TIMES * max(r["scaled_t_early"] for r in rows)
+        ax.set_xlim(0, t_show)
+        ax2.set_xlim(0, t_show)
         save(fig, "fig16_single_pass_scaled_flux.png")
         fig, ax = figure(1, 5.5, 4.0)
         # v_y in bins of the same plain time (VY_BIN) for every hole: the paper's Fig. 17 axis is plain time
@@ -89,8 +102,23 @@ def main(argv=None) -> None:
         ax.set_xlabel("time since opening")
         ax.set_ylabel("mean exit $v_y$")
         ax.set_title("Fig. 17: single pass, exit vertical velocity", fontsize="small")
+        ax.set_xlim(0, SHOW_EARLY_TIMES * max(r["t_early"] for r in rows))
         ax.legend(fontsize="small")
         save(ax.figure, "fig17_single_pass_vy.png")
+        # how the discharge ends: the fraction still inside against time, every hole
+        fig, ax = figure(1, 5.5, 4.0)
+        for c, ev in zip(curves, events):
+            n = rows[[r["D"] for r in rows].index(c.hole)]["n_grains"]
+            t = np.sort(np.asarray(ev.time) - c.series.edges[0])
+            ax.step(np.r_[t, t_span[c.hole]], 1.0 - np.r_[np.arange(1, t.size + 1), t.size] / n, where="post",
+                    lw=1, label=f"D = {c.hole:g}")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("time since opening")
+        ax.set_ylabel("fraction of the grains still inside")
+        ax.set_title("single pass: the end of the discharge", fontsize="small")
+        ax.legend(fontsize="small")
+        save(ax.figure, "fig16_single_pass_remaining.png")
         cols = {"D": [], "time": [], "flux": [], "scaled_time": [], "scaled_flux": [], "vy": [], "count": []}
         for c in curves:
             for k, v in (("time", c.time), ("flux", c.flux), ("scaled_time", c.scaled_time),
@@ -106,6 +134,57 @@ def main(argv=None) -> None:
         print(r)
     print(collapse)
     print(collapse_annulus)
+
+
+#: times since the opening (time units) at which the grains still inside are counted
+LEFT_TIMES = (25, 50, 100, 200, 300, 400, 500, 600)
+#: the exit rate at the end of a run is measured over its last this many time units
+LATE_WINDOW = 100.0
+
+
+def left_over_time(ev, t_open: float, t_end: float, n: int) -> dict:
+    """Grains still inside at LEFT_TIMES (those before the run's end) and the exit rate over the run's
+    last LATE_WINDOW time units (grains per time unit): does the remaining fraction still change?"""
+    t = np.asarray(ev.time) - t_open
+    left = {f"{tt:g}": int(n - np.sum(t <= tt)) for tt in LEFT_TIMES if tt <= t_end + 1e-9}
+    late = float(np.sum(t > t_end - LATE_WINDOW) / LATE_WINDOW) if t_end > LATE_WINDOW else None
+    return {"n_left_at_time": left, "exit_rate_last_100": late}
+
+
+#: frames at the end of a run over which the number of grains inside must not change
+REST_FRAMES = 3
+
+
+def remaining(folder: Path, s: dict) -> dict:
+    """The end of one single pass: how it stopped, the grains left in the silo and whether they are at rest,
+    from its summary.json and dump (grains inside = centre above the base's drop line and between the walls;
+    lengths in d, energies in m g d per grain)."""
+    from silo_lmp.analysis import open_trajectory
+    from silo_lmp.run_folder import RunFolder
+
+    run = RunFolder(folder)
+    g = run.geometry
+    d = g.grain_diameter
+    fl, st = s.get("flow") or {}, s["steps"]
+    n = s["scene"]["grains"]["n"]
+    out = {"stopped": fl.get("state"), "last_exit_time": (fl["last_exit_step"] - st["hole_opened"]) * g.dt
+           if fl.get("last_exit_step") is not None else None, "n_left": n - int(s["exits"]),
+           "fraction_left": (n - int(s["exits"])) / n}
+    with open_trajectory(run.dump_file, g) as traj:
+        frames = [traj.frame(k) for k in range(max(0, traj.n_frames - REST_FRAMES), traj.n_frames)]
+        inside = [(f.y > g.base_y - 2 * d) & (f.x > g.x_lo) & (f.x < g.x_hi) for f in frames]
+        a, b = frames[-2], frames[-1]
+        both = inside[-2] & inside[-1]
+        disp = np.hypot(b.x[both] - a.x[both], b.y[both] - a.y[both]) / d
+        ke = 0.5 * b.mass[inside[-1]] * (b.vx[inside[-1]] ** 2 + b.vy[inside[-1]] ** 2)
+        out.update({
+            "rest_frames_times": [float(f.time - st["hole_opened"] * g.dt) for f in frames],
+            "n_inside_last_frames": [int(m.sum()) for m in inside],
+            "max_displacement_last_two_frames_d": float(np.max(disp)) if disp.size else 0.0,
+            "median_displacement_last_two_frames_d": float(np.median(disp)) if disp.size else 0.0,
+            "moved_over_0.1d_last_two_frames": int(np.sum(disp > 0.1)),
+            "ke_per_grain_last_frame_mgd": float(np.mean(ke) / (g.gravity * d)) if ke.size else 0.0})
+    return out
 
 
 def collapse_measure(curves) -> dict:

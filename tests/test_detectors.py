@@ -112,6 +112,24 @@ def test_a_hole_as_wide_as_the_container_minus_one_grain_empties_a_single_pass(t
     assert len(exits) == 200 and len({ln.split()[1] for ln in exits}) == 200  # every grain once
 
 
+def test_a_single_pass_ends_when_no_grain_has_left_for_the_jam_time(tmp_path):
+    """Figs. 16-17: a single pass through a small hole leaves heaps against the walls; the run ends on its
+    jam window (protocol.flow.jam_time), not on its step cap, with grains left inside and no exit in the
+    last window."""
+    base = scene(n=200, hole=3.0, mode="single", steps=200000)
+    s0 = base.replace({"protocol.flow.jam_time": 2.0})
+    out = run_scene(s0, tmp_path / "sp", engine="python", echo=False)
+    s = out.summary
+    window = 2000   # jam_time / dt steps (a multiple of protocol.flow.every = 100)
+    assert s.flow.state == "jammed"
+    assert s.steps.final < s.steps.hole_opened + 200000          # long before the cap
+    assert 0 < s.exits < 200                                      # heaps left behind
+    assert s.steps.final - s.flow.last_exit_step >= window        # a whole window without an exit
+    exits = [int(ln.split()[0]) for ln in (tmp_path / "sp" / "exits.log").read_text().splitlines()
+             if not ln.startswith("#")]
+    assert len(exits) == s.exits and max(exits) == s.flow.last_exit_step
+
+
 def test_an_initial_fill_that_overlaps_is_stopped_at_step_0(tmp_path):
     """silo-lmp's fill never overlaps (its region grows with grains.n; fill.packing is capped below
     random jamming); a data file edited by hand so that two grains overlap stops at step 0."""
