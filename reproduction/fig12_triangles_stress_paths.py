@@ -20,6 +20,7 @@ fig13_paths<_TAG>.png, fig12_snapshot<_TAG>.csv, fig12_13<_TAG>.json (the last w
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -95,6 +96,19 @@ def mean_err(values) -> tuple[float, float]:
     return float(v.mean()), float(np.std(v, ddof=1) / np.sqrt(v.size))
 
 
+def band_high(s, g, d: float, top: float):
+    """(height band index, mask) of a StressSnapshot: a grain of the pile (below ``top``) is high if its virial
+    exceeds FACTOR x the mean of its own height band of BAND_DIAMETERS d: the stress excess left once the
+    hydrostatic growth with depth is taken out (the paper's threshold uses the mean of the whole frame)."""
+    pile = (s.y < top) & (s.y > g.base_y)
+    band = np.floor((s.y - g.base_y) / (BAND_DIAMETERS * d)).astype(int)
+    band_mean = np.zeros(s.virial.size)
+    for b in np.unique(band[pile]):
+        m = pile & (band == b)
+        band_mean[m] = np.mean(s.virial[m])
+    return band, pile & (s.virial > FACTOR * band_mean)
+
+
 def frame_stress(fr, g, d, rng) -> dict:
     """Fig. 12 measures of one frame (see the module docstring)."""
     from silo_lmp.analysis import stress_snapshot
@@ -102,14 +116,7 @@ def frame_stress(fr, g, d, rng) -> dict:
     s = stress_snapshot(fr, factor=FACTOR)
     top = pile_top(fr.y, g.base_y, d)
     pile = (fr.y < top) & (fr.y > g.base_y)
-    band = np.floor((s.y - g.base_y) / (BAND_DIAMETERS * d)).astype(int)
-    # the band-mean threshold: a grain is high if it exceeds 1.6 x the mean of its own height band (in the
-    # pile), i.e. the stress excess left once the hydrostatic growth with depth is taken out
-    band_mean = np.zeros(s.virial.size)
-    for b in np.unique(band[pile]):
-        m = pile & (band == b)
-        band_mean[m] = np.mean(s.virial[m])
-    local = pile & (s.virial > FACTOR * band_mean)
+    band, local = band_high(s, g, d, top)
     high_y = s.y[s.high] - g.base_y
     return {
         "fraction": s.fraction_high,
@@ -207,11 +214,16 @@ def main(argv=None) -> None:
         last = traj.frame(-1)
         snap = stress_snapshot(last, factor=FACTOR)
         y_top = pile_top(last.y, g.base_y, d)
-        fig, ax = figure(1, 6.0, 5.0 * min(2.0, max(1.0, (y_top - g.base_y) / (g.x_hi - g.x_lo))))
-        snap.plot(g.disk_diameter, ax=ax)
-        ax.set_ylim(g.base_y - d, y_top + 2 * d)       # the pile (grains falling through the periodic box above)
-        ax.set_title(f"Fig. 12: triangles, virial > 1.6 x mean in black (step {snap.step}, "
-                     f"{snap.high.sum()} of {snap.high.size})", fontsize="small")
+        tall = min(2.0, max(1.0, (y_top - g.base_y) / (g.x_hi - g.x_lo)))
+        fig, axes = figure(2, 6.0, 5.0 * tall)
+        local = band_high(snap, g, d, y_top)[1]
+        for ax, sn, what in ((axes[0], snap, "1.6 x mean (the paper's)"),
+                             (axes[1], dataclasses.replace(snap, high=local), f"1.6 x its {BAND_DIAMETERS:g} d height band's mean")):
+            sn.plot(g.disk_diameter, ax=ax)
+            ax.set_ylim(g.base_y - d, y_top + 2 * d)   # the pile (grains falling through the periodic box above)
+            ax.set_title(f"virial > {what}: {sn.high.sum()} of {sn.high.size} black", fontsize="small")
+        fig.suptitle(f"Fig. 12: triangles, N = {snap.high.size}, W = {g.x_hi - g.x_lo:g}, step {snap.step}",
+                     fontsize="small")
         save(fig, f"fig12_stress_snapshot{sfx}.png")
         write_csv(f"fig12_snapshot{sfx}.csv", {"x": np.round(snap.x, 4), "y": np.round(snap.y, 4),
                                                "virial": np.round(snap.virial, 4), "high": snap.high.astype(int)})
@@ -227,7 +239,7 @@ def main(argv=None) -> None:
             m, paths = window_paths(traj, w0, w1, g, d, top0)
             wins.append(m)
         w0 = bounds[-1][0]
-        fig, ax = figure(1, 6.0, 5.0 * min(2.0, max(1.0, (y_top - g.base_y) / (g.x_hi - g.x_lo))))
+        fig, ax = figure(1, 6.0, 5.0 * tall)
         # the grains in the pile at the start of the window; a periodic wrap moves a grain by the box
         # height: cut there (and at nothing smaller than 3 d)
         in_pile = np.flatnonzero(paths.results.y[0] < y_top)
