@@ -4,10 +4,14 @@
 # nothing that resists sliding (no rotation, no transverse force: the Fig. 7 "t" model) and a
 # weak normal damping gamma_n = 2 (the paper's own value for triangles; head-on restitution
 # 0.6-0.9 instead of 0 at gamma_n = 100), settled with temporary viscous damping (Sec. III D).
-# The liquid at N = 4000 is left out: it lost a grain out of the box after 6e4 flow steps, and a
-# less damped liquid (gamma_n = 0.2) boils over the walls (docs/reproduction.md "Fig. 8").
-# Flow: transient 2e4 steps + five blocks of 1e4 (paper: ten); a sparse flow dump (every
-# 1e4 steps) gives the measured height of the flowing surface.
+# The paper's protocol: transient 2e4 steps + ten blocks of 1e4 steps (flow 1.2e5 steps); a
+# sparse flow dump (every 1e4 steps) gives the measured height of the flowing surface.
+# The liquid at N = 4000 runs at dt = 5e-4 (it lost a grain at dt = 1e-3): in the flow the
+# settling damping is off, and for these weakly damped grains the stability check's impact limit
+# without it is 7.4e-4 at N = 4000 (docs/reproduction.md "Fig. 8"); the liquid at N = 3000 runs
+# at both time steps (material liquid_dt_check: the same liquid at dt = 5e-4, drawn, not fitted)
+# to show what the smaller step changes. Runs at dt = 5e-4 keep the step counts, so their blocks
+# are 5 time units long instead of 10.
 #   python reproduction/fig08_head.py --runs runs/fig08
 name: fig08_head
 scene:
@@ -15,21 +19,24 @@ scene:
   grains: {model: disk, n: 2000}
   container: {width: 50, hole: 10}
   protocol:
-    flow: {mode: recycle, steps: 70000}
+    flow: {mode: recycle, steps: 120000}
   outputs:
     thermo: 1000
     dump: {every: 10000, phases: [flow], columns: [id, type, x, y, z, vx, vy, vz]}
 sweep:
-  zip:
-    material:                [liquid, granular, liquid, granular, liquid, granular, liquid, granular, granular]
-    grains.n:                [2000, 2000, 500, 500, 1000, 1000, 3000, 3000, 4000]
-    grains.rotation:         [false, true, false, true, false, true, false, true, true]
-    grains.transverse:       [false, true, false, true, false, true, false, true, true]
-    grains.gamma_n:          [2, 100, 2, 100, 2, 100, 2, 100, 100]
-    protocol.settle.damping: [1, 0, 1, 0, 1, 0, 1, 0, 0]
+  zip:       # run order: the liquid at N = 4000 first (the open question), then the grains, the
+             # liquid at dt = 1e-3, and the time-step check last
+    material:                [liquid, granular, granular, granular, granular, granular, liquid, liquid,
+                              liquid, liquid, liquid_dt_check]
+    grains.n:                [4000, 500, 1000, 2000, 3000, 4000, 500, 1000, 2000, 3000, 3000]
+    dt:                      [0.0005, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.0005]
+    grains.rotation:         [false, true, true, true, true, true, false, false, false, false, false]
+    grains.transverse:       [false, true, true, true, true, true, false, false, false, false, false]
+    grains.gamma_n:          [2, 100, 100, 100, 100, 100, 2, 2, 2, 2, 2]
+    protocol.settle.damping: [1, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1]
   name: "{material}_N{grains.n}"
 run: {ranks: 1, settle_once: false}
-measure: {block_steps: 10000, n_blocks: 5, transient_steps: 20000, sample_steps: 1000}
+measure: {block_steps: 10000, n_blocks: 10, transient_steps: 20000, sample_steps: 1000}
 analysis:
   flux_vs_head: true
   error_budget: false

@@ -30,19 +30,20 @@ from silo_lmp.scene import scene_from_dict  # noqa: E402
 from silo_lmp.scene.model import settled_height  # noqa: E402
 
 STYLE = {"granular": ("o", "C0", "grains (the paper's disks)"),
-         "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force")}
+         "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force"),
+         "liquid_dt_check": ("x", "C1", "the same liquid at dt = 5e-4 (time-step check, not fitted)")}
 
 
-def heads(folder, transient: int) -> tuple[float, float, float]:
-    """Measured surface height above the base (mean, std over the frames after the transient) and the
-    settled-height estimate."""
+def heads(folder, transient: int) -> tuple[float, float, float, float]:
+    """Measured surface height above the base (mean, std over the frames after the transient), the
+    settled-height estimate, and the run's time step."""
     rf = RunFolder(folder)
     summary = json.loads(rf.summary_file.read_text())
     traj = open_trajectory(rf.dump_file, rf.geometry, check=False)
     steady = [i for i, st in enumerate(traj.steps) if st >= summary["steps"]["hole_opened"] + transient]
     h = surface_heights(traj, rf.geometry, frames=steady)
     s = scene_from_dict(summary["scene"])
-    return float(np.mean(h)), float(np.std(h, ddof=1)) if h.size > 1 else math.nan, settled_height(s)
+    return float(np.mean(h)), float(np.std(h, ddof=1)) if h.size > 1 else math.nan, settled_height(s), s.dt
 
 
 def main():
@@ -51,9 +52,10 @@ def main():
     rows = [r for r in runs_table(args.runs) if isinstance(r.get("vy"), float) and not math.isnan(r["vy"])]
     from silo_lmp.campaign import load_campaign
 
-    transient = load_campaign(args.campaign).measure.transient_steps
+    spec = load_campaign(args.campaign)
+    transient = spec.measure.transient_steps
     for r in rows:
-        r["H"], r["H_std"], r["H_settled"] = heads(Path(args.runs) / "runs" / r["run"], transient)
+        r["H"], r["H_std"], r["H_settled"], r["dt"] = heads(Path(args.runs) / "runs" / r["run"], transient)
     g = rows[0]
     grav = json.loads((Path(args.runs) / "runs" / g["run"] / "summary.json").read_text())["geometry"]["gravity"]
     ax = get_axes(figsize=(6.0, 4.5))
@@ -67,7 +69,11 @@ def main():
         v = -np.array([r["vy"] for r in sel])
         e = np.array([r["vy_sem"] for r in sel])
         ax.errorbar(H, v, yerr=e, xerr=[r["H_std"] for r in sel], fmt=m, color=c, ms=5, capsize=2, label=label)
-        if len(sel) >= 2:
+        for r in sel:   # a run at another time step than the campaign's base scene says so
+            if r["dt"] != spec.scene.dt and mat != "liquid_dt_check":
+                ax.annotate(f"dt = {r['dt']:g}", (r["H"], -r["vy"]), xytext=(4, -10), textcoords="offset points",
+                            fontsize="x-small", color=c)
+        if len(sel) >= 2 and mat != "liquid_dt_check":
             f = fit_liquid_velocity(H, v, e)
             fits[mat] = {"c1": f.params["c1"], "c1_err": f.errors["c1"], "c2": f.params["c2"], "c2_err": f.errors["c2"],
                          "chi2": f.chi2, "dof": f.dof, "c1_over_2g": f.params["c1"] / (2 * grav)}
@@ -81,10 +87,12 @@ def main():
     ax.legend(fontsize="x-small")
     out = Path(args.out)
     save_figure(ax.figure, out / "fig08_head")
-    cols = ("run", "material", "n", "H", "H_std", "H_settled", "vy", "vy_sem", "flux", "flux_sem", "abs_vx",
+    cols = ("run", "material", "n", "dt", "H", "H_std", "H_settled", "vy", "vy_sem", "flux", "flux_sem", "abs_vx",
             "n_blocks", "wall_time_s")
     write_csv(out / "fig08_head.csv", {k: [r.get(k) for r in rows] for k in cols})
-    res = {"fits": fits, "gravity": grav, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
+    failed = [e["name"] for e in json.loads((Path(args.runs) / "index.json").read_text())["runs"]
+              if e["status"] != "done"]
+    res = {"fits": fits, "gravity": grav, "failed": failed, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
     write_json(out / "fig08_head.json", res)
     for r in sorted(rows, key=lambda r: (r["material"], r["n"])):
         print(f"{r['run']}: H = {r['H']:.1f} +- {r['H_std']:.1f} (settled {r['H_settled']:.1f}), "
