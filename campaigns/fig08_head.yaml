@@ -9,9 +9,10 @@
 # The liquid at N = 4000 runs at dt = 5e-4 (it lost a grain at dt = 1e-3): in the flow the
 # settling damping is off, and for these weakly damped grains the stability check's impact limit
 # without it is 7.4e-4 at N = 4000 (docs/reproduction.md "Fig. 8"); the liquid at N = 3000 runs
-# at both time steps (material liquid_dt_check: the same liquid at dt = 5e-4, drawn, not fitted)
-# to show what the smaller step changes. Runs at dt = 5e-4 keep the step counts, so their blocks
-# are 5 time units long instead of 10.
+# at both time steps (liquid_dt_check_N3000) to show what the smaller step changes (measured: it
+# changes the liquid's exit speed by 23 %, so reproduction/fig08_head.py fits only the runs at the
+# base dt and draws the dt = 5e-4 runs apart). Runs at dt = 5e-4 keep the step counts, so their
+# blocks are 5 time units long instead of 10.
 #   python reproduction/fig08_head.py --runs runs/fig08
 name: fig08_head
 scene:

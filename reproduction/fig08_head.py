@@ -7,7 +7,9 @@ W = 50 d, D = 10 d, N varied, the paper's circular grains and a simple liquid (s
 no rotation, no transverse force, gamma_n = 2). The head H is the measured height of the flowing
 surface above the base (mean over the flow dump's frames; the settled-height estimate N a / (0.8 W)
 is listed too). Draws -v_y against H with the fit v = (c1 H + c2)^(1/2) to the liquid (and, for
-comparison, to the grains) and writes docs/reproduction/fig08_head.png/.csv/.json.
+comparison, to the grains) over the runs at the campaign's base time step (runs at another dt, the
+liquid's time-step check, are drawn apart and not fitted) and writes
+docs/reproduction/fig08_head.png/.csv/.json.
 """
 
 from __future__ import annotations
@@ -30,8 +32,7 @@ from silo_lmp.scene import scene_from_dict  # noqa: E402
 from silo_lmp.scene.model import settled_height  # noqa: E402
 
 STYLE = {"granular": ("o", "C0", "grains (the paper's disks)"),
-         "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force"),
-         "liquid_dt_check": ("x", "C1", "the same liquid at dt = 5e-4 (time-step check, not fitted)")}
+         "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force")}
 
 
 def heads(folder, transient: int) -> tuple[float, float, float, float]:
@@ -61,24 +62,29 @@ def main():
     ax = get_axes(figsize=(6.0, 4.5))
     fits = {}
     Hc = np.linspace(0, 1.05 * max(r["H"] for r in rows), 200)
+    base_dt = spec.scene.dt
     for mat, (m, c, label) in STYLE.items():
-        sel = sorted((r for r in rows if r["material"] == mat), key=lambda r: r["H"])
+        # fitted: the runs at the campaign's base time step; runs at another dt are drawn apart
+        sel = sorted((r for r in rows if r["material"] == mat and r["dt"] == base_dt), key=lambda r: r["H"])
         if not sel:
             continue
         H = np.array([r["H"] for r in sel])
         v = -np.array([r["vy"] for r in sel])
         e = np.array([r["vy_sem"] for r in sel])
-        ax.errorbar(H, v, yerr=e, xerr=[r["H_std"] for r in sel], fmt=m, color=c, ms=5, capsize=2, label=label)
-        for r in sel:   # a run at another time step than the campaign's base scene says so
-            if r["dt"] != spec.scene.dt and mat != "liquid_dt_check":
-                ax.annotate(f"dt = {r['dt']:g}", (r["H"], -r["vy"]), xytext=(4, -10), textcoords="offset points",
-                            fontsize="x-small", color=c)
-        if len(sel) >= 2 and mat != "liquid_dt_check":
+        ax.errorbar(H, v, yerr=e, xerr=[r["H_std"] for r in sel], fmt=m, color=c, ms=5, capsize=2,
+                    label=f"{label}, dt = {base_dt:g}")
+        if len(sel) >= 2:
             f = fit_liquid_velocity(H, v, e)
             fits[mat] = {"c1": f.params["c1"], "c1_err": f.errors["c1"], "c2": f.params["c2"], "c2_err": f.errors["c2"],
-                         "chi2": f.chi2, "dof": f.dof, "c1_over_2g": f.params["c1"] / (2 * grav)}
+                         "chi2": f.chi2, "dof": f.dof, "c1_over_2g": f.params["c1"] / (2 * grav), "dt": base_dt}
             ax.plot(Hc, f.predict(Hc), ":" if mat == "granular" else "-", color=c, lw=1,
                     label=f"fit ({mat}): v = (c1 H + c2)^1/2, c1 = {f.params['c1']:.3g}, c2 = {f.params['c2']:.3g}")
+    for dt in sorted({r["dt"] for r in rows} - {base_dt}):
+        sel = sorted((r for r in rows if r["dt"] == dt), key=lambda r: r["H"])
+        ns = ", ".join(f"{r['n']:.0f}" for r in sel)
+        ax.errorbar([r["H"] for r in sel], [-r["vy"] for r in sel], yerr=[r["vy_sem"] for r in sel],
+                    xerr=[r["H_std"] for r in sel], fmt="D", mfc="none", color="C1", ms=5, capsize=2,
+                    label=f"the same liquid at dt = {dt:g} (N = {ns}; not fitted)")
     ax.plot(Hc, np.sqrt(2 * grav * Hc), "--", color="0.6", lw=0.8, label="Torricelli (2 g H)^1/2")
     ax.set_xlabel("head H: height of the flowing surface above the base (d)")
     ax.set_ylabel("exit velocity -v_y (d per unit time)")
