@@ -12,7 +12,9 @@
 # at both time steps (liquid_dt_check_N3000) to show what the smaller step changes (measured: it
 # changes the liquid's exit speed by 23 %, so reproduction/fig08_head.py fits only the runs at the
 # base dt and draws the dt = 5e-4 runs apart). Runs at dt = 5e-4 keep the step counts, so their
-# blocks are 5 time units long instead of 10.
+# blocks are 5 time units long instead of 10. The liquid's whole series at dt = 5e-4 (N = 500-2000
+# added: liquid_half_dt) gives its law at the smaller step, and N = 3000 at dt = 2.5e-4
+# (liquid_quarter_dt, blocks of 2.5 time units) checks whether 5e-4 is converged.
 #   python reproduction/fig08_head.py --runs runs/fig08
 name: fig08_head
 scene:
@@ -28,13 +30,17 @@ sweep:
   zip:       # run order: the liquid at N = 4000 first (the open question), then the grains, the
              # liquid at dt = 1e-3, and the time-step check last
     material:                [liquid, granular, granular, granular, granular, granular, liquid, liquid,
-                              liquid, liquid, liquid_dt_check]
-    grains.n:                [4000, 500, 1000, 2000, 3000, 4000, 500, 1000, 2000, 3000, 3000]
-    dt:                      [0.0005, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.0005]
-    grains.rotation:         [false, true, true, true, true, true, false, false, false, false, false]
-    grains.transverse:       [false, true, true, true, true, true, false, false, false, false, false]
-    grains.gamma_n:          [2, 100, 100, 100, 100, 100, 2, 2, 2, 2, 2]
-    protocol.settle.damping: [1, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1]
+                              liquid, liquid, liquid_dt_check, liquid_half_dt, liquid_half_dt, liquid_half_dt,
+                              liquid_quarter_dt]
+    grains.n:                [4000, 500, 1000, 2000, 3000, 4000, 500, 1000, 2000, 3000, 3000, 500, 1000, 2000, 3000]
+    dt:                      [0.0005, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.0005,
+                              0.0005, 0.0005, 0.0005, 0.00025]
+    grains.rotation:         [false, true, true, true, true, true, false, false, false, false, false, false, false,
+                              false, false]
+    grains.transverse:       [false, true, true, true, true, true, false, false, false, false, false, false, false,
+                              false, false]
+    grains.gamma_n:          [2, 100, 100, 100, 100, 100, 2, 2, 2, 2, 2, 2, 2, 2, 2]
+    protocol.settle.damping: [1, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1]
   name: "{material}_N{grains.n}"
 run: {ranks: 1, settle_once: false}
 measure: {block_steps: 10000, n_blocks: 10, transient_steps: 20000, sample_steps: 1000}

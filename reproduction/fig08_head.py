@@ -35,6 +35,11 @@ STYLE = {"granular": ("o", "C0", "grains (the paper's disks)"),
          "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force")}
 
 
+#: heads a liquid series at another time step needs before its own law is fitted (3: one degree of
+#: freedom beyond c1 and c2)
+MIN_FIT_HEADS = 3
+
+
 def heads(folder, transient: int) -> tuple[float, float, float, float]:
     """Measured surface height above the base (mean, std over the frames after the transient), the
     settled-height estimate, and the run's time step."""
@@ -79,12 +84,24 @@ def main():
                          "chi2": f.chi2, "dof": f.dof, "c1_over_2g": f.params["c1"] / (2 * grav), "dt": base_dt}
             ax.plot(Hc, f.predict(Hc), ":" if mat == "granular" else "-", color=c, lw=1,
                     label=f"fit ({mat}): v = (c1 H + c2)^1/2, c1 = {f.params['c1']:.3g}, c2 = {f.params['c2']:.3g}")
-    for dt in sorted({r["dt"] for r in rows} - {base_dt}):
+    for j, dt in enumerate(sorted({r["dt"] for r in rows} - {base_dt}, reverse=True)):
+        # the same liquid at a smaller step: fitted on its own when it has a series of heads
         sel = sorted((r for r in rows if r["dt"] == dt), key=lambda r: r["H"])
         ns = ", ".join(f"{r['n']:.0f}" for r in sel)
-        ax.errorbar([r["H"] for r in sel], [-r["vy"] for r in sel], yerr=[r["vy_sem"] for r in sel],
-                    xerr=[r["H_std"] for r in sel], fmt="D", mfc="none", color="C1", ms=5, capsize=2,
-                    label=f"the same liquid at dt = {dt:g} (N = {ns}; not fitted)")
+        c = f"C{1 + 3 * j}"
+        H = np.array([r["H"] for r in sel])
+        v = -np.array([r["vy"] for r in sel])
+        e = np.array([r["vy_sem"] for r in sel])
+        fitted = len(sel) >= MIN_FIT_HEADS
+        ax.errorbar(H, v, yerr=e, xerr=[r["H_std"] for r in sel], fmt="D", mfc="none", color=c, ms=5, capsize=2,
+                    label=f"the same liquid at dt = {dt:g} (N = {ns}" + ("" if fitted else "; not fitted") + ")")
+        if fitted:
+            f = fit_liquid_velocity(H, v, e)
+            fits[f"liquid_dt{dt:g}"] = {"c1": f.params["c1"], "c1_err": f.errors["c1"], "c2": f.params["c2"],
+                                        "c2_err": f.errors["c2"], "chi2": f.chi2, "dof": f.dof,
+                                        "c1_over_2g": f.params["c1"] / (2 * grav), "dt": dt}
+            ax.plot(Hc, f.predict(Hc), "-.", color=c, lw=1,
+                    label=f"fit (liquid, dt = {dt:g}): c1 = {f.params['c1']:.3g}, c2 = {f.params['c2']:.3g}")
     ax.plot(Hc, np.sqrt(2 * grav * Hc), "--", color="0.6", lw=0.8, label="Torricelli (2 g H)^1/2")
     ax.set_xlabel("head H: height of the flowing surface above the base (d)")
     ax.set_ylabel("exit velocity -v_y (d per unit time)")
