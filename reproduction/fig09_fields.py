@@ -131,14 +131,19 @@ def wall_half_effect(maps, grains_only, g) -> dict:
     return out
 
 
-def pressure_numbers(maps, g, y_surf: float) -> dict:
-    """Fig. 9's numbers: hydrostatic slope of the pressure, the normal stresses, its drop over the hole."""
+def _layout(maps, g):
+    """(d, D, hole centre, bin centres x and y, their meshgrid X and Y, the columns at least
+    WALL_MARGIN grain diameters from the side walls) of a map of the silo ``g``."""
     d = g.grain_diameter
-    D = g.hole_hi - g.hole_lo
-    xc = 0.5 * (g.hole_lo + g.hole_hi)
     x, y = maps.x_centres, maps.y_centres
     X, Y = np.meshgrid(x, y, indexing="ij")
     bulk_x = (x > g.x_lo + WALL_MARGIN * d) & (x < g.x_hi - WALL_MARGIN * d)
+    return d, g.hole_hi - g.hole_lo, 0.5 * (g.hole_lo + g.hole_hi), x, y, X, Y, bulk_x
+
+
+def pressure_numbers(maps, g, y_surf: float) -> dict:
+    """Fig. 9's numbers: hydrostatic slope of the pressure, the normal stresses, its drop over the hole."""
+    d, D, xc, x, y, X, Y, bulk_x = _layout(maps, g)
     P, rho = maps.pressure, maps.results.mass_density
     # horizontally averaged pressure against depth h = y_surface - y, away from the walls
     p_h = np.nanmean(np.where(bulk_x[:, None], P, np.nan), axis=0)
@@ -174,12 +179,7 @@ def pressure_numbers(maps, g, y_surf: float) -> dict:
 def numbers(maps, g, y_surf: float) -> dict:
     """The kinetic-energy numbers the report quotes (Figs. 14-15): the funnel, the energies over the hole
     and at mid height, and where the spin is largest; energies per grain, also in m g d (m = grain mass)."""
-    d = g.grain_diameter
-    D = g.hole_hi - g.hole_lo
-    xc = 0.5 * (g.hole_lo + g.hole_hi)
-    x, y = maps.x_centres, maps.y_centres
-    X, Y = np.meshgrid(x, y, indexing="ij")
-    bulk_x = (x > g.x_lo + WALL_MARGIN * d) & (x < g.x_hi - WALL_MARGIN * d)
+    d, D, xc, x, y, X, Y, bulk_x = _layout(maps, g)
     low = (Y > g.base_y) & (Y < g.base_y + D / 2)
     over = low & (np.abs(X - xc) < D / 2)
     ke, kr = maps.ke_trans, maps.ke_rot
