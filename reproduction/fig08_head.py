@@ -24,7 +24,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _flux_common import campaign_wall, parse_args, run, runs_table  # noqa: E402
 
-from silo_lmp.analysis import fit_liquid_velocity, open_trajectory, surface_heights  # noqa: E402
+from silo_lmp.analysis import fit_liquid_velocity  # noqa: E402
+from silo_lmp.analysis.head import run_head  # noqa: E402
 from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa: E402
 from silo_lmp.plotting._axes import get_axes  # noqa: E402
 from silo_lmp.run_folder import RunFolder  # noqa: E402
@@ -45,11 +46,9 @@ def heads(folder, transient: int) -> tuple[float, float, float, float]:
     settled-height estimate, and the run's time step."""
     rf = RunFolder(folder)
     summary = json.loads(rf.summary_file.read_text())
-    traj = open_trajectory(rf.dump_file, rf.geometry, check=False)
-    steady = [i for i, st in enumerate(traj.steps) if st >= summary["steps"]["hole_opened"] + transient]
-    h = surface_heights(traj, rf.geometry, frames=steady)
+    mean, std = run_head(folder, transient)
     s = scene_from_dict(summary["scene"])
-    return float(np.mean(h)), float(np.std(h, ddof=1)) if h.size > 1 else math.nan, settled_height(s), s.dt
+    return mean, std, settled_height(s), s.dt
 
 
 def main():
