@@ -6,6 +6,7 @@ import pytest
 from silo_lmp.analysis import (ExitEvents, ExitLogError, ExitsFromDump, GrainTrajectory, block_average,
                                detect_equilibration, error_vs_length, measure_flux, read_exit_log,
                                statistical_inefficiency, write_dump, write_exit_log)
+from silo_lmp.analysis.statistics import series_error
 
 DT = 1.0e-3
 
@@ -155,10 +156,17 @@ def test_error_curve_white_noise_and_block_average():
     x = rng.normal(3.0, 2.0, 4000)
     c = error_vs_length(x, sample_time=0.5, wall_per_time=2.0)
     assert c.sem[-1] == pytest.approx(x.std(ddof=1) * np.sqrt(c.g / x.size), rel=1e-12)
-    # ~ 1/sqrt(n): log-log slope -1/2 within noise
-    slope = np.polyfit(np.log(c.length), np.log(c.sem), 1)[0]
-    assert slope == pytest.approx(-0.5, abs=0.1)
+    assert c.sem[-1] == series_error(x).error   # the curve ends on the headline error
     np.testing.assert_allclose(c.wall_time, c.run_time * 2.0)
+    # ~ sigma / sqrt(n) at every length: each point is its own estimate now (no longer one g for all
+    # lengths), whose noise is ~20 % at n ~ 100, so the check is on the mean over 40 seeds (3 sd of
+    # that mean: 0.1) at lengths >= 100
+    ratios = []
+    for seed in range(40):
+        y = np.random.default_rng(100 + seed).normal(3.0, 2.0, 4000)
+        cy = error_vs_length(y, sample_time=0.5)
+        ratios.append((cy.sem * np.sqrt(cy.length) / 2.0)[cy.length >= 100])
+    np.testing.assert_allclose(np.mean(ratios, axis=0), 1.0, atol=0.1)
     b = block_average(x, 10)
     np.testing.assert_allclose(b.block_values, x.reshape(10, -1).mean(axis=1))
     with pytest.raises(ValueError):

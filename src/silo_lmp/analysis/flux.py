@@ -7,6 +7,21 @@ standard deviation over the blocks (default ten) and the standard error are
 reported. The start of steady state is found automatically on a finer flux
 series (bins of ``sample_steps``) with ``statistics.detect_equilibration``
 (documented there), unless given.
+
+The headline errors (``FluxResult.flux_error``, ``vy_error``, ``abs_vx_error``) come from
+``statistics.series_error`` (blocking and the autocorrelation time, the larger; docs/statistics.md):
+
+* flux: applied to the flux counted in **error bins** over the measured window (the blocks' span),
+  ``bins_per_block`` bins per block, chosen so that a bin holds about ``EXITS_PER_ERROR_BIN``
+  exits (at most one bin per step). Exits are events with times, so the bins can be as fine as we
+  like: the error of the mean does not depend on the width for independent exits (Poisson:
+  sqrt(N) / T for any width), while finer bins resolve every correlation (none is shorter than the
+  time between two exits) and give blocking more levels and more blocks at its plateau. The bins
+  tile the window, so their mean flux is the block mean;
+* exit v_y and |v_x|: applied to the **per-exit series** (the exits of the window in time order):
+  the measured quantity is the mean over exits (each exit weighted once, ``mean_vy``), and blocks
+  of consecutive exits hold equal numbers of exits, so the block means average to exactly that
+  mean (per-bin means would weight a bin with one exit like a bin with ten).
 """
 
 from __future__ import annotations
@@ -20,11 +35,22 @@ from .defaults import SAMPLE_STEPS  # noqa: F401  (default fine-series bin, step
 from .errors import OptionError, RunTooShortError
 from .exits import ExitEvents
 from .options import check_series_size
-from .statistics import (PAPER_BLOCK_STEPS, PAPER_N_BLOCKS, BlockStats, Equilibration, ErrorCurve, block_stats,
-                         detect_equilibration, error_vs_length)
+from .statistics import (PAPER_BLOCK_STEPS, PAPER_N_BLOCKS, BlockStats, Equilibration, ErrorCurve, SeriesError,
+                         block_stats, detect_equilibration, error_vs_length, series_error)
 
 #: fewest blocks that give a standard deviation
 MIN_BLOCKS = 2
+#: error bins hold about this many exits on average (module docstring)
+EXITS_PER_ERROR_BIN = 1.0
+#: at most this many error bins over the window (memory and FFT size; 1e6 exits)
+MAX_ERROR_BINS = 2**20
+
+
+def bins_per_block(n_exits: int, n_blocks: int, block_steps: int) -> int:
+    """Error bins per block: about EXITS_PER_ERROR_BIN exits each, at least 1 and at most one per step
+    (and MAX_ERROR_BINS in all)."""
+    m = int(round(n_exits / (n_blocks * EXITS_PER_ERROR_BIN))) if n_blocks else 1
+    return max(1, min(m, int(block_steps), MAX_ERROR_BINS // max(1, n_blocks)))
 
 
 @dataclass(frozen=True)
@@ -85,8 +111,13 @@ class FluxResult:
     t_steady: start of the measured window (time); t_end; block_time; n_exits
     in the window; mean_vy, mean_abs_vx: means over all exits in the window;
     equilibration: how t_steady was found (None if given); steady_capped: the
-    detected start was moved earlier to leave ``MIN_BLOCKS`` blocks; error: standard
-    error against run length; series: the fine flux series of the whole run.
+    detected start was moved earlier to leave ``MIN_BLOCKS`` blocks; error: ``series_error``
+    against run length on the error bins (its last point is ``flux_error``); series: the fine
+    flux series of the whole run (bins of ``sample_steps``, for the steady-state detection).
+    flux_error, vy_error, abs_vx_error: the headline errors (``SeriesError``, module docstring):
+    flux on the error bins of the window (``flux_error.sample_time`` is their width), v_y and
+    |v_x| on the per-exit series (their means are ``mean_vy`` and ``mean_abs_vx``). The block
+    stats ``flux``, ``vy``, ``abs_vx`` are the paper's (sd over the blocks).
     """
 
     flux: BlockStats
@@ -102,6 +133,9 @@ class FluxResult:
     error: ErrorCurve | None
     series: FluxSeries
     steady_capped: bool = False
+    flux_error: SeriesError | None = None
+    vy_error: SeriesError | None = None
+    abs_vx_error: SeriesError | None = None
 
     def plot(self, ax=None, label=None):
         """Flux against time with the measured window and its blocks; returns the Axes."""
@@ -119,6 +153,10 @@ class FluxResult:
                                   "capped_to_fit_blocks": self.steady_capped}
         if self.error is not None:
             d["statistical_inefficiency"] = self.error.g
+        for k in ("flux_error", "vy_error", "abs_vx_error"):
+            v = getattr(self, k)
+            if v is not None:
+                d[k] = v.to_dict()
         return d
 
 
@@ -182,9 +220,13 @@ def measure_flux(events: ExitEvents, t_start: float, t_end: float, dt: float | N
     blocks = flux_series(events, t_steady + block_time * np.arange(nb + 1))
     t_stop = t_steady + nb * block_time
     win = events.window(t_steady, t_stop)
-    i0 = int(round((t_steady - t_start) / width))
-    steady_fine = fine.flux[i0:]
-    err = error_vs_length(steady_fine, width, wall_per_time) if steady_fine.size >= 4 else None
+    m = bins_per_block(len(win), nb, block_steps)
+    ebins = flux_series(events, t_steady + (block_time / m) * np.arange(nb * m + 1))
+    flux_err = series_error(ebins.flux, block_time / m)
+    err = error_vs_length(ebins.flux, block_time / m, wall_per_time) if ebins.flux.size >= 16 else None
+    vy_err = series_error(win.vy) if len(win) else None
+    avx_err = series_error(np.abs(win.vx)) if len(win) else None
     return FluxResult(block_stats(blocks.flux), block_stats(blocks.vy), block_stats(blocks.abs_vx), t_steady,
                       t_stop, block_time, len(win), float(np.mean(win.vy)) if len(win) else float("nan"),
-                      float(np.mean(np.abs(win.vx))) if len(win) else float("nan"), eq, err, fine, capped)
+                      float(np.mean(np.abs(win.vx))) if len(win) else float("nan"), eq, err, fine, capped,
+                      flux_err, vy_err, avx_err)

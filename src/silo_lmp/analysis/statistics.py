@@ -1,27 +1,41 @@
-"""Time-series statistics: block averages, statistical inefficiency, start of steady state.
+"""Time-series statistics: the error of a time average, block averages, start of steady state.
 
-Methods (written here in numpy, following the published descriptions):
+Every error of a time average in silo-lmp comes from ``series_error`` (docs/statistics.md, the
+methods page, has the formulas and references):
 
-* **Block average**: the series is cut into ``n_blocks`` contiguous blocks; we
-  report the mean of the block means, their sample standard deviation
-  (ddof = 1, the paper's "standard deviation over ten blocks") and the standard
-  error std / sqrt(n_blocks).
-* **Statistical inefficiency** g (Chodera et al., J. Chem. Theory Comput. 3, 26
-  (2007); Chodera, JCTC 12, 1799 (2016)): g = 1 + 2 sum_t (1 - t/N) C(t), with
-  C the normalised autocorrelation, the sum stopped at the first t with C(t) <= 0
-  (t grows by 1 up to 10, then in steps growing by 10%); g >= 1. The effective
-  number of independent samples is N / g, so the standard error of the mean is
-  std * sqrt(g / N).
-* **Start of steady state** (Chodera 2016, "automated equilibration detection"):
-  for each candidate start t0 compute g of the series from t0 on and keep the t0
-  that maximises the effective sample count (N - t0) / g(t0). The alternative
-  ``method="mser"`` (MSER-5: White, Simulation 69, 323 (1997); Spratt 1998)
-  averages the series in batches of 5 samples and picks the batch start d
-  minimising var(b[d:]) / (n_b - d) over the first half of the batches; t0 = 5 d.
+* **Blocking** (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)), with ``pyblock``: pairs of
+  neighbouring samples are averaged again and again; at level k the series is cut into blocks of
+  2^k samples and the naive standard error of the block means is computed. The plateau level is
+  chosen automatically by the criterion of Lee, Conduit, Nemec, Lopez Rios & Drummond, Phys. Rev.
+  E 83, 066706 (2011), Eq. 14 (``pyblock.blocking.find_optimal_block``): the smallest level whose
+  block size B = 2^k satisfies B^3 > 2 N (SE_k / SE_0)^4.
+* **Integrated autocorrelation time** tau = 1 + 2 sum_t rho(t) (in samples; the statistical
+  inefficiency of Chodera's convention, tau = (1 + phi) / (1 - phi) for an AR(1) series), with
+  Sokal's automatic window (the smallest M with M >= 5 tau(M)), with ``emcee.autocorr``; its
+  standard error of the mean is s sqrt(tau / N).
+* The **headline error** is the larger of the two; g = (error / (s / sqrt(N)))^2 and the effective
+  number of samples n_eff = N / g. Below ``MIN_EFFECTIVE_SAMPLES`` effective samples, or without
+  a blocking plateau, the error is flagged unreliable (``SeriesError.reliable``).
+
+Also:
+
+* **Block average** (the paper's protocol, Sec. III D): the series is cut into ``n_blocks``
+  contiguous blocks; we report the mean of the block means, their sample standard deviation
+  (ddof = 1, the paper's "standard deviation over ten blocks") and std / sqrt(n_blocks). Kept as
+  the paper's number; the headline error is ``series_error``'s.
+* **Start of steady state** (Chodera, JCTC 12, 1799 (2016), "automated equilibration
+  detection"): for each candidate start t0 compute the statistical inefficiency g of the series
+  from t0 on (``statistical_inefficiency``: g = 1 + 2 sum_t (1 - t/N) C(t), the sum stopped at the
+  first t with C(t) <= 0, as in pymbar's timeseries module; used here only for this scan, where a
+  transient shows up as a long positive correlation) and keep the t0 that maximises
+  (N - t0) / g(t0). The alternative ``method="mser"`` (MSER-5: White, Simulation 69, 323 (1997);
+  Spratt 1998) averages the series in batches of 5 samples and picks the batch start d minimising
+  var(b[d:]) / (n_b - d) over the first half of the batches; t0 = 5 d.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -33,6 +47,132 @@ MSER_MAX_FRACTION = 0.5
 MSER_BATCH = 5
 #: Chodera's equilibration scan also stops while at least this many samples remain
 MIN_TAIL = 5
+
+
+#: below this many effective samples an error is flagged unreliable (issue 20; the error of an
+#: error from n_eff samples is about 1 / sqrt(2 n_eff), 22 % at 10)
+MIN_EFFECTIVE_SAMPLES = 10
+#: Sokal's window constant: the autocorrelation sum stops at the smallest M >= SOKAL_C tau(M)
+#: (Sokal 1997; emcee's default)
+SOKAL_C = 5.0
+#: the autocorrelation time is itself well estimated when the series is longer than this many tau
+#: (emcee's default tolerance; below it, a note, and blocking usually dominates)
+IAT_TOLERANCE = 50
+#: fewest samples for which ``series_error`` gives an error
+MIN_SERIES = 4
+
+
+@dataclass(frozen=True)
+class SeriesError:
+    """The error of the mean of a correlated time series (``series_error``; docs/statistics.md).
+
+    mean: sample mean; error: headline standard error of the mean, the larger of
+    ``error_blocking`` and ``error_autocorr`` (units of the data); method: which one
+    ("blocking" or "autocorrelation"; "constant" for a series without spread, "none" when too
+    short); n: samples; n_eff: effective samples N / g; g: N / n_eff = (error / (s / sqrt(N)))^2
+    (1 for independent samples; < 1 for an anticorrelated series); tau: integrated
+    autocorrelation time (samples, 1 + 2 sum rho, Sokal's window); g_blocking: the blocking
+    estimate's (SE_plateau / SE_0)^2; block_plateau: blocking level k of the plateau (blocks of
+    2^k samples; None if the Lee et al. criterion is met at no level); plateau_blocks: blocks at
+    that level; std: sample standard deviation of the series (ddof = 1); reliable: n_eff >=
+    MIN_EFFECTIVE_SAMPLES and a plateau was found; notes: why not, in words; sample_time: time
+    per sample (time units, None if not a time series on a grid).
+    """
+
+    mean: float
+    error: float
+    method: str
+    n: int
+    n_eff: float
+    g: float
+    tau: float
+    g_blocking: float
+    error_blocking: float
+    error_autocorr: float
+    block_plateau: int | None
+    plateau_blocks: int | None
+    std: float
+    reliable: bool
+    notes: tuple = ()
+    sample_time: float | None = None
+
+    @property
+    def rel_error(self) -> float:
+        """error / |mean| (inf for a zero mean)."""
+        return self.error / abs(self.mean) if self.mean else math.inf
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["notes"] = list(self.notes)
+        return d
+
+
+def _autocorr_time(x: np.ndarray) -> float:
+    """Integrated autocorrelation time of ``x`` (samples), emcee's FFT estimator with Sokal's window."""
+    from emcee.autocorr import integrated_time
+
+    # tol = 0: never raise for short series (the caller judges and notes it, IAT_TOLERANCE)
+    return float(integrated_time(x, c=SOKAL_C, tol=0, quiet=True)[0])
+
+
+def _blocking(x: np.ndarray):
+    """(SE at the plateau, plateau level or None, blocks there) from pyblock's reblocking."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")   # pyblock warns on import when matplotlib's wrappers are off
+        from pyblock.blocking import find_optimal_block, reblock
+
+    stats = reblock(x)
+    opt = find_optimal_block(x.size, stats)[0]
+    if math.isfinite(opt):
+        st = stats[int(opt)]
+        return float(st.std_err), int(opt), int(st.ndata)
+    # no plateau: the largest standard error over levels with >= MIN_SERIES blocks, a lower bound
+    ok = [st for st in stats if st.ndata >= MIN_SERIES]
+    best = max(ok, key=lambda st: float(st.std_err))
+    return float(best.std_err), None, int(best.ndata)
+
+
+def series_error(series, sample_time: float | None = None,
+                 min_effective: float = MIN_EFFECTIVE_SAMPLES) -> SeriesError:
+    """Mean and error of the mean of a (correlated) time series: blocking with the Lee et al.
+    plateau and the integrated autocorrelation time, the larger error (module docstring).
+
+    series: equally spaced samples (finite; NaN is refused); sample_time: time per sample, kept in
+    the record. Fewer than MIN_SERIES samples give a NaN error flagged unreliable.
+    """
+    x = np.asarray(series, dtype=float).ravel()
+    if not np.all(np.isfinite(x)):
+        raise ValueError("series_error: the series has NaN or infinite samples")
+    n = int(x.size)
+    nan = float("nan")
+    if n < MIN_SERIES:
+        return SeriesError(float(x.mean()) if n else nan, nan, "none", n, nan, nan, nan, nan, nan, nan, None, None,
+                           nan, False, (f"{n} samples: fewer than {MIN_SERIES}",), sample_time)
+    mean = float(x.mean())
+    std = float(x.std(ddof=1))
+    if std == 0.0:
+        return SeriesError(mean, 0.0, "constant", n, float(n), 1.0, 1.0, 1.0, 0.0, 0.0, 0, n, 0.0, True,
+                           ("constant series",), sample_time)
+    naive = std / math.sqrt(n)
+    e_b, level, nblk = _blocking(x)
+    tau = _autocorr_time(x)
+    e_a = math.sqrt(max(tau, 0.0)) * naive
+    error, method = (e_b, "blocking") if e_b >= e_a else (e_a, "autocorrelation")
+    g = (error / naive) ** 2
+    n_eff = n / g if g > 0 else float(n)
+    notes = []
+    if level is None:
+        notes.append("no blocking plateau (Lee et al. criterion met at no level): the series is short for its "
+                     "correlation time, the blocking error is a lower bound")
+    if n < IAT_TOLERANCE * max(tau, 1.0):
+        notes.append(f"series of {n} samples is shorter than {IAT_TOLERANCE} autocorrelation times ({tau:.3g})")
+    if n_eff < min_effective:
+        notes.append(f"{n_eff:.1f} effective samples, fewer than {min_effective:g}")
+    reliable = bool(n_eff >= min_effective and level is not None)
+    return SeriesError(mean, float(error), method, n, float(n_eff), float(g), float(tau), float((e_b / naive) ** 2),
+                       float(e_b), float(e_a), level, nblk, std, reliable, tuple(notes), sample_time)
 
 
 @dataclass(frozen=True)
@@ -137,15 +277,20 @@ def detect_equilibration(series, method: str = "chodera", n_candidates: int = 10
     raise ValueError(f"detect_equilibration: method must be 'chodera' or 'mser', got {method!r}")
 
 
+#: fewest samples of a prefix in ``error_vs_length`` (blocking needs a few levels)
+MIN_CURVE_SAMPLES = 16
+
+
 @dataclass(frozen=True)
 class ErrorCurve:
-    """Standard error of the mean against run length (and wall time).
+    """Standard error of the mean against run length (and wall time), every point from
+    ``series_error`` of the series' first n samples (the same estimator as the headline error).
 
-    length: number of samples used (from the start of steady state); run_time:
-    simulated time covered (time units); wall_time: wall-clock seconds of
-    simulation that took (None if unknown); mean, sem: mean and standard error
-    std*sqrt(g/n) of the first n samples; g: statistical inefficiency of the
-    whole steady series (used for every length).
+    length: number of samples used (from the start of the measured window); run_time: simulated
+    time covered (time units); wall_time: wall-clock seconds of simulation that took (None if
+    unknown); mean, sem: mean and ``series_error`` error of the first n samples; n_eff, reliable:
+    its effective samples and flag per length; g: statistical inefficiency N / n_eff of the whole
+    series (the last point; in samples of ``sample_time``); sample_time: time per sample.
     """
 
     length: np.ndarray
@@ -154,6 +299,9 @@ class ErrorCurve:
     mean: np.ndarray
     sem: np.ndarray
     g: float
+    n_eff: np.ndarray | None = None
+    reliable: np.ndarray | None = None
+    sample_time: float | None = None
 
     def plot(self, ax=None, x: str = "run_time", label=None):
         """Standard error against run length (``x="run_time"``) or wall time (``"wall_time"``); returns the Axes."""
@@ -163,26 +311,32 @@ class ErrorCurve:
 
     def to_columns(self) -> dict:
         d = {"length": self.length, "run_time": self.run_time, "mean": self.mean, "sem": self.sem}
+        if self.n_eff is not None:
+            d["n_eff"] = self.n_eff
+            d["reliable"] = self.reliable.astype(int)
         if self.wall_time is not None:
             d["wall_time"] = self.wall_time
         return d
 
 
 def error_vs_length(series, sample_time: float, wall_per_time: float | None = None, n_points: int = 12,
-                    min_samples: int = 4) -> ErrorCurve:
-    """Standard error of the running mean for log-spaced prefix lengths of ``series``.
+                    min_samples: int = MIN_CURVE_SAMPLES) -> ErrorCurve:
+    """``series_error`` of the running mean for log-spaced prefix lengths of ``series`` (the last
+    is the whole series, so the curve ends on the headline error).
 
     sample_time: simulated time per sample; wall_per_time: wall-clock seconds per
     unit of simulated time (from the run's summary or log), or None.
     """
     x = np.asarray(series, dtype=float)
     n = x.size
+    min_samples = max(int(min_samples), MIN_SERIES)
     if n < min_samples:
         raise ValueError(f"error_vs_length: need >= {min_samples} samples, got {n}")
-    g = statistical_inefficiency(x)
     lengths = np.unique(np.geomspace(min_samples, n, n_points).astype(int))
-    means = np.array([x[:m].mean() for m in lengths])
-    sems = np.array([x[:m].std(ddof=1) * np.sqrt(g / m) for m in lengths])
+    lengths[-1] = n
+    errs = [series_error(x[:m], sample_time) for m in lengths]
     run_time = lengths * sample_time
     wall = run_time * wall_per_time if wall_per_time is not None else None
-    return ErrorCurve(lengths, run_time, wall, means, sems, g)
+    return ErrorCurve(lengths, run_time, wall, np.array([e.mean for e in errs]), np.array([e.error for e in errs]),
+                      errs[-1].g, np.array([e.n_eff for e in errs]), np.array([e.reliable for e in errs]),
+                      float(sample_time))
