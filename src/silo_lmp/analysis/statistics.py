@@ -3,12 +3,15 @@
 Every error of a time average in silo-lmp comes from ``series_error`` (docs/statistics.md, the
 methods page, has the formulas and references):
 
-* **Blocking** (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)), with ``pyblock``: pairs of
-  neighbouring samples are averaged again and again; at level k the series is cut into blocks of
-  2^k samples and the naive standard error of the block means is computed. The plateau level is
-  chosen automatically by the criterion of Lee, Conduit, Nemec, Lopez Rios & Drummond, Phys. Rev.
-  E 83, 066706 (2011), Eq. 14 (``pyblock.blocking.find_optimal_block``): the smallest level whose
-  block size B = 2^k satisfies B^3 > 2 N (SE_k / SE_0)^4.
+* **Blocking** (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)): pairs of neighbouring
+  samples are averaged again and again; at level k the series has n_k samples (blocks of 2^k)
+  and the naive standard error of its samples is SE_k. The plateau level is chosen automatically
+  by Jonsson's M-test (Phys. Rev. E 98, 043304 (2018)): the first level j from which on no level's
+  lag-1 autocorrelation is significant (M_j = sum_{k>=j} n_k rho_k^2 below the 99 % quantile of
+  chi2). Written here (20 lines): no maintained package has it; pyblock's Lee-Needs-Drummond
+  criterion B^3 > 2 N (SE_k / SE_0)^4 stops at the dip of the blocking curve of an anticorrelated
+  series (the flux counted in fine bins is: exits are more regular than Poisson), before coarser,
+  positively correlated levels (docs/statistics.md).
 * **Integrated autocorrelation time** tau = 1 + 2 sum_t rho(t) (in samples; the statistical
   inefficiency of Chodera's convention, tau = (1 + phi) / (1 - phi) for an AR(1) series), with
   Sokal's automatic window (the smallest M with M >= 5 tau(M)), with ``emcee.autocorr``; its
@@ -73,7 +76,7 @@ class SeriesError:
     (1 for independent samples; < 1 for an anticorrelated series); tau: integrated
     autocorrelation time (samples, 1 + 2 sum rho, Sokal's window); g_blocking: the blocking
     estimate's (SE_plateau / SE_0)^2; block_plateau: blocking level k of the plateau (blocks of
-    2^k samples; None if the Lee et al. criterion is met at no level); plateau_blocks: blocks at
+    2^k samples; None if Jonsson's test rejects every level); plateau_blocks: blocks at
     that level; std: sample standard deviation of the series (ddof = 1); reliable: n_eff >=
     MIN_EFFECTIVE_SAMPLES and a plateau was found; notes: why not, in words; sample_time: time
     per sample (time units, None if not a time series on a grid).
@@ -115,28 +118,49 @@ def _autocorr_time(x: np.ndarray) -> float:
     return float(integrated_time(x, c=SOKAL_C, tol=0, quiet=True)[0])
 
 
+#: Jonsson's M-test: the blocked series counts as uncorrelated when M_j is below this quantile of
+#: chi2 with as many degrees of freedom as levels tested (Jonsson 2018: 0.99)
+BLOCKING_CONFIDENCE = 0.99
+#: coarsest blocking level used: at least this many blocks (a lag-1 autocorrelation from fewer
+#: is not approximately normal, and the chi2 test needs it)
+MIN_BLOCKS_TESTED = 8
+
+
 def _blocking(x: np.ndarray):
-    """(SE at the plateau, plateau level or None, blocks there) from pyblock's reblocking."""
-    import warnings
+    """(SE at the plateau, plateau level or None, blocks there): Flyvbjerg-Petersen reblocking
+    with Jonsson's automatic plateau (PRE 98, 043304 (2018); docs/statistics.md).
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # pyblock warns on import when matplotlib's wrappers are off
-        from pyblock.blocking import find_optimal_block, reblock
+    Level k: the series averaged in pairs k times (an odd last sample dropped), n_k samples,
+    variance s_k^2 (ddof = 1), lag-1 autocorrelation rho_k. M_j = sum_{k >= j} n_k rho_k^2 is
+    chi2 with (levels - j) degrees of freedom if no level from j on is correlated; the plateau is
+    the first j with M_j below its BLOCKING_CONFIDENCE quantile, the error s_j / sqrt(n_j).
+    """
+    from scipy.stats import chi2
 
-    stats = reblock(x)
-    opt = find_optimal_block(x.size, stats)[0]
-    if math.isfinite(opt):
-        st = stats[int(opt)]
-        return float(st.std_err), int(opt), int(st.ndata)
-    # no plateau: the largest standard error over levels with >= MIN_SERIES blocks, a lower bound
-    ok = [st for st in stats if st.ndata >= MIN_SERIES]
-    best = max(ok, key=lambda st: float(st.std_err))
-    return float(best.std_err), None, int(best.ndata)
+    levels = []   # (n_k, SE_k, rho_k)
+    y = x
+    while y.size >= MIN_BLOCKS_TESTED:
+        dy = y - y.mean()
+        var = float(np.dot(dy, dy))
+        rho = float(np.dot(dy[:-1], dy[1:]) / var) if var > 0 else 0.0
+        levels.append((int(y.size), math.sqrt(var / (y.size - 1) / y.size), rho))
+        h = y.size // 2
+        y = 0.5 * (y[: 2 * h : 2] + y[1 : 2 * h : 2])
+    terms = np.array([n * r * r for n, _, r in levels])
+    m = np.cumsum(terms[::-1])[::-1]          # M_j = sum over k >= j
+    dof = len(levels) - np.arange(len(levels))
+    ok = np.flatnonzero(m < chi2.ppf(BLOCKING_CONFIDENCE, dof))
+    if ok.size:
+        j = int(ok[0])
+        return levels[j][1], j, levels[j][0]
+    # no level passes: the largest SE over the levels, a lower bound
+    j = int(np.argmax([se for _, se, _ in levels]))
+    return levels[j][1], None, levels[j][0]
 
 
 def series_error(series, sample_time: float | None = None,
                  min_effective: float = MIN_EFFECTIVE_SAMPLES) -> SeriesError:
-    """Mean and error of the mean of a (correlated) time series: blocking with the Lee et al.
+    """Mean and error of the mean of a (correlated) time series: blocking with Jonsson's
     plateau and the integrated autocorrelation time, the larger error (module docstring).
 
     series: equally spaced samples (finite; NaN is refused); sample_time: time per sample, kept in
@@ -156,7 +180,7 @@ def series_error(series, sample_time: float | None = None,
         return SeriesError(mean, 0.0, "constant", n, float(n), 1.0, 1.0, 1.0, 0.0, 0.0, 0, n, 0.0, True,
                            ("constant series",), sample_time)
     naive = std / math.sqrt(n)
-    e_b, level, nblk = _blocking(x)
+    e_b, level, nblk = _blocking(x) if n >= MIN_BLOCKS_TESTED else (naive, None, n)
     tau = _autocorr_time(x)
     e_a = math.sqrt(max(tau, 0.0)) * naive
     error, method = (e_b, "blocking") if e_b >= e_a else (e_a, "autocorrelation")
@@ -164,7 +188,7 @@ def series_error(series, sample_time: float | None = None,
     n_eff = n / g if g > 0 else float(n)
     notes = []
     if level is None:
-        notes.append("no blocking plateau (Lee et al. criterion met at no level): the series is short for its "
+        notes.append("no blocking plateau (Jonsson's test rejects every level): the series is short for its "
                      "correlation time, the blocking error is a lower bound")
     if n < IAT_TOLERANCE * max(tau, 1.0):
         notes.append(f"series of {n} samples is shorter than {IAT_TOLERANCE} autocorrelation times ({tau:.3g})")
