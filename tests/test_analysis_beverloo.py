@@ -28,10 +28,13 @@ def test_recovers_C_and_k_within_errors(seed):
     f = fit_beverloo(Dd, y, e, d=1.0, n_bootstrap=BOOT, seed=seed)
     assert f.included.tolist() == (D >= 5).tolist()  # D/d < 5 excluded
     for name, true in (("C", C_TRUE), ("k", K_TRUE)):
-        assert abs(f.params[name] - true) < Z_MAX * f.errors[name], (name, f.params[name], f.errors[name])
-        # parametric bootstrap spread agrees with the covariance estimate (within 35%: sampling error of a
-        # standard deviation from 100 resamples is ~7%, plus the model's nonlinearity)
-        assert f.bootstrap[name]["std"] == pytest.approx(f.errors[name], rel=0.35)
+        assert abs(f.params[name] - true) < Z_MAX * f.formal_errors[name], (name, f.params[name], f.formal_errors)
+        # the headline is never below the formal error
+        assert f.errors[name] >= f.formal_errors[name]
+        # the case-resampling bootstrap (it replaced the parametric one, which redrew each flux within its
+        # own error and so could only repeat the formal error) ran; its agreement with the formal error
+        # is a property over many seeds (tests/test_fit_errors.py), not of one 14-hole fit
+        assert f.bootstrap[name]["n"] > 0.9 * BOOT and 0 < f.bootstrap[name]["std"] < 5 * f.formal_errors[name]
     # chi2 / dof ~ 1 for correct errors
     assert 0.2 < f.chi2 / f.dof < 3.0
 

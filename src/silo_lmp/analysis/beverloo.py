@@ -3,11 +3,19 @@
 Model (2D Beverloo, Eq. 2): dN/dt = C (D - k d)^beta with beta = 3/2, fitted by
 weighted nonlinear least squares (``scipy.optimize.curve_fit``; SciPy is a hard
 dependency of MDAnalysis, so it is always installed with silo-lmp). Weights are
-1/sigma^2 from the per-run standard errors; the parameter uncertainties are the
-square roots of the covariance diagonal (``absolute_sigma=True`` when errors are
-given, otherwise scaled by the residual variance), plus a bootstrap: parametric
-(each flux redrawn from N(flux, sigma)) when errors are given, resampling runs
-with replacement otherwise; fixed seed.
+1/sigma^2 from the per-run standard errors.
+
+Every fit's uncertainty (``FitResult.uncertainty``: name -> ``ParamError``; docs/statistics.md):
+the **formal** error (square root of the covariance diagonal; ``absolute_sigma=True`` when errors
+are given, otherwise scaled by the residual variance); the **scaled** error, formal x
+sqrt(chi2/dof) when a weighted fit has chi2/dof > 1 (the misfit); the **jackknife** over the
+fitted points (leave out one distinct abscissa at a time: one hole with all its seeds); for the
+Beverloo fits the **range** spread, half the spread of the parameter over fits with the lower cut
+moved up by 0-2 holes and the upper cut down by 0-1 hole. The **headline** error (``errors``) is
+the largest; ``formal_errors`` keeps the formal one; chi2/dof, the p-value (weighted fits) and a
+warning when p < ``P_WARN``. ``n_bootstrap`` > 0 adds a case-resampling bootstrap of the points
+(fixed seed) to ``bootstrap``, for information (the headline uses the jackknife: deterministic,
+and defined for a handful of holes).
 
 Holes with D/d below ``min_ratio`` (default 5, as in the paper) are excluded.
 d is the grain diameter: r_c for disks, the circumscribed 2.85 r_c for triangles (docs/units.md).
@@ -20,10 +28,12 @@ straight line for mean |v_x| (Fig. 4). The liquid's head law v = (c1 H + c2)^(1/
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from scipy.optimize import curve_fit
+from scipy.stats import chi2 as _chi2
 
 from .defaults import MIN_RATIO, N_BOOTSTRAP  # noqa: F401  (defaults: D/d cut, bootstrap resamples)
 
@@ -35,16 +45,120 @@ BEVERLOO_EXPONENT = 1.5
 VELOCITY_EXPONENT = 0.5
 #: keep D - k d at least this fraction of d above zero during the fit
 MARGIN = 1e-6
+#: below this p-value of chi2 a fit carries a warning (the model does not describe the data)
+P_WARN = 0.01
+#: Beverloo fit ranges: the lower cut moves up by 0 .. RANGE_LOWER_DROPS - 1 of the smallest holes,
+#: the upper cut down by 0 .. RANGE_UPPER_DROPS - 1 of the largest
+RANGE_LOWER_DROPS = 3
+RANGE_UPPER_DROPS = 2
+#: a range fit keeps at least this many degrees of freedom
+RANGE_MIN_DOF = 2
+
+
+@dataclass(frozen=True)
+class ParamError:
+    """The uncertainties of one fitted parameter (units of the parameter).
+
+    formal: from the covariance; scaled: formal x sqrt(chi2/dof) when a weighted fit has chi2/dof
+    > 1, else formal; resampled: jackknife sd over the fitted points (leave one distinct abscissa
+    out; None if too few points); range: half the spread over the fit ranges (Beverloo fits; None
+    otherwise); headline: the largest of these; method_of_headline: "formal", "scaled",
+    "jackknife" or "range".
+    """
+
+    formal: float
+    scaled: float
+    resampled: float | None
+    range: float | None
+    headline: float
+    method_of_headline: str
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _jackknife(values: np.ndarray) -> float:
+    """Jackknife standard deviation of leave-one-out estimates (rows)."""
+    n = values.shape[0]
+    return np.sqrt((n - 1) / n * np.sum((values - values.mean(axis=0)) ** 2, axis=0))
+
+
+def fit_uncertainty(refit, x, names, formal: dict, chi2: float, dof: int, weighted: bool, min_points: int,
+                    ranges: bool = False):
+    """(uncertainty, chi2_dof, p_value, warnings, range_fits) of a fit (module docstring).
+
+    refit(mask) -> parameter array in ``names`` order (or None if that fit fails), for a boolean
+    mask over the fitted points with abscissae ``x``; min_points: fewest points a refit needs;
+    ranges: also refit with the lower / upper cuts moved (Beverloo).
+    """
+    x = np.asarray(x, float)
+    chi2_dof = chi2 / dof if dof > 0 else math.nan
+    p_value = float(_chi2.sf(chi2, dof)) if weighted and dof > 0 else math.nan
+    scale = math.sqrt(chi2_dof) if weighted and dof > 0 and chi2_dof > 1 else 1.0
+    groups = np.unique(x)
+    jk = None
+    if groups.size >= 3:
+        outs = []
+        for g in groups:
+            m = x != g
+            if m.sum() >= min_points:
+                r = refit(m)
+                if r is not None:
+                    outs.append(np.asarray(r, float)[: len(names)])
+        if len(outs) == groups.size:
+            jk = _jackknife(np.asarray(outs))
+    rng_half, range_fits = None, []
+    if ranges:
+        for lo in range(RANGE_LOWER_DROPS):
+            for hi in range(RANGE_UPPER_DROPS):
+                if lo + hi >= groups.size:
+                    continue
+                keep = groups[lo: groups.size - hi]
+                m = (x >= keep[0]) & (x <= keep[-1])
+                if m.sum() < min_points + RANGE_MIN_DOF:
+                    continue
+                r = refit(m)
+                if r is not None:
+                    range_fits.append({"lower_drops": lo, "upper_drops": hi, "x_min": float(keep[0]),
+                                       "x_max": float(keep[-1]), "n": int(m.sum()),
+                                       "params": dict(zip(names, map(float, np.asarray(r)[: len(names)])))})
+        if len(range_fits) >= 2:
+            v = np.array([[f["params"][nm] for nm in names] for f in range_fits])
+            rng_half = 0.5 * (v.max(axis=0) - v.min(axis=0))
+    unc, warnings = {}, []
+    for j, nm in enumerate(names):
+        f = float(formal[nm])
+        cand = {"formal": f, "scaled": f * scale}
+        rs = float(jk[j]) if jk is not None else None
+        rg = float(rng_half[j]) if rng_half is not None else None
+        if rs is not None:
+            cand["jackknife"] = rs
+        if rg is not None:
+            cand["range"] = rg
+        method = max(cand, key=lambda k: (cand[k] if math.isfinite(cand[k]) else -1.0))
+        unc[nm] = ParamError(f, f * scale, rs, rg, float(cand[method]), method)
+    if weighted and math.isfinite(p_value) and p_value < P_WARN:
+        warnings.append(f"chi2/dof = {chi2_dof:.3g} (p = {p_value:.2g} < {P_WARN:g}): the model does not describe "
+                        "the points within their errors; the headline errors include the misfit")
+    for nm, u in unc.items():
+        if u.method_of_headline == "range" and u.range > 2 * u.scaled:
+            warnings.append(f"{nm}: the fit range moves it by +-{u.range:.2g}, more than twice its error "
+                            f"{u.scaled:.2g}: the model's range of validity decides {nm}")
+    return unc, chi2_dof, p_value, tuple(warnings), tuple(range_fits)
 
 
 @dataclass(frozen=True)
 class FitResult:
     """Fit parameters with 1-sigma uncertainties.
 
-    params/errors: name -> value/standard error; cov: covariance matrix in
-    ``names`` order; chi2 (weighted if errors were given), dof; included: mask
-    of points used; d: grain diameter; bootstrap: name -> {"std", "lo", "hi"}
-    (2.5 and 97.5 percentiles), empty if not run.
+    params: name -> value; errors: name -> the **headline** error (the largest of formal, scaled,
+    jackknife, range: ``uncertainty``); formal_errors: name -> the covariance's error; cov:
+    formal covariance matrix in ``names`` order; chi2 (weighted if errors were given), dof,
+    chi2_dof, p_value (NaN for an unweighted fit); warnings: strings (misfit, range dependence);
+    uncertainty: name -> ParamError; range_fits: the Beverloo range fits (lower_drops,
+    upper_drops, x_min, x_max, n, params); included: mask of points used; d: grain diameter;
+    bootstrap: name -> {"std", "lo", "hi", "n"} of a case-resampling bootstrap (2.5 and 97.5
+    percentiles), empty if not run.
     """
 
     model: str
@@ -57,6 +171,12 @@ class FitResult:
     included: np.ndarray
     d: float
     bootstrap: dict = field(default_factory=dict)
+    formal_errors: dict = field(default_factory=dict)
+    uncertainty: dict = field(default_factory=dict)
+    chi2_dof: float = math.nan
+    p_value: float = math.nan
+    warnings: tuple = ()
+    range_fits: tuple = ()
 
     def __getattr__(self, name):
         p = self.__dict__.get("params", {})
@@ -81,6 +201,8 @@ class FitResult:
         d = asdict(self)
         d["cov"] = np.asarray(self.cov).tolist()
         d["included"] = np.asarray(self.included).tolist()
+        d["warnings"] = list(self.warnings)
+        d["range_fits"] = list(self.range_fits)
         return d
 
 
@@ -130,13 +252,32 @@ def _fit_once(D, y, err, d, beta):
     return p, J @ cov @ J.T
 
 
+def _result(model, names, params, formal, cov, chi2, dof, inc, d, refit, x, weighted, min_points,
+            ranges=False, bootstrap=None) -> FitResult:
+    """FitResult with the headline errors (``fit_uncertainty``)."""
+    unc, c2d, p, warn, rf = fit_uncertainty(refit, x, names, formal, chi2, dof, weighted, min_points, ranges)
+    return FitResult(model, tuple(names), params, {k: u.headline for k, u in unc.items()}, cov, float(chi2), int(dof),
+                     inc, float(d), bootstrap or {}, dict(formal), unc, float(c2d), float(p), warn, rf)
+
+
+def _safe(fun):
+    """refit wrapper: None when the fit fails."""
+    def run(mask):
+        try:
+            return fun(mask)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            return None
+    return run
+
+
 def fit_beverloo(D, flux, flux_err=None, d: float = 1.0, min_ratio: float = MIN_RATIO,
                  exponent: float | None = BEVERLOO_EXPONENT, n_bootstrap: int = N_BOOTSTRAP,
                  seed: int = 0) -> FitResult:
     """Fit dN/dt = C (D - k d)^exponent; ``exponent=None`` fits it too (free-exponent fit).
 
     D: hole widths (length); flux: grains/time; flux_err: standard errors (None:
-    unweighted); d: grain diameter. Needs more included points than parameters.
+    unweighted); d: grain diameter. Needs more included points than parameters. Errors: the
+    headline (module docstring) in ``errors``, all of them in ``uncertainty``.
     """
     D, y, err, inc = _select(D, flux, flux_err, d, min_ratio)
     npar = 2 if exponent is not None else 3
@@ -160,25 +301,21 @@ def fit_beverloo(D, flux, flux_err=None, d: float = 1.0, min_ratio: float = MIN_
         rng = np.random.default_rng(seed)
         samples = []
         for _ in range(n_bootstrap):
-            if ei is not None:
-                yb, Db, eb = yi + rng.normal(0.0, ei), Di, ei
-            else:
-                pick = rng.integers(0, Di.size, Di.size)
-                if np.unique(Di[pick]).size < npar:
-                    continue
-                yb, Db, eb = yi[pick], Di[pick], None
+            pick = rng.integers(0, Di.size, Di.size)   # case resampling: holes drawn with replacement
+            if np.unique(Di[pick]).size < need:
+                continue
             try:
-                samples.append(_fit_once(Db, yb, eb, d, exponent)[0])
+                samples.append(_fit_once(Di[pick], yi[pick], ei[pick] if ei is not None else None, d, exponent)[0])
             except (RuntimeError, ValueError):
                 continue
         if len(samples) >= 2:
-            s = np.asarray(samples)
+            sm = np.asarray(samples)
             for j, nm in enumerate(names):
-                boot[nm] = {"std": float(s[:, j].std(ddof=1)), "lo": float(np.percentile(s[:, j], 2.5)),
-                            "hi": float(np.percentile(s[:, j], 97.5)), "n": int(len(s))}
-    return FitResult("beverloo", names, params_model,
-                     dict(zip(names, map(float, np.sqrt(np.diag(cov))))), cov, chi2, int(inc.sum() - npar),
-                     inc, float(d), boot)
+                boot[nm] = {"std": float(sm[:, j].std(ddof=1)), "lo": float(np.percentile(sm[:, j], 2.5)),
+                            "hi": float(np.percentile(sm[:, j], 97.5)), "n": int(len(sm))}
+    refit = _safe(lambda m: _fit_once(Di[m], yi[m], ei[m] if ei is not None else None, d, exponent)[0])
+    return _result("beverloo", names, params_model, dict(zip(names, map(float, np.sqrt(np.diag(cov))))), cov, chi2,
+                   int(inc.sum() - npar), inc, d, refit, Di, ei is not None, need, ranges=True, bootstrap=boot)
 
 
 def fit_fixed_k(D, flux, flux_err=None, k: float = 0.0, d: float = 1.0, min_ratio: float = MIN_RATIO,
@@ -193,13 +330,20 @@ def fit_fixed_k(D, flux, flux_err=None, k: float = 0.0, d: float = 1.0, min_rati
     if inc.sum() < 1:
         raise ValueError(f"fit_fixed_k: no holes with D/d >= {min_ratio} and D > k d")
     x = (D[inc] - k * d) ** exponent
+    yi = y[inc]
     w = 1.0 / err[inc] ** 2 if err is not None else np.ones(inc.sum())
-    C = float(np.sum(w * x * y[inc]) / np.sum(w * x * x))
-    chi2 = float(np.sum(w * (y[inc] - C * x) ** 2))
+
+    def solve(m):
+        C = float(np.sum(w[m] * x[m] * yi[m]) / np.sum(w[m] * x[m] * x[m]))
+        return np.array([C])
+
+    C = float(solve(np.ones(x.size, bool))[0])
+    chi2 = float(np.sum(w * (yi - C * x) ** 2))
     dof = int(inc.sum() - 1)
     var = 1.0 / np.sum(w * x * x) if err is not None else (chi2 / dof if dof > 0 else np.nan) / np.sum(x * x)
-    return FitResult("beverloo", ("C",), {"C": C, "k": float(k), "beta": float(exponent)},
-                     {"C": float(np.sqrt(var))}, np.array([[var]]), chi2, dof, inc, float(d))
+    return _result("beverloo", ("C",), {"C": C, "k": float(k), "beta": float(exponent)}, {"C": float(np.sqrt(var))},
+                   np.array([[var]]), chi2, dof, inc, d, _safe(solve), D[inc], err is not None,
+                   1 if err is not None else 2, ranges=True)
 
 
 def fit_exit_velocity(D, vy, vy_err=None, k: float = 0.0, d: float = 1.0, min_ratio: float = MIN_RATIO) -> FitResult:
@@ -212,17 +356,22 @@ def fit_exit_velocity(D, vy, vy_err=None, k: float = 0.0, d: float = 1.0, min_ra
     if inc.sum() < 1:
         raise ValueError(f"fit_exit_velocity: no holes with D/d >= {min_ratio} and D > k d")
     x = np.sqrt(D[inc] - k * d)
+    yi = y[inc]
     w = 1.0 / err[inc] ** 2 if err is not None else np.ones(inc.sum())
-    A = float(np.sum(w * x * y[inc]) / np.sum(w * x * x))
-    res = y[inc] - A * x
+
+    def solve(m):
+        return np.array([float(np.sum(w[m] * x[m] * yi[m]) / np.sum(w[m] * x[m] * x[m]))])
+
+    A = float(solve(np.ones(x.size, bool))[0])
+    res = yi - A * x
     chi2 = float(np.sum(w * res**2))
     dof = int(inc.sum() - 1)
     if err is not None:
         var = 1.0 / np.sum(w * x * x)
     else:
         var = (chi2 / dof if dof > 0 else np.nan) / np.sum(x * x)
-    return FitResult("velocity", ("A",), {"A": A, "k": float(k)}, {"A": float(np.sqrt(var))},
-                     np.array([[var]]), chi2, dof, inc, float(d))
+    return _result("velocity", ("A",), {"A": A, "k": float(k)}, {"A": float(np.sqrt(var))}, np.array([[var]]), chi2,
+                   dof, inc, d, _safe(solve), D[inc], err is not None, 1 if err is not None else 2, ranges=True)
 
 
 def fit_linear(D, y, err=None, d: float = 1.0, min_ratio: float = MIN_RATIO) -> FitResult:
@@ -232,13 +381,20 @@ def fit_linear(D, y, err=None, d: float = 1.0, min_ratio: float = MIN_RATIO) -> 
         raise ValueError(f"fit_linear: need >= 2 holes with D/d >= {min_ratio}")
     w = 1.0 / err[inc] ** 2 if err is not None else np.ones(inc.sum())
     X = np.column_stack([np.ones(inc.sum()), D[inc]])
+    yi = y[inc]
+
+    def solve(m):
+        WX = X[m] * w[m][:, None]
+        return np.linalg.solve(X[m].T @ WX, WX.T @ yi[m])
+
     WX = X * w[:, None]
     cov = np.linalg.inv(X.T @ WX)
-    p = cov @ (WX.T @ y[inc])
-    res = y[inc] - X @ p
+    p = cov @ (WX.T @ yi)
+    res = yi - X @ p
     chi2 = float(np.sum(w * res**2))
     dof = int(inc.sum() - 2)
     if err is None:
         cov = cov * (chi2 / dof if dof > 0 else np.nan)
-    return FitResult("linear", ("a", "b"), {"a": float(p[0]), "b": float(p[1])},
-                     {"a": float(np.sqrt(cov[0, 0])), "b": float(np.sqrt(cov[1, 1]))}, cov, chi2, dof, inc, float(d))
+    return _result("linear", ("a", "b"), {"a": float(p[0]), "b": float(p[1])},
+                   {"a": float(np.sqrt(cov[0, 0])), "b": float(np.sqrt(cov[1, 1]))}, cov, chi2, dof, inc, d,
+                   _safe(solve), D[inc], err is not None, 2 if err is not None else 3)

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .beverloo import FitResult
+from .beverloo import FitResult, _result, _safe  # noqa: F401  (FitResult: the return type)
 
 
 def fit_liquid_velocity(H, v, v_err=None) -> FitResult:
-    """Fit |v| = (c1 H + c2)^(1/2); returns a ``FitResult`` (model ``torricelli``, params c1, c2).
+    """Fit |v| = (c1 H + c2)^(1/2); returns a ``FitResult`` (model ``torricelli``, params c1, c2;
+    headline errors with the jackknife over the heads, as every fit: ``beverloo.fit_uncertainty``).
 
     Needs at least 2 heads (3 without errors: the residuals must estimate the noise).
     """
@@ -35,6 +36,11 @@ def fit_liquid_velocity(H, v, v_err=None) -> FitResult:
     else:
         w = np.ones(H.size)
     X = np.column_stack([H, np.ones(H.size)])
+
+    def solve(m):
+        A = X[m].T @ (X[m] * w[m][:, None])
+        return np.linalg.solve(A, X[m].T @ (w[m] * v2[m]))
+
     A = X.T @ (X * w[:, None])
     p = np.linalg.solve(A, X.T @ (w * v2))
     res = v2 - X @ p
@@ -43,9 +49,9 @@ def fit_liquid_velocity(H, v, v_err=None) -> FitResult:
     cov = np.linalg.inv(A)
     if v_err is None:
         cov = cov * (chi2 / dof)
-    return FitResult("torricelli", ("c1", "c2"), {"c1": float(p[0]), "c2": float(p[1])},
-                     {"c1": float(np.sqrt(cov[0, 0])), "c2": float(np.sqrt(cov[1, 1]))}, cov, chi2, dof,
-                     np.ones(H.size, bool), 1.0)
+    return _result("torricelli", ("c1", "c2"), {"c1": float(p[0]), "c2": float(p[1])},
+                   {"c1": float(np.sqrt(cov[0, 0])), "c2": float(np.sqrt(cov[1, 1]))}, cov, chi2, dof,
+                   np.ones(H.size, bool), 1.0, _safe(solve), H, v_err is not None, 2 if v_err is not None else 3)
 
 
 def surface_heights(trajectory, geometry=None, strip_diameters: float = 2.0, frames=None) -> np.ndarray:
