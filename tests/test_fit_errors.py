@@ -105,3 +105,20 @@ def test_other_fits_carry_the_same_record():
     ft = fit_liquid_velocity(H, v + rng.normal(0, 0.01 * v), 0.01 * v)
     assert set(ft.uncertainty) == {"c1", "c2"} and ft.errors["c1"] >= ft.formal_errors["c1"]
     assert abs(ft.params["c1"] - 18.0) < 3.5 * ft.errors["c1"]
+
+
+def test_janssen_lambda_headline():
+    """Janssen profile with 1 % noise: lambda recovered within its headline error, which is >= the
+    formal one; a profile that is not Janssen (a parabola) gets the misfit warning."""
+    from silo_lmp.analysis.janssen import fit_janssen, janssen
+
+    h = np.linspace(1.0, 40.0, 20)
+    rng = np.random.default_rng(6)
+    p0 = janssen(h, 10.0, 15.0)
+    f = fit_janssen(h, p0 + rng.normal(0, 0.1, h.size), sigma=np.full(h.size, 0.1))
+    assert set(f.uncertainty) == {"slope", "lam", "p_inf"}
+    assert f.lam_err == f.uncertainty["lam"].headline >= f.uncertainty["lam"].formal
+    assert abs(f.lam - 15.0) < 3.5 * f.lam_err and not f.warnings
+    bad = fit_janssen(h, 0.5 * h + 0.02 * h**2, sigma=np.full(h.size, 0.05))
+    assert bad.p_value < P_WARN and bad.warnings
+    assert bad.to_dict()["uncertainty"]["lam"]["headline"] == bad.lam_err

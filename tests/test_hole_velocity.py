@@ -60,3 +60,25 @@ def test_region_options_and_errors(tmp_path):
         HoleVelocity(tr, half_width=0.0)
     with pytest.raises(ValueError, match="below \\+ above > 0"):
         HoleVelocity(tr, below=0.0, above=0.0)
+
+
+def test_residence_error_over_frames(tmp_path):
+    """400 frames, 1-4 grains in R per frame with independent v_y ~ N(-3, 0.5): the ratio estimator's
+    error is sd / sqrt(grain-frames) (independent samples; the delta method's error of a ratio with
+    independent numerators) within the estimator's noise (~10 % at n_eff ~ 400 frames: 30 %)."""
+    rng = np.random.default_rng(8)
+    frames, n_in = [], 0
+    for k in range(400):
+        m = int(rng.integers(1, 5))
+        n_in += m
+        x = np.concatenate([rng.uniform(-1.9, 1.9, m), np.full(4 - m, 4.0)])   # the rest beside the hole
+        vy = rng.normal(-3.0, 0.5, 4)
+        frames.append({"step": 100 * k, "box": ((-6.0, 6.0), (-3.0, 5.0), (-0.5, 0.5)),
+                       "atoms": {"id": np.arange(1, 5), "type": np.ones(4), "x": x, "y": np.zeros(4),
+                                 "z": np.zeros(4), "vx": np.zeros(4), "vy": vy, "vz": np.zeros(4)}})
+    write_dump(tmp_path / "many.lammpstrj", frames)
+    r = HoleVelocity(GrainTrajectory(tmp_path / "many.lammpstrj", geometry=GEO)).run().results
+    e = r.residence_vy_error
+    assert e.mean == r.residence_vy and r.n_samples == n_in
+    assert e.error == pytest.approx(0.5 / math.sqrt(n_in), rel=0.3)
+    assert r.number_density_error.mean == pytest.approx(r.number_density)

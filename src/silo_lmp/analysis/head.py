@@ -75,11 +75,13 @@ def surface_heights(trajectory, geometry=None, strip_diameters: float = 2.0, fra
     return np.asarray(out)
 
 
-def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0):
+def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0, error: bool = False):
     """The measured head of a flowing run folder: (mean, standard deviation) of ``surface_heights``
     over the grain dump's frames at least ``transient_steps`` after the hole opened (length unit of
     the dump); None when the run has no grain dump of its flow (then only an estimate is possible,
     e.g. ``scene.model.settled_height``, which for soft disks under g = 10 runs ~50 % high).
+    error: return (mean, standard deviation, SeriesError of the mean over the frames:
+    ``statistics.series_error``, the frames' correlation accounted for).
     """
     import json
     import math
@@ -99,4 +101,9 @@ def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0):
     if not steady:
         return None
     h = surface_heights(traj, rf.geometry, strip_diameters, frames=steady)
-    return float(np.mean(h)), (float(np.std(h, ddof=1)) if h.size > 1 else math.nan)
+    out = float(np.mean(h)), (float(np.std(h, ddof=1)) if h.size > 1 else math.nan)
+    if error:
+        from .statistics import series_error
+
+        return (*out, series_error(h))
+    return out

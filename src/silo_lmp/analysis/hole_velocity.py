@@ -25,6 +25,12 @@ line). Averaged over the analyzed frames (all velocities in length/time, negativ
   thin slab it equals ``residence_vy`` (continuity: flux = integral of n v_y across the hole).
 
 Also the same across the aperture in x bins (``profile_bins``): density and mean v_y per bin.
+
+Errors (``results.residence_vy_error``, ``residence_abs_vx_error``, ``number_density_error``:
+``statistics.SeriesError``) come from ``statistics.series_error`` over the frames. The residence
+means are ratios R = sum_f S_f / sum_f n_f of per-frame sums; their error is that of the mean of
+the linearised per-frame series (S_f - R n_f) / mean(n) (the delta method), whose mean is 0 and
+whose correlation over frames the estimator accounts for; ``SeriesError.mean`` is set to R.
 """
 
 from __future__ import annotations
@@ -32,9 +38,20 @@ from __future__ import annotations
 import numpy as np
 
 from .base import FrameAnalysis
+from .statistics import series_error
 
 #: default slab: this many grain diameters below and above the base line (one diameter in all)
 SLAB_HALF_DIAMETERS = 0.5
+
+
+def _ratio_error(num, den, ratio):
+    """SeriesError of R = sum(num) / sum(den) over frames (delta method, module docstring)."""
+    import dataclasses
+
+    if not np.isfinite(ratio) or den.mean() <= 0:
+        return None
+    e = series_error((num - ratio * den) / den.mean())
+    return dataclasses.replace(e, mean=float(ratio))
 
 
 class HoleVelocity(FrameAnalysis):
@@ -46,7 +63,8 @@ class HoleVelocity(FrameAnalysis):
     bins across R for the profiles (default: about one per grain diameter).
     results: n_frames, n_samples (grain-frames in R), residence_vy, mass_vy, residence_abs_vx,
     number_density, area (of R), region (x_lo, x_hi, y_lo, y_hi), x_edges, n_x (density per x bin),
-    vy_x (mean v_y per x bin, NaN if empty).
+    vy_x (mean v_y per x bin, NaN if empty); residence_vy_error, residence_abs_vx_error (None without
+    a grain in R), number_density_error: SeriesError over the frames (module docstring).
     """
 
     def __init__(self, trajectory, geometry=None, half_width: float | None = None, below: float | None = None,
@@ -73,6 +91,7 @@ class HoleVelocity(FrameAnalysis):
     def _prepare(self):
         nb = self._x_edges.size - 1
         self._acc = {"n": 0.0, "vy": 0.0, "avx": 0.0, "m": 0.0, "mvy": 0.0}
+        self._per_frame = []   # (n, sum vy, sum |vx|) per frame, for the errors
         self._nx = np.zeros(nb)
         self._vyx = np.zeros(nb)
 
@@ -86,6 +105,7 @@ class HoleVelocity(FrameAnalysis):
         a["avx"] += float(np.abs(fr.vx[inside]).sum())
         a["m"] += float(m.sum())
         a["mvy"] += float((m * vy).sum())
+        self._per_frame.append((float(inside.sum()), float(vy.sum()), float(np.abs(fr.vx[inside]).sum())))
         k = np.clip(np.searchsorted(self._x_edges, fr.x[inside], side="right") - 1, 0, self._nx.size - 1)
         self._nx += np.bincount(k, minlength=self._nx.size)
         self._vyx += np.bincount(k, vy, self._nx.size)
@@ -107,6 +127,10 @@ class HoleVelocity(FrameAnalysis):
         r.n_x = self._nx / (self.n_frames * np.diff(self._x_edges) * (y1 - y0))
         with np.errstate(invalid="ignore", divide="ignore"):
             r.vy_x = np.where(self._nx > 0, self._vyx / np.maximum(self._nx, 1), np.nan)
+        pf = np.asarray(self._per_frame, float).reshape(-1, 3)
+        r.number_density_error = series_error(pf[:, 0] / area)
+        r.residence_vy_error = _ratio_error(pf[:, 1], pf[:, 0], r.residence_vy)
+        r.residence_abs_vx_error = _ratio_error(pf[:, 2], pf[:, 0], r.residence_abs_vx)
 
     def continuity_velocity(self, flux: float, aperture: float | None = None) -> float:
         """flux / (number_density x aperture), downward negative (length/time); ``flux`` in grains per
@@ -121,4 +145,6 @@ class HoleVelocity(FrameAnalysis):
         r = self.results
         return {"n_frames": r.n_frames, "n_samples": r.n_samples, "residence_vy": r.residence_vy,
                 "mass_vy": r.mass_vy, "residence_abs_vx": r.residence_abs_vx, "number_density": r.number_density,
-                "area": r.area, "region": list(r.region)}
+                "area": r.area, "region": list(r.region),
+                **{k: (getattr(r, k).to_dict() if getattr(r, k) is not None else None)
+                   for k in ("residence_vy_error", "residence_abs_vx_error", "number_density_error")}}

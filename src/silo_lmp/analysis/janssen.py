@@ -25,7 +25,7 @@ Units: those of the run (reduced: force epsilon / r_c, lengths r_c).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -90,10 +90,15 @@ def side_wall_profile(grains: dict, walls: dict, geometry, dy: float = 2.0) -> S
 @dataclass(frozen=True)
 class JanssenFit:
     """p(h) = p_inf (1 - exp(-h / lambda)) fitted over depths [h_min, h_max]: lam (lambda), p_inf,
-    slope (p_inf / lambda, the hydrostatic slope rho g K at the top), their standard errors (from
-    the fit's covariance, scaled by the residual variance when ``sigma`` was not given), chi2 per
-    degree of freedom, the number of points; ``saturated``: lambda below SATURATION_DEPTHS h_max
-    (else the profile is indistinguishable from a straight line and lam is a lower bound)."""
+    slope (p_inf / lambda, the hydrostatic slope rho g K at the top), their **headline** standard
+    errors (the largest of formal, scaled by sqrt(chi2/dof) when a weighted fit has it > 1, and the
+    jackknife over the depth points: ``beverloo.fit_uncertainty``; all of them in ``uncertainty``,
+    name -> ParamError for "slope", "lam", "p_inf"), chi2 per degree of freedom, the number of
+    points, p_value (NaN without ``sigma``), warnings (p < 0.01); ``saturated``: lambda below
+    SATURATION_DEPTHS h_max (else the profile is indistinguishable from a straight line and lam
+    is a lower bound). The formal errors come from the fit's covariance, scaled by the residual
+    variance when ``sigma`` was not given. Neighbouring depth strips of one profile are
+    correlated, so the jackknife is a lower bound there."""
 
     lam: float
     lam_err: float
@@ -105,13 +110,18 @@ class JanssenFit:
     n: int
     h_min: float
     h_max: float
+    uncertainty: dict = field(default_factory=dict)
+    p_value: float = math.nan
+    warnings: tuple = ()
 
     @property
     def saturated(self) -> bool:
         return self.lam < SATURATION_DEPTHS * self.h_max
 
     def to_dict(self) -> dict:
-        return {**asdict(self), "saturated": self.saturated}
+        d = asdict(self)
+        d["warnings"] = list(self.warnings)
+        return {**d, "saturated": self.saturated}
 
 
 def janssen(h, p_inf, lam):
@@ -136,17 +146,21 @@ def fit_janssen(h, p, sigma=None, h_min: float = 0.0, h_max: float | None = None
     def model(hh, s, lam):
         return s * lam * -np.expm1(-hh / lam)
 
-    s0 = max(np.polyfit(x, y, 1)[0], 1e-12)
-    best = None
-    for lam0 in (0.3 * x.max(), x.max(), 3 * x.max(), 10 * x.max()):
-        try:
-            par, cov = curve_fit(model, x, y, p0=(s0, lam0), sigma=sg, absolute_sigma=sg is not None,
-                                 bounds=([0.0, 1e-6 * x.max()], [np.inf, 1e6 * x.max()]))
-        except RuntimeError:
-            continue
-        res = np.sum(((y - model(x, *par)) / (1.0 if sg is None else sg)) ** 2)
-        if best is None or res < best[2]:
-            best = (par, cov, res)
+    def fit(xx, yy, ss):
+        s0 = max(np.polyfit(xx, yy, 1)[0], 1e-12)
+        best = None
+        for lam0 in (0.3 * xx.max(), xx.max(), 3 * xx.max(), 10 * xx.max()):
+            try:
+                par, cov = curve_fit(model, xx, yy, p0=(s0, lam0), sigma=ss, absolute_sigma=ss is not None,
+                                     bounds=([0.0, 1e-6 * xx.max()], [np.inf, 1e6 * xx.max()]))
+            except RuntimeError:
+                continue
+            res = np.sum(((yy - model(xx, *par)) / (1.0 if ss is None else ss)) ** 2)
+            if best is None or res < best[2]:
+                best = (par, cov, res)
+        return best
+
+    best = fit(x, y, sg)
     if best is None:
         raise ValueError("fit_janssen: the fit did not converge")
     (s, lam), cov, res = best
@@ -155,9 +169,19 @@ def fit_janssen(h, p, sigma=None, h_min: float = 0.0, h_max: float | None = None
     # p_inf = s lam: first-order error with the covariance of (s, lam)
     var_p = (lam * ds) ** 2 + (s * dl) ** 2 + 2 * s * lam * cov[0, 1]
     dof = max(1, x.size - 2)
-    return JanssenFit(lam=float(lam), lam_err=float(dl), p_inf=float(p_inf), p_inf_err=float(math.sqrt(max(var_p, 0.0))),
-                      slope=float(s), slope_err=float(ds), chi2_dof=float(res / dof), n=int(x.size),
-                      h_min=float(x.min()), h_max=float(x.max()))
+
+    def refit(m):
+        b = fit(x[m], y[m], None if sg is None else sg[m])
+        return None if b is None else np.array([b[0][0], b[0][1], b[0][0] * b[0][1]])
+
+    from .beverloo import fit_uncertainty
+
+    formal = {"slope": float(ds), "lam": float(dl), "p_inf": float(math.sqrt(max(var_p, 0.0)))}
+    unc, _, pval, warn, _ = fit_uncertainty(refit, x, ("slope", "lam", "p_inf"), formal, float(res), dof,
+                                            sg is not None, 3 if sg is None else 2)
+    return JanssenFit(lam=float(lam), lam_err=unc["lam"].headline, p_inf=float(p_inf), p_inf_err=unc["p_inf"].headline,
+                      slope=float(s), slope_err=unc["slope"].headline, chi2_dof=float(res / dof), n=int(x.size),
+                      h_min=float(x.min()), h_max=float(x.max()), uncertainty=unc, p_value=pval, warnings=warn)
 
 
 def hydrostatic_slope(h, p, h_min: float = 0.0, h_max: float | None = None) -> tuple[float, float]:
