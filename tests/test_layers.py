@@ -22,7 +22,9 @@ ALLOWED = {
     "physics": {"lmp"},
     "scene": {"run_folder", "physics"},
     "deck": {"scene", "run_folder", "physics"},
-    "runner": {"deck", "scene", "run_folder", "physics", "lmp", "silo_lmp", "progress"},
+    # runner -> analysis: the error-target flow (runner.blocks) stops on the flux error of
+    # analysis.statistics.series_error in analysis.flux's bins (one estimator, one home)
+    "runner": {"deck", "scene", "run_folder", "physics", "lmp", "silo_lmp", "progress", "analysis"},
     "plotting": set(),                        # draws arrays and result objects; knows no other layer
     "analysis": {"run_folder", "plotting", "progress"},  # plotting only for result objects' plot(ax=None), see below
     "reports": {"analysis", "plotting", "run_folder", "progress"},

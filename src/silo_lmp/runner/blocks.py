@@ -4,20 +4,35 @@
 variables=budget_variables())`` runs the deck with no flow (``flow_steps = 0``: settle, open
 the hole), then, in the same in-process LAMMPS, the deck's own flow command again and again
 with its length ``flow_n`` set to the next chunk: first the transient plus ``min_blocks``
-blocks, then one block at a time. After each, the recycler's exit log (flushed at the end of
-every run; its first column is the step of each exit, docs/CONTRACTS.md) gives the flux of each
-block of ``block_steps`` after the transient; the relative standard error sem / mean of the
-block fluxes (sem = std / sqrt(n), ddof = 1, as in ``analysis.statistics.block_stats``) is
-compared with ``target_error``. It stops at the target or when the flow reaches ``max_steps``.
+blocks, then up to the next check. After each chunk, the recycler's exit log (flushed at the end
+of every run; its first column is the step of each exit, docs/CONTRACTS.md) gives the flux after
+the transient, counted in error bins of about one exit (``analysis.flux.bins_per_block``), and
+its error from ``analysis.statistics.series_error`` (blocking and the autocorrelation time, the
+larger: the same estimator and bins as ``measure_flux``'s headline ``flux_error``). The run
+stops when
+
+* the relative error error / mean is at most ``target_error``, and
+* the error is reliable with at least ``MIN_EFFECTIVE_FOR_TARGET`` effective samples (an error
+  from fewer has an error of its own above ~10 %: a stretch that looks quiet by chance would
+  stop the run), and
+* at least ``min_blocks`` blocks ran,
+
+or when the flow reaches ``max_steps``. **Early-stopping bias** (docs/statistics.md): a rule
+that stops when the error is small stops preferentially on stretches that look good; for a
+count the relative error falls as the count rises (Poisson: 1 / sqrt(N)), so stopping on the
+relative error favours high-flux stretches. The checks come only at block counts growing
+geometrically by ``CHECK_GROWTH`` (min_blocks, x 1.5, ...: a handful of looks instead of one per
+block), never before ``min_blocks`` and with the n_eff floor; tests/test_runner_blocks.py measures
+the remaining bias of this rule on Poisson streams (below 0.2 of the final error).
 
 Jams are detected as in the deck's own flow loop (deck/flow.py): each chunk runs in windows of
 the deck's ``jam_steps``; a whole window without an exit prints the deck's JAMMED line and ends
 the flow (``stopped: "jammed"``), so the runner reports the jam and its time to jam instead of
 running a clogged silo to ``max_steps``.
 
-The summary gets ``flow_budget``: the target, why it stopped, the error reached and, per
-check, flow steps, simulated time (time units), wall time since the flow started (s), flux
-(grains / time) and its relative error. Plain-``lmp`` decks keep a fixed length
+The summary gets ``flow_budget``: the target, why it stopped, the error reached (rel_error,
+n_eff, reliable) and, per check, flow steps, simulated time (time units), wall time since the
+flow started (s), flux (grains / time), its relative error and effective samples. Plain-``lmp`` decks keep a fixed length
 (``protocol.flow.steps``): the loop needs Python between the runs.
 """
 
@@ -29,11 +44,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from typing import TYPE_CHECKING
+
 from ..deck.writer import build
 from ..run_folder.files import EXIT_LOG
 from ..run_folder.log_lines import FLOW_DONE, JAMMED
 from ..scene.model import Scene
 from .hooks import RunHooks
+
+if TYPE_CHECKING:   # analysis is imported where it is used: campaign.spec imports this module at start-up
+    from ..analysis.statistics import SeriesError
 
 #: the deck's flow command starts with this (its length is the deck variable flow_n: one jam window
 #: of the deck's flow loop, deck/flow.py; here set to each chunk)
@@ -44,13 +64,18 @@ FLOW_RUN = "run ${flow_n}"
 DEFAULT_TRANSIENT_BLOCKS = 2
 #: flow modes whose exit log gives a steady flux (a single pass has none; "none" has no flow)
 STEADY_FLOW_MODES = ("recycle", "periodic")
+#: the target is checked at block counts growing by this factor (module docstring: fewer looks)
+CHECK_GROWTH = 1.5
+#: the target counts only with at least this many effective samples (module docstring)
+MIN_EFFECTIVE_FOR_TARGET = 50
 
 
 @dataclass(frozen=True)
 class FlowBudget:
-    """Run the flow until the relative standard error of the flux reaches ``target_error``
-    (at least ``min_blocks`` blocks of ``block_steps`` after ``transient_steps``), or until
-    ``max_steps`` flow steps. All lengths in steps; target_error 0.01 = 1 %."""
+    """Run the flow until the relative error of the flux (``series_error``, module docstring)
+    reaches ``target_error`` with enough effective samples (at least ``min_blocks`` blocks of
+    ``block_steps`` after ``transient_steps``, checked at geometrically growing block counts), or
+    until ``max_steps`` flow steps. All lengths in steps; target_error 0.01 = 1 %."""
 
     target_error: float | None = None
     block_steps: int = 10000
@@ -79,6 +104,15 @@ class FlowBudget:
         if self.max_steps < need:
             raise ValueError(f"max_steps = {self.max_steps}: >= transient + min_blocks x block_steps = {need}")
 
+    def check_blocks(self) -> list[int]:
+        """Block counts at which the target is checked: min_blocks, then x CHECK_GROWTH (at least +1)
+        each time, up to the blocks that fit in max_steps (the last check is at the cap)."""
+        cap = (self.max_steps - self.transient) // self.block_steps
+        out = [self.min_blocks]
+        while out[-1] < cap:
+            out.append(min(cap, max(out[-1] + 1, math.ceil(out[-1] * CHECK_GROWTH))))
+        return out
+
 
 def exit_steps(path) -> np.ndarray:
     """Steps of the exits in an exit log (first column; ``#`` lines are comments)."""
@@ -90,20 +124,30 @@ def exit_steps(path) -> np.ndarray:
     return a.astype(np.int64)
 
 
-def block_error(steps, opened: int, flow_steps: int, budget: FlowBudget):
-    """(block fluxes per unit step, relative error) of the blocks of ``budget.block_steps`` that
-    fit in ``flow_steps`` after the hole opened at ``opened`` and the transient; relative error
-    inf when there are fewer than 2 blocks or the mean flux is 0 (clogged)."""
+def flux_error(steps, opened: int, flow_steps: int, budget: FlowBudget) -> tuple[SeriesError | None, int]:
+    """(``series_error`` of the flux per step, number of blocks) over the blocks of
+    ``budget.block_steps`` that fit in ``flow_steps`` after the hole opened at ``opened`` and the
+    transient, counted in error bins of about one exit (``bins_per_block``; half-open bins
+    [start, end) in steps); (None, nb) with fewer than 2 blocks."""
+    from ..analysis.flux import bins_per_block
+    from ..analysis.statistics import series_error
+
     nb = (flow_steps - budget.transient) // budget.block_steps
     if nb < 2:
-        return None, math.inf
+        return None, nb
     s0 = opened + budget.transient
     steps = np.asarray(steps)
-    inside = (steps >= s0) & (steps < s0 + nb * budget.block_steps)  # half-open blocks [start, end) in steps
-    counts = np.bincount((steps[inside] - s0) // budget.block_steps, minlength=nb).astype(float)
-    mean = counts.mean()
-    rel = counts.std(ddof=1) / math.sqrt(nb) / mean if mean > 0 else math.inf
-    return counts / budget.block_steps, rel
+    inside = (steps >= s0) & (steps < s0 + nb * budget.block_steps)
+    m = bins_per_block(int(inside.sum()), nb, budget.block_steps)
+    k = ((steps[inside] - s0) * m) // budget.block_steps     # integer arithmetic: exact bin of each step
+    counts = np.bincount(k, minlength=nb * m).astype(float)
+    return series_error(counts * m / budget.block_steps), nb
+
+
+def target_met(err: SeriesError | None, nb: int, budget: FlowBudget) -> bool:
+    """The stop rule of the module docstring."""
+    return (err is not None and nb >= budget.min_blocks and err.reliable and err.n_eff >= MIN_EFFECTIVE_FOR_TARGET
+            and err.mean > 0 and err.rel_error <= budget.target_error)
 
 
 def flow_command(scene: Scene) -> str:
@@ -134,12 +178,12 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
         window = int(lmp.extract_variable("jam_window"))
         # the recycler's exit count (the deck's f_recycle), read without re-parsing the exit log
         lmp.command("variable budget_exits equal f_recycle")
-        done, history, per_step, rel = 0, [], None, math.inf
-        chunk = budget.transient + budget.min_blocks * budget.block_steps
+        done, history, err, nb = 0, [], None, 0
+        checks = [budget.transient + c * budget.block_steps for c in budget.check_blocks()]
         reason = "max_steps"
         exits = 0
-        while done < budget.max_steps and reason != "jammed":
-            n = min(chunk, budget.max_steps - done)
+        for target_steps in checks:
+            n = min(target_steps, budget.max_steps) - done
             ran = 0
             while ran < n:   # the deck's jam windows: a whole window without an exit is a jam
                 w = min(window, n - ran)
@@ -153,15 +197,19 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
                     break
             lmp.command(f'print "{FLOW_DONE.deck(step="$(step)")}"')
             done += ran
-            per_step, rel = block_error(exit_steps(EXIT_LOG), opened, done, budget)  # cwd: the run folder
-            flux = float(per_step.mean() / dt) if per_step is not None else None
+            err, nb = flux_error(exit_steps(EXIT_LOG), opened, done, budget)  # cwd: the run folder
+            ok = err is not None and err.mean > 0 and math.isfinite(err.rel_error)
             history.append({"flow_steps": done, "time": done * dt, "wall_s": round(time.perf_counter() - t_flow, 3),
-                            "blocks": 0 if per_step is None else int(per_step.size), "flux": flux,
-                            "rel_error": rel if math.isfinite(rel) else None})
-            if reason != "jammed" and rel <= budget.target_error:
+                            "blocks": nb if err is not None else 0,
+                            "flux": err.mean / dt if err is not None else None,
+                            "rel_error": err.rel_error if ok else None,
+                            "n_eff": err.n_eff if err is not None else None,
+                            "reliable": err.reliable if err is not None else False})
+            if reason == "jammed":
+                break
+            if target_met(err, nb, budget):
                 reason = "target"
                 break
-            chunk = budget.block_steps
         last = history[-1]
         return {"flow_budget": {
             "target_error": budget.target_error, "block_steps": budget.block_steps, "min_blocks": budget.min_blocks,
@@ -169,7 +217,9 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
             "reached": reason == "target", "flow_steps": done, "hole_opened_step": opened,
             "blocks": last["blocks"], "flux": last["flux"],
             "flux_sem": last["flux"] * last["rel_error"] if last["rel_error"] is not None else None,
-            "rel_error": last["rel_error"], "flow_wall_s": round(time.perf_counter() - t_flow, 3),
+            "rel_error": last["rel_error"], "n_eff": last["n_eff"], "reliable": last["reliable"],
+            "error_method": "analysis.statistics.series_error", "min_effective": MIN_EFFECTIVE_FOR_TARGET,
+            "check_growth": CHECK_GROWTH, "flow_wall_s": round(time.perf_counter() - t_flow, 3),
             "history": history}}
 
     return RunHooks(after_deck=after_deck)
