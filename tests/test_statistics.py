@@ -87,7 +87,7 @@ def test_short_correlated_series_is_flagged():
 
 def test_degenerate_series():
     r = series_error(np.full(50, 2.5))
-    assert (r.mean, r.error, r.method, r.reliable) == (2.5, 0.0, "constant", True)
+    assert (r.mean, r.error, r.method, r.reliable) == (2.5, 0.0, "constant", False)   # e.g. a clogged run's 0
     r = series_error([1.0, 2.0])
     assert np.isnan(r.error) and not r.reliable and r.method == "none"
     with pytest.raises(ValueError, match="NaN"):

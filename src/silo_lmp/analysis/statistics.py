@@ -72,7 +72,7 @@ class SeriesError:
     mean: sample mean; error: headline standard error of the mean, the larger of
     ``error_blocking`` and ``error_autocorr`` (units of the data); method: which one
     ("blocking" or "autocorrelation"; "constant" for a series without spread, "none" when too
-    short); n: samples; n_eff: effective samples N / g; g: N / n_eff = (error / (s / sqrt(N)))^2
+    short; a constant series has error 0 and is flagged unreliable); n: samples; n_eff: effective samples N / g; g: N / n_eff = (error / (s / sqrt(N)))^2
     (1 for independent samples; < 1 for an anticorrelated series); tau: integrated
     autocorrelation time (samples, 1 + 2 sum rho, Sokal's window); g_blocking: the blocking
     estimate's (SE_plateau / SE_0)^2; block_plateau: blocking level k of the plateau (blocks of
@@ -177,8 +177,9 @@ def series_error(series, sample_time: float | None = None,
     mean = float(x.mean())
     std = float(x.std(ddof=1))
     if std == 0.0:
-        return SeriesError(mean, 0.0, "constant", n, float(n), 1.0, 1.0, 1.0, 0.0, 0.0, 0, n, 0.0, True,
-                           ("constant series",), sample_time)
+        # no spread: nothing to estimate an error from (a clogged run's zero flux is not known exactly)
+        return SeriesError(mean, 0.0, "constant", n, float(n), 1.0, 1.0, 1.0, 0.0, 0.0, 0, n, 0.0, False,
+                           ("constant series: no spread to estimate an error from",), sample_time)
     naive = std / math.sqrt(n)
     e_b, level, nblk = _blocking(x) if n >= MIN_BLOCKS_TESTED else (naive, None, n)
     tau = _autocorr_time(x)

@@ -203,7 +203,7 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
                             "blocks": nb if err is not None else 0,
                             "flux": err.mean / dt if err is not None else None,
                             "rel_error": err.rel_error if ok else None,
-                            "n_eff": err.n_eff if err is not None else None,
+                            "n_eff": err.n_eff if err is not None and math.isfinite(err.n_eff) else None,
                             "reliable": err.reliable if err is not None else False})
             if reason == "jammed":
                 break
