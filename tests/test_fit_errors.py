@@ -122,3 +122,20 @@ def test_janssen_lambda_headline():
     bad = fit_janssen(h, 0.5 * h + 0.02 * h**2, sigma=np.full(h.size, 0.05))
     assert bad.p_value < P_WARN and bad.warnings
     assert bad.to_dict()["uncertainty"]["lam"]["headline"] == bad.lam_err
+
+
+def test_jackknife_leaves_out_a_hole_with_all_its_seeds():
+    """Two seeds per hole: the jackknife drops both points of a hole (leave-one-hole-out, checked
+    against numpy.polyfit), and a range refit needs enough distinct holes, not points."""
+    rng = np.random.default_rng(7)
+    DD = np.repeat(D[:6], 2)
+    y = 0.3 + 0.05 * DD + rng.normal(0, 0.02, DD.size)
+    f = fit_linear(DD, y, np.full(DD.size, 0.02))
+    loo = np.array([np.polyfit(DD[DD != h], y[DD != h], 1)[::-1] for h in D[:6]])
+    jk = np.sqrt(5 / 6 * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0))
+    assert f.uncertainty["b"].resampled == pytest.approx(jk[1], rel=1e-9)
+    y4 = _bev(np.repeat(D[:4], 2)) * (1 + rng.normal(0, 0.01, 8))
+    fb = fit_beverloo(np.repeat(D[:4], 2), y4, 0.01 * y4, n_bootstrap=0)
+    # 4 holes: only the full range keeps 2 parameters + 2 dof on distinct holes -> no range spread
+    assert [(r["lower_drops"], r["upper_drops"]) for r in fb.range_fits] == [(0, 0)]
+    assert fb.uncertainty["k"].range is None

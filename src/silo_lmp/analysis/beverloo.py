@@ -88,7 +88,8 @@ def fit_uncertainty(refit, x, names, formal: dict, chi2: float, dof: int, weight
     """(uncertainty, chi2_dof, p_value, warnings, range_fits) of a fit (module docstring).
 
     refit(mask) -> parameter array in ``names`` order (or None if that fit fails), for a boolean
-    mask over the fitted points with abscissae ``x``; min_points: fewest points a refit needs;
+    mask over the fitted points with abscissae ``x``; min_points: fewest distinct abscissae a refit
+    needs (replicas at one abscissa count once: dropping one leaves the fit as determined as before);
     ranges: also refit with the lower / upper cuts moved (Beverloo).
     """
     x = np.asarray(x, float)
@@ -101,7 +102,7 @@ def fit_uncertainty(refit, x, names, formal: dict, chi2: float, dof: int, weight
         outs = []
         for g in groups:
             m = x != g
-            if m.sum() >= min_points:
+            if groups.size - 1 >= min_points:   # distinct abscissae left (seeds at one hole count once)
                 r = refit(m)
                 if r is not None:
                     outs.append(np.asarray(r, float)[: len(names)])
@@ -115,7 +116,7 @@ def fit_uncertainty(refit, x, names, formal: dict, chi2: float, dof: int, weight
                     continue
                 keep = groups[lo: groups.size - hi]
                 m = (x >= keep[0]) & (x <= keep[-1])
-                if m.sum() < min_points + RANGE_MIN_DOF:
+                if keep.size < min_points + RANGE_MIN_DOF:   # distinct holes, each refit keeps 2 dof
                     continue
                 r = refit(m)
                 if r is not None:
