@@ -6,6 +6,7 @@ Small silos (200-300 disks, W = 15, r_c = 1), a few thousand steps each; fixed s
 
 import pytest
 
+from silo_lmp.run_folder.exit_log import read_exit_rows
 from silo_lmp.run_folder import log_lines as L
 from silo_lmp.runner import RunError, run_scene
 from silo_lmp.runner.detectors import RunContext, diagnose, flow_outcome, settle_verdict
@@ -108,8 +109,8 @@ def test_a_hole_as_wide_as_the_container_minus_one_grain_empties_a_single_pass(t
     out = run_scene(scene(hole=14.0, mode="single", steps=20000), tmp_path / "w", engine="python", echo=False)
     s = out.summary
     assert s.flow.state == "emptied"
-    exits = [ln for ln in (tmp_path / "w" / "exits.log").read_text().splitlines() if not ln.startswith("#")]
-    assert len(exits) == 200 and len({ln.split()[1] for ln in exits}) == 200  # every grain once
+    exits = read_exit_rows(tmp_path / "w" / "exits.log")
+    assert len(exits) == 200 and len({row[1] for row in exits}) == 200  # every grain once
 
 
 def test_a_single_pass_ends_when_no_grain_has_left_for_the_jam_time(tmp_path):
@@ -125,8 +126,7 @@ def test_a_single_pass_ends_when_no_grain_has_left_for_the_jam_time(tmp_path):
     assert s.steps.final < s.steps.hole_opened + 200000          # long before the cap
     assert 0 < s.exits < 200                                      # heaps left behind
     assert s.steps.final - s.flow.last_exit_step >= window        # a whole window without an exit
-    exits = [int(ln.split()[0]) for ln in (tmp_path / "sp" / "exits.log").read_text().splitlines()
-             if not ln.startswith("#")]
+    exits = [row[0] for row in read_exit_rows(tmp_path / "sp" / "exits.log")]
     assert len(exits) == s.exits and max(exits) == s.flow.last_exit_step
 
 

@@ -6,7 +6,7 @@ errors; each message names the file (and frame) and what was expected.
 
 from __future__ import annotations
 
-from ..run_folder.errors import GeometryError  # noqa: F401  the run geometry's error (silo_lmp.run_folder)
+from ..run_folder.errors import ExitLogError, GeometryError  # noqa: F401  errors of the run-folder contract
 
 
 class DumpFormatError(ValueError):
@@ -23,7 +23,3 @@ class OptionError(ValueError):
 
 class RunTooShortError(ValueError):
     """The measured span is too short for the requested statistics (recorded, not fatal, per run)."""
-
-
-class ExitLogError(ValueError):
-    """An exit log does not follow the ``# silo-lmp exit log v1`` format."""

@@ -2,7 +2,8 @@
 
 An exit is the moment a grain's centre of mass first falls below the base
 (``base_y``). ``read_exit_log`` reads the ``# silo-lmp exit log v1`` file written
-by ``fix silo/recycle`` (columns ``step id x vx vy``, docs/CONTRACTS.md).
+by ``fix silo/recycle`` (columns ``step id x vx vy``, docs/CONTRACTS.md) through the
+format's one parser, ``run_folder.exit_log``.
 ``ExitsFromDump`` finds the same events in any dump (ours or another program's):
 
 * a **base crossing**: y >= base_y in one frame and y < base_y in the next; the
@@ -22,17 +23,12 @@ whole pile again).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from ..run_folder.exit_log import EXIT_LOG_COLUMNS, EXIT_LOG_MAGIC, exit_log_lines, read_exit_rows  # noqa: F401
 from .base import FrameAnalysis
 from .errors import ExitLogError
-
-#: first line of an exit log (docs/CONTRACTS.md)
-EXIT_LOG_MAGIC = "# silo-lmp exit log v1"
-#: column names of an exit log, in order
-EXIT_LOG_COLUMNS = ("step", "id", "x", "vx", "vy")
 #: default upward jump (in grain diameters) between two frames that means "recycled"
 JUMP_DIAMETERS = 5.0
 #: an exited grain is counted again once this many grain diameters above the base (recycler default drop)
@@ -76,42 +72,13 @@ def _sorted(step, time, ids, x, vx, vy, source, dt=None) -> ExitEvents:
 
 
 def read_exit_log(path, dt: float) -> ExitEvents:
-    """Read an exit log; ``dt`` is the time per step (time = step * dt).
+    """Read an exit log (the one parser: ``run_folder.exit_log``); ``dt`` is the time per step
+    (time = step * dt).
 
     Raises FileNotFoundError, or ExitLogError naming the line for a wrong header,
     wrong column count or non-numeric field.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: exit log not found")
-    rows = []
-    with open(p, encoding="utf-8", errors="replace") as f:
-        first = f.readline().rstrip("\n")
-        if first.strip() != EXIT_LOG_MAGIC:
-            raise ExitLogError(f"{p}: line 1 is {first[:60]!r}, expected {EXIT_LOG_MAGIC!r}")
-        for ln, line in enumerate(f, start=2):
-            s = line.strip()
-            if not s:
-                continue
-            if s.startswith("#"):
-                if s.startswith("# columns:"):
-                    cols = tuple(s.split(":", 1)[1].split())
-                    if cols != EXIT_LOG_COLUMNS:
-                        raise ExitLogError(f"{p}: line {ln}: columns {cols}, expected {EXIT_LOG_COLUMNS}")
-                continue
-            parts = s.split()
-            if len(parts) != len(EXIT_LOG_COLUMNS):
-                raise ExitLogError(f"{p}: line {ln}: {len(parts)} fields, expected {len(EXIT_LOG_COLUMNS)} "
-                                   f"({' '.join(EXIT_LOG_COLUMNS)}); truncated file?")
-            try:
-                row = (int(parts[0]), int(parts[1]), float(parts[2]), float(parts[3]), float(parts[4]))
-            except ValueError:
-                raise ExitLogError(f"{p}: line {ln}: non-numeric field in {s[:60]!r}") from None
-            if row[0] < 0 or row[1] < 1 or not all(np.isfinite(row[2:])):
-                raise ExitLogError(f"{p}: line {ln}: {s[:60]!r}: expected a step >= 0, a grain id >= 1 and "
-                                   "finite x vx vy")
-            rows.append(row)
-    a = np.array(rows, dtype=float).reshape(-1, 5)
+    a = np.array(read_exit_rows(path), dtype=float).reshape(-1, 5)
     return _sorted(a[:, 0], a[:, 0] * dt, a[:, 1], a[:, 2], a[:, 3], a[:, 4], "log", dt)
 
 
@@ -173,10 +140,8 @@ def write_exit_log(path, events: ExitEvents) -> None:
     """Write ``events`` in exit-log v1 format (steps rounded to integers), atomically."""
     from .outputs import write_text
 
-    lines = [EXIT_LOG_MAGIC, "# columns: " + " ".join(EXIT_LOG_COLUMNS)]
-    lines += [f"{int(round(s))} {int(i)} {float(x)!r} {float(vx)!r} {float(vy)!r}"
-              for s, i, x, vx, vy in zip(events.step, events.id, events.x, events.vx, events.vy)]
-    write_text(path, "\n".join(lines) + "\n")
+    rows = zip(events.step, events.id, events.x, events.vx, events.vy)
+    write_text(path, "\n".join(exit_log_lines(rows)) + "\n")
 
 
 def _free_fall_crossing(y0, vy0, base, g, dt_frames):

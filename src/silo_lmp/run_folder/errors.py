@@ -20,3 +20,7 @@ class SummaryError(ValueError):
 
 class FolderInTheWay(ValueError):
     """A folder holds files that silo-lmp did not write (or that were edited since): nothing was touched."""
+
+
+class ExitLogError(ValueError):
+    """An exit log does not follow the ``# silo-lmp exit log v1`` format."""

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from ..deck.preflight import PERIODIC_MIN_LAYERS
 from ..deck.stability import ELASTIC_RESTITUTION, WEAK_RESTITUTION, Stability
 from ..physics.contact import contact_stiffness, linear_restitution
+from ..run_folder.exit_log import last_exit_step
 from ..run_folder.log_lines import EMPTIED, HOLE_OPENED, JAMMED, SETTLE_CHECK
 from ..run_folder.summary import FlowState
 from ..scene.model import Scene, settled_height
@@ -210,15 +211,6 @@ def diagnose(text: str, ctx: RunContext | None = None) -> tuple[str | None, str]
     if m:
         return "lammps_error", f"LAMMPS error: {m.group(0)}"
     return "unknown", "LAMMPS failed without an error message (see log.lammps)"
-
-
-def last_exit_step(exit_log_text: str) -> int | None:
-    """Step of the last exit in an exit log (docs/CONTRACTS.md), None if it has none."""
-    last = None
-    for line in exit_log_text.splitlines():
-        if line and not line.startswith("#"):
-            last = int(line.split()[0])
-    return last
 
 
 def flow_outcome(text: str, dt: float, exit_log_text: str = "") -> FlowState:
