@@ -75,7 +75,6 @@ def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0):
     the dump); None when the run has no grain dump of its flow (then only an estimate is possible,
     e.g. ``scene.model.settled_height``, which for soft disks under g = 10 runs ~50 % high).
     """
-    import json
     import math
 
     from ..run_folder import RunFolder
@@ -85,7 +84,7 @@ def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0):
     dump = rf.dump_file
     if dump is None or not dump.is_file():
         return None
-    opened = json.loads(rf.summary_file.read_text())["steps"]["hole_opened"]
+    opened = rf.summary.steps.hole_opened
     if opened is None:
         return None
     traj = open_trajectory(dump, rf.geometry, check=False)

@@ -9,50 +9,27 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 from pathlib import Path
 
 import numpy as np
 
+from ..run_folder.jsonfile import atomic_write_text, plain, tmp_name
 from ..run_folder.ownership import check_writable
 
 
-def _tmp(path: Path) -> Path:
-    return path.with_name(f".{path.name}.tmp{os.getpid()}")
-
-
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating, float)):
-        v = float(o)
-        return v if math.isfinite(v) else None
-    if isinstance(o, (np.bool_,)):
-        return bool(o)
-    return o
-
-
 def write_text(path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (temporary name, then rename)."""
+    """Write ``text`` to ``path`` atomically (``run_folder.jsonfile.atomic_write_text``)."""
     p = Path(path)
     check_writable(p)
     p.parent.mkdir(parents=True, exist_ok=True)
-    t = _tmp(p)
-    t.write_text(text)
-    os.replace(t, p)
-    return p
+    return atomic_write_text(p, text)
 
 
 def write_json(path, data) -> Path:
-    """Write ``data`` (dicts, lists, numpy arrays/scalars; NaN -> null) as indented JSON, atomically."""
-    return write_text(path, json.dumps(_jsonable(data), indent=2) + "\n")
+    """Write ``data`` (dicts, lists, numpy arrays/scalars; NaN -> null: ``run_folder.jsonfile.plain``) as
+    indented JSON, atomically."""
+    return write_text(path, json.dumps(plain(data), indent=2) + "\n")
 
 
 def write_csv(path, columns: dict) -> Path:
@@ -65,7 +42,7 @@ def write_csv(path, columns: dict) -> Path:
     n = {a.size for a in arrs}
     if len(n) > 1:
         raise ValueError(f"write_csv {p}: columns have different lengths {sorted(n)}")
-    t = _tmp(p)
+    t = tmp_name(p)
     with open(t, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(names)
@@ -83,7 +60,7 @@ def save_figure(fig, path, formats=("png",), dpi: int = 150) -> list[Path]:
     for ext in formats:
         p = base.with_suffix("." + ext)
         check_writable(p)
-        t = _tmp(p)
+        t = tmp_name(p)
         fig.savefig(t, format=ext, dpi=dpi, bbox_inches="tight")
         os.replace(t, p)
         out.append(p)

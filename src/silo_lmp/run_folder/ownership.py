@@ -33,6 +33,7 @@ from pathlib import Path
 
 from .errors import FolderInTheWay
 from .files import MARKER_FILE
+from .jsonfile import atomic_write_text, is_tmp_name
 
 MARKER_VERSION = 1
 #: kinds of folders silo-lmp writes
@@ -99,11 +100,7 @@ def read_marker(folder: str | os.PathLike) -> Marker | None:
 
 def write_marker(folder: str | os.PathLike, marker: Marker) -> Path:
     """Write the marker atomically."""
-    p = Path(folder) / MARKER_FILE
-    tmp = p.with_name(f"{p.name}.tmp{os.getpid()}")
-    tmp.write_text(json.dumps(marker.to_dict(), indent=2) + "\n")
-    os.replace(tmp, p)
-    return p
+    return atomic_write_text(Path(folder) / MARKER_FILE, json.dumps(marker.to_dict(), indent=2) + "\n")
 
 
 @dataclass
@@ -287,7 +284,7 @@ class OutputFolder:
 
         def add(d: Path) -> None:
             for e in sorted(d.iterdir()):
-                if e in kept or e == self.folder / MARKER_FILE or e.name.endswith(f".tmp{os.getpid()}"):
+                if e in kept or e == self.folder / MARKER_FILE or is_tmp_name(e.name):
                     continue
                 rel = e.relative_to(self.folder).as_posix()
                 if e.is_dir() and not e.is_symlink():

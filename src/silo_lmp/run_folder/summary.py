@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .errors import GeometryError, SummaryError
 from .geometry import RunGeometry
+from .jsonfile import atomic_write_text
 
 #: format version of summary.json written by this silo-lmp
 SUMMARY_VERSION = 2
@@ -166,11 +167,7 @@ class RunSummary:
 
     def write(self, path: str | os.PathLike) -> Path:
         """Write as JSON atomically (temporary file in the same folder, then rename)."""
-        p = Path(path)
-        tmp = p.with_name(f".{p.name}.tmp{os.getpid()}")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
-        os.replace(tmp, p)
-        return p
+        return atomic_write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def read(cls, path: str | os.PathLike) -> "RunSummary":

@@ -22,11 +22,11 @@ vx vy vz wx wy wz). Lengths in the scene's unit.
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 
-from ..run_folder.files import DATA_FILE, SUMMARY_FILE
+from ..run_folder import RunFolder
+from ..run_folder.files import DATA_FILE
+from ..run_folder.jsonfile import atomic_write_text
 from ..scene.model import Scene
 from ..scene.schema import differences
 from .hooks import RunHooks
@@ -158,27 +158,25 @@ def use_pile(deck_dir, pile_dir, n_grain_atoms: int) -> int:
             lines[i] = " ".join([w[0]] + [repr(c) for c in vel[aid]])
     if done != n_grain_atoms:
         raise ValueError(f"{path}: {done} grain atoms found, expected {n_grain_atoms}")
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
+    atomic_write_text(path, "\n".join(lines) + "\n")
     return done
 
 
 def from_pile_hooks(scene: Scene, pile_dir) -> RunHooks:
     """Hooks that start ``scene``'s run from the pile settled in ``pile_dir``."""
     pile_dir = Path(pile_dir).resolve()
-    summ = json.loads((pile_dir / SUMMARY_FILE).read_text())
-    if PILE_KEY not in summ:
+    summ = RunFolder(pile_dir).summary
+    if PILE_KEY not in summ.extra:
         raise ValueError(f"{pile_dir}: not a settled pile (summary.json has no '{PILE_KEY}' entry)")
     from ..scene import scene_from_dict
 
     diff = [f"{k} {x!r} (pile) != {y!r}" for k, x, y in
-            differences(pile_key_dict(scene_from_dict(summ["scene"])), pile_key_dict(scene))]
+            differences(pile_key_dict(scene_from_dict(summ.scene)), pile_key_dict(scene))]
     if diff:
         raise ValueError(f"{pile_dir}: this pile is of another scene ({'; '.join(diff[:4])}): only the hole and "
                          "the flow may differ")
     n = scene.normalised().grains.n * scene.grains.disks_per_grain
     return RunHooks(prepared=lambda deck_dir: use_pile(deck_dir, pile_dir, n),
-                    summary={"settle_once": {"pile": str(pile_dir), "pile_hole": summ[PILE_KEY]["hole"],
-                                             "pile_settle_steps": summ["steps"]["settle"],
-                                             "pile_wall_time_s": summ["wall_time_s"]}})
+                    summary={"settle_once": {"pile": str(pile_dir), "pile_hole": summ.extra[PILE_KEY]["hole"],
+                                             "pile_settle_steps": summ.steps.settle,
+                                             "pile_wall_time_s": summ.wall_time_s}})
