@@ -53,19 +53,28 @@ def campaign(name: str, out: Path, workers: int, analyze_only: bool) -> dict:
     if not analyze_only:
         spec = load_campaign(ROOT / "campaigns" / f"friction_{name}.yaml")
         run_campaign(spec, out, workers=workers, analysis=False, progress=True)
-    index = json.loads((out / "index.json").read_text())
-    failed = [r["name"] for r in index["runs"] if r["status"] != "done"]
+    from silo_lmp.run_folder.campaign import CampaignFolder
+
+    index = CampaignFolder(out).read_index()
+    failed = [r.name for r in index.runs if r.status != "done"]
     if failed:
         print(f"{name}: runs not done (left out): {', '.join(failed)}", file=sys.stderr)
     return index
 
 
-def done(index: dict):
+def done(index):
+    """(index entry, RunFolder) of every finished run of a ``CampaignIndex``."""
     from silo_lmp.run_folder import RunFolder
 
-    for r in index["runs"]:
-        if r["status"] == "done":
-            yield r, RunFolder(r["folder"])
+    for r in index.done_runs():
+        yield r, RunFolder(r.folder)
+
+
+def _scene(run):
+    """The normalised scene of a run folder's scene.yaml."""
+    from silo_lmp.scene import load_scene
+
+    return load_scene(run.scene_file)
 
 
 def _mean_sem(values):
@@ -81,7 +90,7 @@ def janssen(index: dict, figures: Path) -> dict:
 
     groups = defaultdict(list)
     for _, run in done(index):
-        s, geo = run.scene, run.geometry
+        s, geo = _scene(run), run.geometry
         step_g, grains = read_last_frame(run.dump_file)
         step_w, walls = read_last_frame(run.wall_forces_file)
         if step_g != step_w:
@@ -188,7 +197,7 @@ def clogging(index: dict, figures: Path, figure: str | None = "clogging.png") ->
 
     rows, dists = [], {}
     for _, run in done(index):
-        s = run.scene
+        s = _scene(run)
         iv = intervals_from_run(run.path)
         sizes = iv.avalanche_sizes
         started = iv.size > 0
@@ -282,8 +291,8 @@ def flux(index: dict, figures: Path) -> dict:
 
     groups = defaultdict(list)
     for r, run in done(index):
-        res = r.get("result") or {}
-        s = run.scene
+        res = r.result or {}
+        s = _scene(run)
         groups[s.grains.friction_kt].append({"D": s.container.hole, "flux": res.get("flux"),
                                              "flux_sem": res.get("flux_sem"), "state": run.summary.flow.state,
                                              "n_blocks": res.get("n_blocks")})

@@ -1,15 +1,19 @@
 """The campaign's set analysis on finished run folders (no Dask): flux against width and head, single pass."""
 
 import csv
-import json
 
 import numpy as np
 import pytest
 
 from silo_lmp.analysis import read_exit_log
 from silo_lmp.campaign.plan import build_plan
-from silo_lmp.campaign.set_analysis import analyze_set
+from silo_lmp.campaign.driver import analyze_campaign
+from silo_lmp.reports.run_measure import measure_run
+from silo_lmp.scene import scene_from_dict
+from silo_lmp.scene.model import settled_height
 from silo_lmp.campaign.spec import campaign_from_dict
+from silo_lmp.run_folder import RunFolder
+from silo_lmp.run_folder.campaign import CampaignIndex
 from silo_lmp.runner import run_scene
 
 BASE = {"name": "a", "grains": {"n": 150}, "container": {"width": 12, "hole": 4}, "protocol": {"flow": {"steps": 5000}}}
@@ -21,7 +25,11 @@ def _run_all(spec, folder):
     for r in plan.runs:
         run_scene(r.scene, folder / "runs" / r.name, echo=False)
         runs.append({"name": r.name, "folder": str(folder / "runs" / r.name), "status": "done", "values": r.values})
-    return {"campaign": spec.name, "runs": runs, "piles": []}
+    return CampaignIndex.from_dict({"campaign": spec.name, "runs": runs, "piles": []})
+
+
+def analyze_set(spec, folder, index):
+    return analyze_campaign(spec, folder, index)
 
 
 def test_flux_against_width_and_head_at_constant_head(tmp_path):
@@ -29,12 +37,34 @@ def test_flux_against_width_and_head_at_constant_head(tmp_path):
         "scene": BASE, "sweep": {"grid": {"container.width": [12, 16]}, "derived": {"grains.n": "round(12.5 * container.width)"}},
         "measure": {"block_steps": 1000, "n_blocks": 4, "transient_steps": 1000},
         "analysis": {"flux_vs_width": True, "flux_vs_head": True, "error_budget": False, "figures": True}}, source="w.yaml")
-    res = analyze_set(spec, tmp_path, _run_all(spec, tmp_path))
+    index = _run_all(spec, tmp_path)
+    res = analyze_set(spec, tmp_path, index)
     w = np.array(res["flux_vs_width"]["rows"])
     assert sorted(w[:, 0]) == [12.0, 16.0]  # W / d
     h = np.array(res["flux_vs_head"]["rows"])
-    # N proportional to W keeps the head (settled height) constant, as in the paper's Fig. 7 set-up
+    # no flow dump: every head is the settled-height estimate of the run's own scene (d = 1), computed here
+    # independently from each run's summary; N proportional to W keeps it constant (the paper's Fig. 7 set-up)
+    assert set(res["flux_vs_head"]["head_source"].values()) == {"estimated"}
+    by_width = {}
+    for r in index.runs:
+        s = RunFolder(r.folder).summary
+        by_width[s.geometry.width] = (settled_height(scene_from_dict(s.scene)), s)
+    for row in res["flux_vs_head"]["rows"]:
+        x_w = [x for x in w if x[2] == row[2]]
+        width = x_w[0][0]
+        est, s = by_width[width]
+        assert row[0] == pytest.approx(est, rel=1e-12)
+        assert row[1] == pytest.approx(s.geometry.hole / s.geometry.grain_diameter)
     assert h[0, 0] == pytest.approx(h[1, 0], rel=1e-12)
+    assert 0 < h[0, 0] < 150 / 12  # below the N d^2 / W of a square packing of unit disks
+    # the flux drawn is each run's measured flux (the same numbers as the index's results)
+    flux = {}
+    for r in index.runs:
+        m = measure_run(r.name, r.folder, spec.measure)
+        flux[m.geometry.width] = (m.key.flux, m.key.flux_sem)
+    for row in res["flux_vs_head"]["rows"] + res["flux_vs_width"]["rows"]:
+        assert (row[2], row[3]) in flux.values()
+    assert sorted(r[2] for r in res["flux_vs_width"]["rows"]) == sorted(f for f, _ in flux.values())
     for f in ("flux_vs_width.csv", "flux_vs_width.png", "flux_vs_head.csv", "flux_vs_head.png", "runs.csv"):
         assert (tmp_path / "analysis" / f).is_file(), f
 
@@ -47,15 +77,15 @@ def test_single_pass_curves_count_every_grain_that_left(tmp_path):
     index = _run_all(spec, tmp_path)
     res = analyze_set(spec, tmp_path, index)
     assert res["single_pass"]["runs"] == ["hole3.5", "hole4.5"]
-    for r in index["runs"]:
-        with open(tmp_path / "analysis" / "single_pass" / f"single_pass_{r['name']}.csv") as f:
+    for r in index.runs:
+        with open(tmp_path / "analysis" / "single_pass" / f"single_pass_{r.name}.csv") as f:
             rows = list(csv.DictReader(f))
         # the area under the flux curve is the number of grains that left (bins of 0.25 time units from
         # the opening; the last bin is closed, so an exit at the very last step counts too)
         area = sum(float(x["flux"]) for x in rows) * 0.25
-        ev = read_exit_log(f"{r['folder']}/exits.log", 1e-3)
-        steps = json.loads(open(f"{r['folder']}/summary.json").read())["steps"]
-        opened, final = steps["hole_opened"] * 1e-3, steps["final"] * 1e-3
+        ev = read_exit_log(f"{r.folder}/exits.log", 1e-3)
+        steps = RunFolder(r.folder).summary.steps
+        opened, final = steps.hole_opened * 1e-3, steps.final * 1e-3
         assert area == pytest.approx(np.sum((ev.time >= opened - 1e-9) & (ev.time <= final + 1e-9)), abs=1e-9)
         assert area > 0
 
@@ -80,7 +110,7 @@ def test_flux_against_head_uses_the_measured_surface_when_the_flow_is_dumped(tmp
     res = analyze_set(spec, tmp_path, index)["flux_vs_head"]
     assert set(res["head_source"].values()) == {"measured"}
     estimate = settled_height(scene_from_dict(BASE))
-    folders = {r["name"]: r["folder"] for r in index["runs"]}
+    folders = {r.name: r.folder for r in index.runs}
     for name, row in zip(sorted(folders), sorted(res["rows"], key=lambda r: r[1])):
         h, spread = run_head(folders[name], 1000)
         assert row[0] == pytest.approx(h)            # d = 1
@@ -88,7 +118,7 @@ def test_flux_against_head_uses_the_measured_surface_when_the_flow_is_dumped(tmp
     # the analytic case: a flat lattice in place of one run's dump
     rf = RunFolder(folders["hole3.5"])
     g = rf.geometry
-    opened = json.loads(rf.summary_file.read_text())["steps"]["hole_opened"]
+    opened = rf.summary.steps.hole_opened
     rows = 7
     xs, ys = np.meshgrid(np.arange(g.x_lo + 0.5, g.x_hi - 0.49, 1.0), g.base_y + 0.5 + np.arange(rows))
     n = xs.size

@@ -19,9 +19,11 @@ import yaml
 from silo_lmp.campaign import CampaignError, load_campaign
 from silo_lmp.campaign.driver import run_campaign
 from silo_lmp.campaign.execute import execute
-from silo_lmp.campaign.index import comparable, read_index, status_table
+from silo_lmp.campaign.index import status_table
 from silo_lmp.campaign.plan import build_plan
 from silo_lmp.cli import main as cli_main
+from silo_lmp.run_folder import RunFolder
+from silo_lmp.run_folder.campaign import CampaignFolder
 from silo_lmp.runner import run_scene
 
 REPO = Path(__file__).resolve().parents[1]
@@ -40,13 +42,21 @@ def _env():
     return env
 
 
+def read_index(folder):
+    return CampaignFolder(folder).read_index()
+
+
+def comparable(index):
+    return index.comparable()
+
+
 def _summaries(folder):
     """run name -> (attempt id, summary.json mtime) of every finished run."""
     out = {}
-    for r in read_index(folder)["runs"]:
-        p = Path(r["folder"]) / "summary.json"
-        if r["status"] == "done" and p.is_file():
-            out[r["name"]] = (json.loads(p.read_text())["campaign"]["attempt"], p.stat().st_mtime_ns)
+    for r in read_index(folder).runs:
+        rf = RunFolder(r.folder)
+        if r.status == "done" and rf.summary_file.is_file():
+            out[r.name] = (rf.summary.campaign["attempt"], rf.summary_file.stat().st_mtime_ns)
     return out
 
 
@@ -61,19 +71,20 @@ def reference(tmp_path_factory):
 def test_campaign_runs_each_scene_exactly_as_a_direct_run(reference, tmp_path):
     idx = read_index(reference)
     plan = build_plan(load_campaign(TINY))
-    assert [r["name"] for r in idx["runs"]] == ["D3.5_s1", "D3.5_s2", "D4.5_s1", "D4.5_s2"]
-    assert all(r["status"] == "done" for r in idx["runs"])
+    assert [r.name for r in idx.runs] == ["D3.5_s1", "D3.5_s2", "D4.5_s1", "D4.5_s2"]
+    assert all(r.status == "done" for r in idx.runs)
+    # the typed index round-trips the file exactly
+    assert json.dumps(idx.to_dict(), indent=1) + "\n" == (reference / "index.json").read_text()
     # the campaign's run folder is a normal run folder of exactly the planned scene: the same
     # scene run directly (in-process, same seed) gives a bit-identical exit log
     r0 = plan.runs[0]
     run_scene(r0.scene, tmp_path / "direct", echo=False)
     assert (tmp_path / "direct" / "exits.log").read_text() == (reference / "runs" / r0.name / "exits.log").read_text()
-    s = json.loads((reference / "runs" / r0.name / "summary.json").read_text())
-    assert s["campaign"]["hash"] == r0.hash
+    assert RunFolder(reference / "runs" / r0.name).summary.campaign["hash"] == r0.hash
     # key results: a larger hole gives a larger flux (Beverloo), and the set fit ran
-    res = {r["name"]: r["result"] for r in idx["runs"]}
-    assert res["D4.5_s1"]["flux"] > res["D3.5_s1"]["flux"] and res["D4.5_s2"]["flux"] > res["D3.5_s2"]["flux"]
-    assert "params" in idx["analysis"]["beverloo"]["all"]
+    res = {r.name: r.result for r in idx.runs}
+    assert res["D4.5_s1"].flux > res["D3.5_s1"].flux and res["D4.5_s2"].flux > res["D3.5_s2"].flux
+    assert "params" in idx.analysis["beverloo"]["all"]
     for f in ("runs.csv", "error_budget.csv", "error_budget.json", "beverloo/beverloo.json", "fit_vs_wall.csv"):
         assert (reference / "analysis" / f).is_file(), f
     eb = json.loads((reference / "analysis" / "error_budget.json").read_text())
@@ -93,7 +104,7 @@ def test_rerun_skips_finished_runs_and_grows_with_the_file(reference, tmp_path, 
     t0 = time.perf_counter()
     res = run_campaign(load_campaign(TINY), reference, analysis=False, progress=False)
     assert time.perf_counter() - t0 < 20  # nothing to run: no cluster is even started
-    assert all(r["reused"] for r in res.index["runs"])
+    assert all(r.reused for r in res.index.runs)
     assert _summaries(reference) == before  # same attempts, files untouched
     capsys.readouterr()
     assert cli_main(["campaign", "status", str(reference)]) == 0
@@ -111,11 +122,11 @@ def test_rerun_skips_finished_runs_and_grows_with_the_file(reference, tmp_path, 
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
         res = run_campaign(load_campaign(grown), reference, scheduler=lc.scheduler_address, analysis=False,
                            progress=False)
-    assert res.index["engine"]["kind"] == "scheduler"
-    names = {r["name"]: r for r in res.index["runs"]}
+    assert res.index.engine.kind == "scheduler"
+    names = {r.name: r for r in res.index.runs}
     assert set(names) == {"D3.5_s1", "D4.5_s1", "D5.5_s1"}
-    assert names["D3.5_s1"]["reused"] and names["D4.5_s1"]["reused"] and not names["D5.5_s1"]["reused"]
-    assert names["D5.5_s1"]["status"] == "done"
+    assert names["D3.5_s1"].reused and names["D4.5_s1"].reused and not names["D5.5_s1"].reused
+    assert names["D5.5_s1"].status == "done"
     assert {k: v for k, v in _summaries(reference).items() if k in before} == \
         {k: v for k, v in before.items() if k in names}
     # a changed base scene is refused (it would mix incomparable runs) unless every run is redone
@@ -144,26 +155,26 @@ def test_settle_once_and_failures_fail_alone_with_their_message(tmp_path):
     f = tmp_path / "c.yaml"
     f.write_text(yaml.safe_dump(data))
     res = run_campaign(load_campaign(f), tmp_path / "c", progress=False)
-    r = {x["name"]: x for x in res.index["runs"]}
-    piles = {p["name"]: p for p in res.index["piles"]}
-    assert len(piles) == 2 and sorted(p["status"] for p in piles.values()) == ["done", "failed"]
+    r = {x.name: x for x in res.index.runs}
+    piles = {p.name: p for p in res.index.piles}
+    assert len(piles) == 2 and sorted(p.status for p in piles.values()) == ["done", "failed"]
     ok = [r[f"D{h}_g0.5_v1"] for h in ("3.5", "4.5")]
-    assert all(x["status"] == "done" for x in ok)
-    assert ok[0]["pile"] == ok[1]["pile"] == r["D3.5_g0.5_v1000"]["pile"]
+    assert all(x.status == "done" for x in ok)
+    assert ok[0].pile == ok[1].pile == r["D3.5_g0.5_v1000"].pile
     for x in ok:  # both holes opened from the one settled pile: one settle chunk each
-        s = json.loads((Path(x["folder"]) / "summary.json").read_text())
-        assert s["steps"]["settle"] == s["scene"]["protocol"]["settle"]["chunk"]
-        assert s["settle_once"]["pile"] == piles[x["pile"]]["folder"]
-        fb = s["flow_budget"]  # the error target: stopped at it or at the cap, and the index measures those blocks
+        s = RunFolder(x.folder).summary
+        assert s.steps.settle == s.scene["protocol"]["settle"]["chunk"]
+        assert s.extra["settle_once"]["pile"] == piles[x.pile].folder
+        fb = s.extra["flow_budget"]  # the error target: stopped at it or at the cap, and the index measures those blocks
         assert (fb["stopped"] == "target" and fb["rel_error"] <= 0.15) or fb["flow_steps"] == 12000
-        assert x["result"]["n_blocks"] == fb["blocks"]
-        assert x["result"]["rel_error"] == pytest.approx(fb["rel_error"], rel=1e-9)
-        assert x["result"]["budget_stopped"] == fb["stopped"]
+        assert x.result.n_blocks == fb["blocks"]
+        assert x.result.rel_error == pytest.approx(fb["rel_error"], rel=1e-9)
+        assert x.result.budget_stopped == fb["stopped"]
     for h in ("3.5", "4.5"):
-        assert r[f"D{h}_g0.99_v1"]["status"] == "failed"
-        assert "its pile" in r[f"D{h}_g0.99_v1"]["error"] and "excessive overlap" in r[f"D{h}_g0.99_v1"]["error"]
-        assert r[f"D{h}_g0.5_v1000"]["status"] == "failed"
-        assert "atoms were lost" in r[f"D{h}_g0.5_v1000"]["error"]
+        assert r[f"D{h}_g0.99_v1"].status == "failed"
+        assert "its pile" in r[f"D{h}_g0.99_v1"].error and "excessive overlap" in r[f"D{h}_g0.99_v1"].error
+        assert r[f"D{h}_g0.5_v1000"].status == "failed"
+        assert "atoms were lost" in r[f"D{h}_g0.5_v1000"].error
     assert not res.ok
     table = status_table(res.index)
     assert "failed" in table and str(tmp_path / "c" / "runs" / "D3.5_g0.5_v1000") in table
@@ -219,10 +230,10 @@ def test_interrupted_campaign_resumes_without_recomputing_and_ends_equal(referen
     while time.time() < t_end and proc.poll() is None:
         time.sleep(0.05)
         try:
-            idx = json.loads((out / "index.json").read_text())
+            idx = read_index(out)
         except (OSError, ValueError):
             continue
-        c = idx["counts"]
+        c = idx.count()
         if c.get("done", 0) >= 1 and c.get("done", 0) < 4:
             # kill the Dask worker running a run, then the driver
             runs = [p for p in _campaign_processes(driver) if "silo_lmp.campaign.worker" in _cmdline(p)]
@@ -244,7 +255,7 @@ def test_interrupted_campaign_resumes_without_recomputing_and_ends_equal(referen
     assert not alive, f"still running {KILL_WAIT_S} s after the driver was killed: {[p.cmdline() for p in alive]}"
     finished_before = _summaries(out)
     assert 1 <= len(finished_before) < 4, finished_before
-    assert "interrupted" in status_table(read_index(out)) or read_index(out)["driver"]["state"] == "running"
+    assert "interrupted" in status_table(read_index(out)) or read_index(out).driver.state == "running"
     # rerun the same command: finished runs are not recomputed, the final index equals the reference
     assert cli_main(["campaign", str(TINY), "--out", str(out), "--quiet"]) == 0
     after = _summaries(out)
@@ -264,12 +275,12 @@ def test_ranks_per_run_run_under_mpirun_with_settle_once(tmp_path):
     f = tmp_path / "mpi.yaml"
     f.write_text(yaml.safe_dump(data))
     res = run_campaign(load_campaign(f), tmp_path / "c", progress=False)
-    assert res.ok, [r.get("error") for r in res.index["runs"]]
-    assert res.index["engine"]["workers"] == 1
-    for r in res.index["runs"]:
-        s = json.loads((Path(r["folder"]) / "summary.json").read_text())
-        assert (s["engine"], s["np"]) == ("lmp", 2)
-        assert s["steps"]["settle"] == s["scene"]["protocol"]["settle"]["chunk"]  # opened from the pile
-    pile = json.loads((Path(res.index["piles"][0]["folder"]) / "summary.json").read_text())
-    assert (pile["engine"], pile["np"]) == ("lmp", 2) and pile["pile"]["hole"] == 4.5
+    assert res.ok, [r.error for r in res.index.runs]
+    assert res.index.engine.workers == 1
+    for r in res.index.runs:
+        s = RunFolder(r.folder).summary
+        assert (s.engine, s.np) == ("lmp", 2)
+        assert s.steps.settle == s.scene["protocol"]["settle"]["chunk"]  # opened from the pile
+    pile = RunFolder(res.index.piles[0].folder).summary
+    assert (pile.engine, pile.np) == ("lmp", 2) and pile.extra["pile"]["hole"] == 4.5
     assert res.analysis["settle_once"]["piles"] == 1

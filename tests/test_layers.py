@@ -34,9 +34,7 @@ ALLOWED = {
     "cli": {"commands"},
 }
 #: single edges allowed against the table above, with the reason
-EXCEPTIONS = {
-    ("run_folder/folder.py", "scene"): "RunFolder.scene parses scene.yaml (lazy import inside the property)",
-}
+EXCEPTIONS: dict = {}
 
 
 def layer_of(rel: Path) -> str:
@@ -109,3 +107,48 @@ def test_the_checker_sees_real_edges():
     edges = {t for t, _, _ in imports(SRC / "reports" / "run_report.py")}
     assert {"analysis", "run_folder"} <= edges
     assert ("plotting", True) in {(t, f) for t, _, f in imports(SRC / "reports" / "run_report.py")}
+
+
+#: the files that only run_folder/ opens (RunSummary, CampaignIndex)
+CONTRACT_FILES = ("summary.json", "index.json")
+#: names of those files' constants (opening them by name is the same as by string)
+CONTRACT_NAMES = ("SUMMARY_FILE", "INDEX_FILE")
+REPO = SRC.parents[1]
+
+
+def _contract_reads(path: Path) -> list[str]:
+    """Reads of summary.json / index.json in ``path``: a json.load(s) or read_text/open whose argument
+    names one of them (a string literal or its constant)."""
+    tree = ast.parse(path.read_text())
+    bad, lines = [], set()
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call) or node.lineno in lines:
+            continue
+        f = node.func
+        name = f.attr if isinstance(f, ast.Attribute) else (f.id if isinstance(f, ast.Name) else "")
+        if name not in ("loads", "load", "read_text", "read_bytes", "open"):
+            continue
+        text = ast.unparse(node)
+        if any(c in text for c in CONTRACT_FILES + CONTRACT_NAMES) or (
+                name in ("loads", "load") and any(w in text for w in ("summary_file", "index_file"))):
+            bad.append(f"{path}:{node.lineno}: {text[:80]}")
+            lines.add(node.lineno)
+    return bad
+
+
+def test_only_run_folder_reads_summaries_and_indexes():
+    """summary.json and index.json are read through run_folder (RunFolder/RunSummary, CampaignFolder/
+    CampaignIndex) only: no json.loads of them, no read_text/open of them, in src/ and reproduction/."""
+    bad = []
+    files = [p for p in SRC.rglob("*.py") if p.relative_to(SRC).parts[0] != "run_folder"]
+    files += sorted((REPO / "reproduction").glob("*.py")) if (REPO / "reproduction").is_dir() else []
+    for path in files:
+        bad += _contract_reads(path)
+    assert not bad, "reads of summary.json / index.json outside run_folder/:\n" + "\n".join(bad)
+
+
+def test_the_contract_read_checker_sees_a_raw_read(tmp_path):
+    p = tmp_path / "x.py"
+    p.write_text('import json\ns = json.loads((d / "summary.json").read_text())\n'
+                 'i = json.loads(open(f / INDEX_FILE).read())\nok = json.loads(t)\n')
+    assert len(_contract_reads(p)) == 2   # lines 2 and 3; a json.loads of anything else is fine

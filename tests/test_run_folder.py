@@ -21,7 +21,7 @@ from silo_lmp.run_folder import files as F
 from silo_lmp.run_folder.ownership import OutputFolder, file_hash, survey
 from silo_lmp.runner import parse_log, run_scene
 from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Restart, Scene, SceneError, dump_scene
-from silo_lmp.scene import scene_from_dict
+from silo_lmp.scene import load_scene, scene_from_dict
 from support.runs import fake_summary
 
 USER_TEXT = "# my own notes, not silo-lmp's\n"
@@ -203,7 +203,7 @@ def test_run_beside_user_files_with_overwrite_keeps_them_and_lists_exactly_its_o
     assert set(m.files) == {"scene.yaml", "summary.json", "log.lammps"} and m.dirs == ["deck"]
     assert m.files["scene.yaml"] == file_hash(d / "scene.yaml")
     run = RunFolder(d)
-    assert run.is_complete and run.scene == tiny()
+    assert run.is_complete and load_scene(run.scene_file) == tiny()
 
 
 def test_rerun_removes_only_what_silo_lmp_wrote(tmp_path):

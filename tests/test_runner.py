@@ -17,7 +17,7 @@ from silo_lmp.lmp import new_lammps
 from silo_lmp.run_folder import SUMMARY_VERSION, FolderInTheWay, RunFolder, RunSummary
 from silo_lmp.runner import RunError, run_scene
 from silo_lmp.scene import (
-    Container, Dump, Flow, Grains, Guards, Outputs, Protocol, Scene, SceneError, Settle, SiloLayout, dump_scene,
+    Container, Dump, Flow, Grains, Guards, Outputs, Protocol, Scene, SceneError, Settle, SiloLayout, dump_scene, load_scene,
 )
 
 CONTRACT_KEYS = {"grain_model", "grain_diameter", "base_y", "hole_lo", "hole_hi", "x_lo", "x_hi", "width",
@@ -147,7 +147,7 @@ def test_run_scene_python_writes_contract_summary(tmp_path):
     summ = run.summary
     assert summ.settled is True and summ.steps.final == summ.steps.settle + 500 == summ.steps.hole_opened + 500
     assert summ.seeds.fill == s.seed and summ.versions["lammps"] and summ.rest_ke_per_grain < s.protocol.settle.rest_ke
-    assert run.scene == s
+    assert load_scene(run.scene_file) == s and run.scene_dict == run.summary.scene
     assert run.scene_file.is_file() and run.deck_file.is_file() and run.log_file.is_file()
     assert not list(out.glob("*.tmp*")) and not list(out.glob(".*.tmp*"))
 

@@ -1,14 +1,8 @@
 """Run a campaign into a folder: plan, skip finished runs, submit the rest to Dask, keep the
 index up to date, then run the set analysis.
 
-Folder layout (docs/campaigns.md)::
-
-    DIR/campaign.yaml     the normalised campaign (base scene with every default)
-    DIR/index.json        runs, swept values, status, wall time, key results (atomic rewrites)
-    DIR/runs/NAME/        one normal run folder per run (docs/CONTRACTS.md)
-    DIR/piles/NAME/       settled piles (run.settle_once)
-    DIR/state/            per-task files: task, result, LAMMPS screen output, running marker
-    DIR/analysis/         the set analysis: tables, fits, figures, error budget
+The folder layout and the index are ``run_folder.campaign`` (``CampaignFolder``,
+``CampaignIndex``); the set analysis is ``reports.set_analysis``.
 
 Rerunning the same command skips runs whose folder holds a complete summary of an identical
 scene and options (``resume``), reruns failed or partial ones, and adds new sweep values.
@@ -23,13 +17,13 @@ from pathlib import Path
 
 import yaml
 
+from ..reports.run_measure import measure_run
+from ..run_folder.campaign import CampaignFolder, CampaignIndex, Engine, PileEntry, RunEntry
+from ..run_folder.jsonfile import atomic_write_text
 from ..scene.schema import differences, to_dict
 from .errors import CampaignError
 from .execute import execute
-from .index import (ANALYSIS_DIR, CAMPAIGN_FILE, INDEX_FILE, PILES_DIR, RUNS_DIR, STATE_DIR, count,
-                    new_index, write_index)
 from .plan import Plan, build_plan
-from .results import measure_run
 from .resume import load_summary, pile_complete, run_complete
 from .spec import CampaignSpec
 from .eta import eta_seconds
@@ -40,19 +34,21 @@ POLL_S = 1.0
 
 @dataclass
 class CampaignResult:
-    index: dict
+    """The campaign's final typed index, its folder and the set analysis's summary (None without)."""
+
+    index: CampaignIndex
     folder: Path
     analysis: dict | None
 
     @property
     def ok(self) -> bool:
-        return all(r["status"] == "done" for r in self.index["runs"])
+        return all(r.status == "done" for r in self.index.runs)
 
 
 def prepare_folder(spec: CampaignSpec, out: Path, rerun_all: bool) -> None:
     """Create or check the campaign folder and write the normalised campaign file."""
     out.mkdir(parents=True, exist_ok=True)
-    stored = out / CAMPAIGN_FILE
+    stored = CampaignFolder(out).campaign_file
     if stored.is_file():
         old = yaml.safe_load(stored.read_text()) or {}
         diffs = [f"{k}: {a!r} -> {b!r}" for k, a, b in differences(old.get("scene") or {}, to_dict(spec.scene))]
@@ -63,55 +59,59 @@ def prepare_folder(spec: CampaignSpec, out: Path, rerun_all: bool) -> None:
                                 "would not be comparable; rerun every run with --rerun-all, or use another --out",
                                 spec.source)
     elif any(out.iterdir()):
-        raise ValueError(f"--out {out}: folder is not empty and is not a campaign folder (no {CAMPAIGN_FILE}); "
+        raise ValueError(f"--out {out}: folder is not empty and is not a campaign folder (no {stored.name}); "
                          "choose a new folder")
-    tmp = stored.with_name(f".{stored.name}.tmp")
-    tmp.write_text(spec.to_yaml())
-    tmp.replace(stored)
+    atomic_write_text(stored, spec.to_yaml())
 
 
 def _task(spec, out: Path, kind: str, name: str, scene, options: dict, hash_: str, pile_folder=None) -> dict:
-    owner = out / (PILES_DIR if kind == "pile" else RUNS_DIR)
+    cf = CampaignFolder(out)
+    owner = cf.piles_dir if kind == "pile" else cf.runs_dir
     return {"kind": kind, "name": name, "campaign": spec.name, "folder": str(owner / name), "owner_dir": str(owner),
-            "state_dir": str(out / STATE_DIR), "scene": to_dict(scene), "options": options, "hash": hash_,
+            "state_dir": str(cf.state_dir), "scene": to_dict(scene), "options": options, "hash": hash_,
             "pile_folder": str(pile_folder) if pile_folder else None}
 
 
-def _entry(run, out: Path) -> dict:
-    return {"name": run.name, "values": run.values, "hash": run.hash, "status": "pending",
-            "folder": str(out / RUNS_DIR / run.name), "pile": run.pile.name if run.pile else None}
+def _entry(run, out: Path) -> RunEntry:
+    return RunEntry.new(name=run.name, values=run.values, hash=run.hash, status="pending",
+                        folder=str(CampaignFolder(out).run_dir(run.name)), pile=run.pile.name if run.pile else None)
 
 
-def _reuse(entry: dict, summary: dict) -> None:
-    entry.update(status="done", reused=True, wall_time_s=summary.get("wall_time_s"),
-                 attempt=(summary.get("campaign") or {}).get("attempt"))
+def _pile_entry(pile, out: Path) -> PileEntry:
+    return PileEntry.new(name=pile.name, hash=pile.hash, status="pending",
+                         folder=str(CampaignFolder(out).pile_dir(pile.name)), runs=list(pile.runs))
 
 
-def _record_result(entry: dict, res: dict) -> None:
+def _reuse(entry: RunEntry, summary) -> None:
+    entry.update(status="done", reused=True, wall_time_s=summary.wall_time_s,
+                 attempt=summary.campaign.get("attempt"))
+
+
+def _record_result(entry, res: dict) -> None:
     entry.update(status=res.get("status", "failed"), wall_time_s=res.get("wall_time_s"),
                  task_wall_s=res.get("task_wall_s"), attempt=res.get("attempt"), started=res.get("started"),
                  finished=res.get("finished"), host=res.get("host"), worker_pid=res.get("worker_pid"),
                  dask_worker=res.get("dask_worker"), reused=False)
-    if entry["status"] == "failed":
-        entry["error"] = res.get("error") or "failed"
+    if entry.status == "failed":
+        entry.update(error=res.get("error") or "failed")
     else:
-        entry.pop("error", None)
+        entry.drop("error")
 
 
-def _measure_entry(spec: CampaignSpec, entry: dict) -> None:
+def _measure_entry(spec: CampaignSpec, entry: RunEntry) -> None:
     try:
-        entry["result"] = measure_run(entry["name"], entry["folder"], spec.measure).key
+        entry.update(result=measure_run(entry.name, entry.folder, spec.measure).key)
     except (OSError, ValueError, KeyError) as exc:
-        entry["result"] = {"flux_error": f"cannot measure: {exc}"}
+        entry.update(result={"flux_error": f"cannot measure: {exc}"})
 
 
-def _eta(index: dict, plan: Plan, workers: int) -> float | None:
-    done = [{**(r.get("result") or {}), "wall_time_s": r.get("wall_time_s")} for r in index["runs"]
-            if r["status"] == "done" and not r.get("reused")]
+def _eta(index: CampaignIndex, plan: Plan, workers: int) -> float | None:
+    done = [{**(r.result.to_dict() if r.result else {}), "wall_time_s": r.wall_time_s} for r in index.runs
+            if r.status == "done" and not r.reused]
     todo = []
-    for r in index["runs"]:
-        if r["status"] not in ("done", "failed"):
-            p = plan.run(r["name"])
+    for r in index.runs:
+        if r.status not in ("done", "failed"):
+            p = plan.run(r.name)
             b = p.options.flow
             todo.append(b.transient + b.min_blocks * b.block_steps if b else p.scene.protocol.flow.steps)
     return eta_seconds(done, todo, workers)
@@ -139,99 +139,145 @@ def run_campaign(spec: CampaignSpec, out, scheduler: str | None = None, workers:
     if set, else an embedded LocalCluster with ``workers`` workers (default cores // ranks).
     Failed runs do not stop the campaign: they are in the index with their message.
     """
-    from distributed import wait
-
     out = Path(out).resolve()
+    folder = CampaignFolder(out)
     prepare_folder(spec, out, rerun_all)
     plan = build_plan(spec)
-    index = new_index(spec.name, out, [_entry(r, out) for r in plan.runs],
-                      [{"name": p.name, "hash": p.hash, "status": "pending", "folder": str(out / PILES_DIR / p.name),
-                        "runs": list(p.runs)} for p in plan.piles])
-    entries = {e["name"]: e for e in index["runs"]}
-    piles = {p["name"]: p for p in index["piles"]}
+    index = CampaignIndex.start(spec.name, out, [_entry(r, out) for r in plan.runs],
+                                [_pile_entry(p, out) for p in plan.piles])
+    todo = _reuse_finished(spec, plan, index, rerun_all)
+    folder.write_index(index)
+    _execute(spec, out, plan, todo, index, scheduler, workers, progress)
+    result = None
+    if analysis:
+        result = analyze_campaign(spec, out, index)
+        index.update(analysis=compact_analysis(result))
+        folder.write_index(index)
+    return CampaignResult(index, out, result)
+
+
+def _reuse_finished(spec: CampaignSpec, plan: Plan, index: CampaignIndex, rerun_all: bool) -> list:
+    """Mark the runs (and piles) found finished in their folders as done and measure them; returns the
+    runs still to compute."""
     todo = []
     for r in plan.runs:
-        e = entries[r.name]
-        if not rerun_all and run_complete(e["folder"], r):
-            _reuse(e, load_summary(e["folder"]))
+        e = index.run(r.name)
+        if not rerun_all and run_complete(e.folder, r):
+            _reuse(e, load_summary(e.folder))
             _measure_entry(spec, e)
         else:
             todo.append(r)
     needed = {r.pile.name for r in todo if r.pile is not None}
     for p in plan.piles:
-        if p.name not in needed or (not rerun_all and pile_complete(piles[p.name]["folder"], p)):
-            s = load_summary(piles[p.name]["folder"])
-            piles[p.name].update(status="done" if s else "pending", reused=True,
-                                 wall_time_s=(s or {}).get("wall_time_s"),
-                                 settle_steps=((s or {}).get("steps") or {}).get("settle"))
-    write_index(out, index)
+        entry = index.pile(p.name)
+        if p.name not in needed or (not rerun_all and pile_complete(entry.folder, p)):
+            s = load_summary(entry.folder)
+            entry.update(status="done" if s else "pending", reused=True, wall_time_s=s.wall_time_s if s else None,
+                         settle_steps=s.steps.settle if s else None)
+    return todo
+
+
+def _execute(spec: CampaignSpec, out: Path, plan: Plan, todo: list, index: CampaignIndex, scheduler, workers,
+             progress: bool) -> None:
+    """Compute the ``todo`` runs (and the piles they need) on Dask, keeping the index and the live view."""
+    from distributed import wait
+
     from ..progress import Progress
 
+    folder = CampaignFolder(out)
     display = Progress("auto" if progress else "off")
     reused = len(plan.runs) - len(todo)
     if reused:
         display.note(f"campaign {spec.name}: {reused} of {len(plan.runs)} runs already finished in {out} (not rerun)")
     view = display.campaign(len(todo), name=f"campaign {spec.name}") if todo else None
-    n_workers = 1
     try:
         if todo:
             from .engine import campaign_client, local_workers
 
-            n_tasks = len(todo) + sum(1 for p in plan.piles if piles[p.name]["status"] != "done")
+            n_tasks = len(todo) + sum(1 for p in plan.piles if index.pile(p.name).status != "done")
             n_workers = local_workers(spec.run.ranks, n_tasks, workers)
             t_engine = time.perf_counter()
             with campaign_client(out, spec.run.ranks, n_tasks, scheduler, spec.cluster, workers) as client:
-                index["engine"] = {"kind": "scheduler" if scheduler else (spec.cluster.kind if spec.cluster else "local"),
-                                   "workers": n_workers if not (scheduler or spec.cluster) else None,
-                                   "start_s": round(time.perf_counter() - t_engine, 3)}
+                index.update(engine=Engine.new(
+                    kind="scheduler" if scheduler else (spec.cluster.kind if spec.cluster else "local"),
+                    workers=n_workers if not (scheduler or spec.cluster) else None,
+                    start_s=round(time.perf_counter() - t_engine, 3)))
                 _submit_and_wait(spec, out, plan, todo, index, client, view, display, n_workers, wait)
                 t_stop = time.perf_counter()
-            index["engine"]["stop_s"] = round(time.perf_counter() - t_stop, 3)
-        index["driver"]["state"] = "finished"
+            index.engine.update(stop_s=round(time.perf_counter() - t_stop, 3))
+        index.driver.state = "finished"
     except KeyboardInterrupt:
-        index["driver"]["state"] = "interrupted"
-        write_index(out, index)
+        index.driver.state = "interrupted"
+        folder.write_index(index)
         raise
     finally:
         if view is not None:
             view.close()
-    write_index(out, index)
-    result = None
-    if analysis:
-        from .set_analysis import analyze_set
-
-        result = analyze_set(spec, out, index)
-        index["analysis"] = compact_analysis(result)
-        write_index(out, index)
-    return CampaignResult(index, out, result)
+    folder.write_index(index)
 
 
-def _submit_and_wait(spec, out, plan, todo, index, client, view, display, n_workers, wait) -> None:
-    entries = {e["name"]: e for e in index["runs"]}
-    piles = {p["name"]: p for p in index["piles"]}
+def analyze_campaign(spec: CampaignSpec, out, index: CampaignIndex) -> dict:
+    """The set analysis of the campaign's finished runs (``reports.set_analysis``), with the settled-height
+    estimate of the scene as the head of a run without a flow dump."""
+    from ..reports.set_analysis import analyze_set
+    from ..scene import scene_from_dict
+    from ..scene.model import settled_height
+
+    return analyze_set(spec.analysis, spec.measure, out, index,
+                       head_estimate=lambda summary: settled_height(scene_from_dict(summary.scene)))
+
+
+def _submit(spec, out, plan, todo, index: CampaignIndex, client) -> dict:
+    """Submit the piles the runs need, then the runs; returns future -> (kind, name)."""
     opts_pile = {"ranks": spec.run.ranks, "engine": spec.run.resolved_engine}
     pile_futs = {}
     futures = {}
     for p in plan.piles:
-        if piles[p.name]["status"] == "done" or not any(r.pile is p for r in todo):
+        entry = index.pile(p.name)
+        if entry.status == "done" or not any(r.pile is p for r in todo):
             continue
         t = _task(spec, out, "pile", p.name, p.scene, opts_pile, p.hash)
         f = client.submit(execute, t, key=f"pile-{p.name}-{time.time_ns()}", pure=False)
         pile_futs[p.name] = f
         futures[f] = ("pile", p.name)
-        piles[p.name]["status"] = "queued"
+        entry.status = "queued"
     for r in todo:
         pile_arg, pile_folder = None, None
         if r.pile is not None:
-            pile_folder = piles[r.pile.name]["folder"]
+            pile_folder = index.pile(r.pile.name).folder
             pile_arg = pile_futs.get(r.pile.name) or {"status": "done", "name": r.pile.name}
         t = _task(spec, out, "run", r.name, r.scene, r.options_dict(), r.hash, pile_folder)
         f = client.submit(execute, t, pile_arg, key=f"run-{r.name}-{time.time_ns()}", pure=False)
         futures[f] = ("run", r.name)
-        entries[r.name]["status"] = "queued"
-    write_index(out, index)
+        index.run(r.name).status = "queued"
+    return futures
+
+
+def _record_done(spec, index: CampaignIndex, kind: str, name: str, res: dict, view, display) -> None:
+    if kind == "pile":
+        p = index.pile(name)
+        _record_result(p, res)
+        p.update(settle_steps=(res.get("steps") or {}).get("settle"))
+        if p.status == "failed":
+            display.note(f"campaign {spec.name}: pile {name} failed: {res.get('error')} [{p.folder}]")
+        return
+    e = index.run(name)
+    if name not in view.running:
+        view.started(name)
+    _record_result(e, res)
+    if e.status == "done":
+        _measure_entry(spec, e)
+        view.finished(name)
+    else:
+        display.note(f"campaign {spec.name}: run {name} failed: {e.error} [{e.folder}]")
+        view.failed(name)
+
+
+def _submit_and_wait(spec, out, plan, todo, index: CampaignIndex, client, view, display, n_workers, wait) -> None:
+    folder = CampaignFolder(out)
+    futures = _submit(spec, out, plan, todo, index, client)
+    folder.write_index(index)
     pending = set(futures)
-    state = out / STATE_DIR
     while pending:
         try:
             done, pending = wait(pending, timeout=POLL_S, return_when="FIRST_COMPLETED")
@@ -244,32 +290,15 @@ def _submit_and_wait(spec, out, plan, todo, index, client, view, display, n_work
                 res = f.result()
             except Exception as exc:  # the worker died too often (KilledWorker), or cancelled
                 res = {"status": "failed", "error": f"task lost: {type(exc).__name__}: {exc}"}
-            if kind == "pile":
-                p = piles[name]
-                _record_result(p, res)
-                p["settle_steps"] = (res.get("steps") or {}).get("settle")
-                if p["status"] == "failed":
-                    display.note(f"campaign {spec.name}: pile {name} failed: {res.get('error')} [{p['folder']}]")
-            else:
-                e = entries[name]
-                if name not in view.running:
-                    view.started(name)
-                _record_result(e, res)
-                if e["status"] == "done":
-                    _measure_entry(spec, e)
-                    view.finished(name)
-                else:
-                    display.note(f"campaign {spec.name}: run {name} failed: {e['error']} [{e['folder']}]")
-                    view.failed(name)
-        for e in entries.values():  # queued -> running once the run's process has started
-            if e["status"] == "queued" and (state / f"{e['name']}.running").is_file():
-                e["status"] = "running"
-                view.started(e["name"])
+            _record_done(spec, index, kind, name, res, view, display)
+        for e in index.runs:  # queued -> running once the run's process has started
+            if e.status == "queued" and (folder.state_dir / f"{e.name}.running").is_file():
+                e.status = "running"
+                view.started(e.name)
                 changed = True
         if changed:
-            write_index(out, index)
+            folder.write_index(index)
             view.set_eta(_eta(index, plan, n_workers))
 
 
-
-__all__ = ["CampaignResult", "INDEX_FILE", "prepare_folder", "run_campaign"]
+__all__ = ["CampaignResult", "analyze_campaign", "prepare_folder", "run_campaign"]

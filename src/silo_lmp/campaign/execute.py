@@ -22,7 +22,7 @@ import time
 import uuid
 from pathlib import Path
 
-from .index import atomic_json
+from ..run_folder.jsonfile import write_json
 from .worker import result_path
 
 #: lines of the process's output quoted when it died without a result
@@ -127,12 +127,13 @@ def execute(task: dict, pile_result: dict | None = None) -> dict:
     res_path.unlink(missing_ok=True)
     task = {**task, "attempt": uuid.uuid4().hex[:12]}
     fresh_folder(Path(task["folder"]), Path(task["owner_dir"]))
-    atomic_json(task_path, task)
+    write_json(task_path, task, indent=1)
     with open(out_path, "w") as log:
         proc = subprocess.Popen([sys.executable, "-m", "silo_lmp.campaign.worker", str(task_path)],
                                 stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                                 cwd=task["folder"], start_new_session=True, env=child_env())
-        atomic_json(marker, {"pid": proc.pid, "host": base["host"], "started": t0, "attempt": task["attempt"]})
+        write_json(marker, {"pid": proc.pid, "host": base["host"], "started": t0, "attempt": task["attempt"]},
+                   indent=1)
         rc = proc.wait()
     marker.unlink(missing_ok=True)
     try:

@@ -8,23 +8,21 @@ when its summary records the pile and the settled state is there.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from ..run_folder.files import EXIT_LOG
+from ..run_folder import RunFolder, RunSummary, SummaryError
 from ..runner.settle_once import PILE_DATA, PILE_KEY
 from .plan import PilePlan, RunPlan, run_hash
 
-SUMMARY = "summary.json"
-#: flow modes whose recycler writes an exit log
-LOGGED_MODES = ("recycle", "periodic", "single")
 
-
-def load_summary(folder) -> dict | None:
-    p = Path(folder) / SUMMARY
+def load_summary(folder) -> RunSummary | None:
+    """The run's typed summary, None if it has none (or an unreadable one)."""
+    rf = RunFolder(folder)
+    if not rf.summary_file.is_file():
+        return None
     try:
-        return json.loads(p.read_text()) if p.is_file() else None
-    except (OSError, ValueError):
+        return rf.summary
+    except SummaryError:
         return None
 
 
@@ -33,38 +31,34 @@ def run_complete(folder, run: RunPlan) -> bool:
     if not s:
         return False
     try:
-        c = s.get("campaign") or {}
-        if c.get("hash") != run.hash or run_hash_of_summary(s) != run.hash:
+        if s.campaign.get("hash") != run.hash or run_hash_of_summary(s) != run.hash:
             return False
-        if not s.get("settled"):
+        if not s.settled:
             return False
-        mode = s["scene"]["protocol"]["flow"]["mode"]
-        st = s["steps"]
         if run.options.flow is not None:
-            if "flow_budget" not in s:
+            if "flow_budget" not in s.extra:
                 return False
-        elif mode != "none" and st["final"] - st["hole_opened"] < s["scene"]["protocol"]["flow"]["steps"]:
+        elif s.flow_mode != "none" and s.steps.final - s.steps.hole_opened < s.flow_steps_asked:
             return False
-        if mode in LOGGED_MODES and not (Path(folder) / EXIT_LOG).is_file():
+        if s.writes_exit_log and not RunFolder(folder).exit_log.is_file():
             return False
         return True
     except (KeyError, TypeError):
         return False
 
 
-def run_hash_of_summary(s: dict) -> str | None:
+def run_hash_of_summary(s: RunSummary) -> str | None:
     """The run hash recomputed from a summary's normalised scene and recorded options."""
     from ..scene import scene_from_dict
 
     try:
-        opts = s["campaign"]["options"]
-        return run_hash(scene_from_dict(s["scene"]), opts)
+        return run_hash(scene_from_dict(s.scene), s.campaign["options"])
     except (KeyError, TypeError, ValueError):
         return None
 
 
 def pile_complete(folder, pile: PilePlan) -> bool:
     s = load_summary(folder)
-    if not s or PILE_KEY not in s or not s.get("settled"):
+    if not s or PILE_KEY not in s.extra or not s.settled:
         return False
-    return (s.get("campaign") or {}).get("hash") == pile.hash and (Path(folder) / PILE_DATA).is_file()
+    return s.campaign.get("hash") == pile.hash and (Path(folder) / PILE_DATA).is_file()

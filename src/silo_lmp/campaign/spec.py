@@ -32,14 +32,14 @@ from pathlib import Path
 
 import yaml
 
-from ..runner.blocks import STEADY_FLOW_MODES, FlowBudget
+from ..run_folder.flow_rules import ENGINES, STEADY_FLOW_MODES, resolve_engine
+from ..runner.blocks import FlowBudget
 from ..scene import scene_from_dict
 from ..scene.errors import SceneError
 from ..scene.model import FLOW_MODES, Scene
 from ..scene.schema import from_dict, to_dict
 from .errors import CampaignError
 
-ENGINES = ("auto", "python", "lmp")
 CLUSTER_KINDS = ("slurm", "pbs", "sge", "lsf")
 TOP_KEYS = ("name", "scene", "sweep", "run", "measure", "analysis", "cluster")
 SWEEP_KEYS = ("grid", "zip", "derived", "name")
@@ -57,9 +57,7 @@ class RunOptions:
 
     @property
     def resolved_engine(self) -> str:
-        if self.engine != "auto":
-            return self.engine
-        return "python" if self.ranks == 1 else "lmp"
+        return resolve_engine(self.engine, self.ranks)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import traceback
 from pathlib import Path
 
 from ..scene import scene_from_dict
-from .index import atomic_json
+from ..run_folder.jsonfile import write_json
 
 
 #: seconds between two checks that the process that started this one is still alive
@@ -61,8 +61,8 @@ def main(argv=None) -> int:
             s = run_pile(scene, task["folder"], task["options"], record)
         else:
             s = run_one(scene, task["folder"], task["options"], task.get("pile_folder"), record)
-        summary = s.summary.to_dict()
-        out.update(status="done", wall_time_s=summary["wall_time_s"], steps=summary["steps"])
+        summary = s.summary
+        out.update(status="done", wall_time_s=summary.wall_time_s, steps=summary.steps_dict())
         code = 0
     except Exception as exc:  # every failure is this run's, reported with its message
         from ..runner import RunError
@@ -72,7 +72,7 @@ def main(argv=None) -> int:
         out.update(status="failed", error=msg, traceback=traceback.format_exc(limit=8))
         code = 1
     out["finished"] = time.time()
-    atomic_json(result_path(task_path), out)
+    write_json(result_path(task_path), out, indent=1)
     return code
 
 

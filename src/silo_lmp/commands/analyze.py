@@ -21,6 +21,7 @@ from ..analysis.errors import GeometryError, OptionError
 from ..run_folder import GRAIN_MODELS, RunFolder, RunGeometry
 from ..run_folder.files import DUMP_FILE
 from ..run_folder.ownership import OutputFolder
+from ..run_folder.flow_rules import STEADY_FLOW_MODES  # single pass empties the silo; none has no flow
 from ._outdir import check_output_folder
 from ._pairs import parse_pairs
 
@@ -31,8 +32,6 @@ if TYPE_CHECKING:
 MAX_DUMP_LOG_MISMATCH = 1
 #: exit status when the analysis ran but the flux of some run could not be measured
 EXIT_UNMEASURED = 1
-#: flow modes whose runs have a steady discharge to measure (single pass empties the silo; none has no flow)
-STEADY_FLOW_MODES = ("recycle", "periodic")
 #: RunGeometry field -> the flag that sets it (errors name the flag)
 GEOMETRY_FLAGS = {"grain_model": "--grain-model", "grain_diameter": "--grain-diameter", "base_y": "--base-y",
                   "hole_lo": "--hole", "hole_hi": "--hole", "x_lo": "--walls", "x_hi": "--walls",
@@ -142,7 +141,7 @@ def _expects_flux(run_dir: RunFolder | None) -> bool:
     """Whether the run should have a steady discharge (unknown for a foreign dump: assume so)."""
     if run_dir is None:
         return True
-    mode = ((run_dir.summary.scene.get("protocol") or {}).get("flow") or {}).get("mode")
+    mode = run_dir.summary.flow_mode
     return mode is None or mode in STEADY_FLOW_MODES
 
 

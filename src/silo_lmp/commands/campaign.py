@@ -20,9 +20,10 @@ CLUSTER_HELP = "submit Dask workers to a batch queue (dask-jobqueue): slurm, pbs
 
 
 def _status(folder: str) -> int:
-    from ..campaign.index import read_index, status_table
+    from ..campaign.index import status_table
+    from ..run_folder.campaign import CampaignFolder
 
-    print(status_table(read_index(folder)))
+    print(status_table(CampaignFolder(folder).read_index()))
     return 0
 
 

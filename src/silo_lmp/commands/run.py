@@ -10,15 +10,12 @@ from pathlib import Path
 # imported in _run, so that `silo-lmp --help` starts fast (tests/test_cli_startup.py)
 from ..analysis.defaults import PAPER_BLOCK_STEPS, PAPER_N_BLOCKS, SAMPLE_STEPS
 from ..run_folder.files import ANALYSIS_DIR, ANALYSIS_FILE
+from ..run_folder.flow_rules import fitted_block_steps, fitted_sample_steps
 from ..run_folder.ownership import check_folder
 from ._outdir import check_output_folder
 from ._pairs import parse_pairs
 
 
-#: room left for the transient after the hole opens, in blocks (``--analyze``)
-TRANSIENT_BLOCKS = 2
-#: minimum number of fine flux samples per run for steady-state detection (``--analyze``)
-FINE_SAMPLES = 20
 
 
 def _run(args) -> int:
@@ -66,9 +63,9 @@ def _statistics_args(flow_steps: int) -> list[str]:
     """Block and sample lengths for ``--analyze`` that fit the run: the paper's blocks of 1e4
     steps (Sec. III D) when the flow lasts long enough for ten of them after the transient,
     else flow_steps / (10 + 2) so that ten blocks fit; fine samples of at most 1000 steps,
-    at least FINE_SAMPLES per run (steady-state detection needs a series)."""
-    block = min(PAPER_BLOCK_STEPS, max(1, flow_steps // (PAPER_N_BLOCKS + TRANSIENT_BLOCKS)))
-    sample = min(SAMPLE_STEPS, max(1, flow_steps // FINE_SAMPLES))
+    at least MIN_FINE_SAMPLES per run (``run_folder.flow_rules``)."""
+    block = fitted_block_steps(flow_steps, PAPER_N_BLOCKS, PAPER_BLOCK_STEPS)
+    sample = fitted_sample_steps(flow_steps, SAMPLE_STEPS)
     return ["--block-steps", str(block), "--sample-steps", str(sample)]
 
 

@@ -3,7 +3,7 @@
 - ``files``: the file names of a run folder;
 - ``RunGeometry``: the geometry an analysis needs (hole, walls, base, grain size, g, dt);
 - ``RunSummary``: the typed summary.json written by the runner;
-- ``RunFolder``: a run folder on disk (paths, ``.summary``, ``.geometry``, ``.scene``,
+- ``RunFolder``: a run folder on disk (paths, ``.summary``, ``.geometry``, ``.scene_dict``,
   ``.is_complete``);
 - ``ownership``: the marker that says what silo-lmp wrote in a folder, and the rules
   for what it may remove or replace there;

@@ -19,7 +19,8 @@ class RunFolder:
     Paths: ``scene_file``, ``summary_file``, ``log_file``, ``exit_log``, ``deck_dir``,
     ``deck_file``, ``dump_file`` (the scene's ``outputs.dump.file``), ``wall_forces_file``,
     ``analysis_dir``. Content: ``summary`` (the typed ``RunSummary``), ``geometry``
-    (its ``RunGeometry``), ``scene`` (the normalised ``Scene`` of scene.yaml),
+    (its ``RunGeometry``), ``scene_dict`` (the normalised scene the summary records; the scene
+    layer builds a ``Scene`` of it),
     ``marker`` (what silo-lmp wrote there). ``is_complete``: the run finished and wrote
     its summary. Reading is lazy and cached; make a new object after a new run.
     """
@@ -117,12 +118,11 @@ class RunFolder:
     def geometry(self) -> RunGeometry:
         return self.summary.geometry
 
-    @cached_property
-    def scene(self):
-        """The normalised scene of ``scene.yaml`` (a ``silo_lmp.scene.Scene``)."""
-        from ..scene.io import load_scene   # the contract's one use of the scene layer: parse scene.yaml
-
-        return load_scene(self.scene_file)
+    @property
+    def scene_dict(self) -> dict:
+        """The normalised scene as the summary records it (``scene_to_dict``); build a ``Scene`` with
+        ``silo_lmp.scene.scene_from_dict`` (the scene layer's job, not the contract's)."""
+        return self.summary.scene
 
 
 def is_run_folder(path: str | os.PathLike) -> bool:

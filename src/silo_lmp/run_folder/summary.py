@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .errors import GeometryError, SummaryError
+from .flow_rules import EXIT_LOGGED_MODES, STEADY_FLOW_MODES
 from .geometry import RunGeometry
 from .jsonfile import atomic_write_text
 
@@ -96,6 +97,51 @@ class RunSummary:
     #: settled, settling, creeping or unknown (an unsettled pile that was let flow; runner/detectors.py)
     settle_state: str | None = None
     flow: FlowState = field(default_factory=FlowState)   #: how the flow ended
+
+    # -- accessors (nobody digs in the scene dict) ------------------------------------------
+    @property
+    def flow_mode(self) -> str | None:
+        """The scene's ``protocol.flow.mode`` (none, recycle, periodic, single; None if the scene has none)."""
+        return ((self.scene.get("protocol") or {}).get("flow") or {}).get("mode")
+
+    @property
+    def flow_steps_asked(self) -> int | None:
+        """The flow steps the scene asked for (``protocol.flow.steps``)."""
+        return ((self.scene.get("protocol") or {}).get("flow") or {}).get("steps")
+
+    @property
+    def is_steady(self) -> bool:
+        """Whether the flow mode has a steady flux (``STEADY_FLOW_MODES``)."""
+        return self.flow_mode in STEADY_FLOW_MODES
+
+    @property
+    def writes_exit_log(self) -> bool:
+        """Whether the flow mode's recycler writes an exit log (``EXIT_LOGGED_MODES``)."""
+        return self.flow_mode in EXIT_LOGGED_MODES
+
+    @property
+    def dt(self) -> float:
+        """Time per step (time units)."""
+        return self.geometry.dt
+
+    @property
+    def hole_opened(self) -> int | None:
+        """Step at which the plug was removed."""
+        return self.steps.hole_opened
+
+    @property
+    def n_grains(self) -> int | None:
+        """The scene's ``grains.n``."""
+        return (self.scene.get("grains") or {}).get("n")
+
+    @property
+    def campaign(self) -> dict:
+        """What a campaign recorded of this run (name, hash, options, attempt; empty if none)."""
+        return self.extra.get("campaign") or {}
+
+    def steps_dict(self) -> dict:
+        """The steps as their JSON object."""
+        return asdict(self.steps)
 
     @property
     def flow_steps(self) -> int | None:

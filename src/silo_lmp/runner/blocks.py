@@ -41,9 +41,9 @@ FLOW_RUN = "run ${flow_n}"
 
 #: default transient of an error-target run, in blocks (the paper protocol's 2e4 steps = 2 blocks of 1e4,
 #: checked on the flux series in docs/validation.md)
-DEFAULT_TRANSIENT_BLOCKS = 2
+from ..run_folder.flow_rules import AUTO_TRANSIENT_BLOCKS as DEFAULT_TRANSIENT_BLOCKS  # noqa: E402
 #: flow modes whose exit log gives a steady flux (a single pass has none; "none" has no flow)
-STEADY_FLOW_MODES = ("recycle", "periodic")
+from ..run_folder.flow_rules import STEADY_FLOW_MODES  # noqa: E402  defined once, for every layer
 
 
 @dataclass(frozen=True)

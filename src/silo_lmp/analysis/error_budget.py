@@ -12,6 +12,8 @@ For the set: the error of the fitted Beverloo k and C against the campaign's tot
 re-fitting on prefixes of every run's blocks (first 1/P, 2/P, ... of them; at least 2 blocks).
 
 Units: steps, simulated time (time units), wall seconds; errors relative (0.01 = 1 %).
+Pure computation on measured runs (``reports.run_measure.Measured``); the tables and figures
+are written by ``reports.error_budget``.
 """
 
 from __future__ import annotations
@@ -20,8 +22,7 @@ import math
 
 import numpy as np
 
-from ..analysis.beverloo import fit_beverloo
-from ..analysis.outputs import save_figure, write_csv, write_json
+from .beverloo import fit_beverloo
 
 #: relative errors the budget predicts the wall time for
 TARGETS = (0.01, 0.02, 0.05)
@@ -37,7 +38,7 @@ def _steady_fine(m):
 
 
 def run_budget(m) -> dict | None:
-    """The budget of one measured run (``results.Measured``), or None without a flux."""
+    """The budget of one measured run (``reports.run_measure.Measured``), or None without a flux."""
     fr = m.flux
     if fr is None or fr.error is None:
         return None
@@ -45,14 +46,14 @@ def run_budget(m) -> dict | None:
     if x.size < 2:
         return None
     mean, std, g = float(np.mean(x)), float(np.std(x, ddof=1)), float(fr.error.g)
-    dt = m.geometry["dt"]
+    dt = m.geometry.dt
     sample_steps = round(width / dt)
     key = m.key
     wps = key.get("wall_per_step")
     settle = key.get("settle_steps") or 0
     transient = m.transient_steps or 0
-    out = {"run": m.name, "hole": m.geometry["hole"], "flux": mean, "std_fine": std, "g": g,
-           "sample_steps": sample_steps, "flow_steps": key.get("flow_steps"), "wall_time_s": m.summary.get("wall_time_s"),
+    out = {"run": m.name, "hole": m.geometry.hole, "flux": mean, "std_fine": std, "g": g,
+           "sample_steps": sample_steps, "flow_steps": key.get("flow_steps"), "wall_time_s": m.summary.wall_time_s,
            "wall_per_step": wps, "rel_error_blocks": key.get("rel_error"),
            "rel_error_fine": std * math.sqrt(g / x.size) / mean if mean > 0 else None}
     for t in TARGETS:
@@ -67,7 +68,7 @@ def run_budget(m) -> dict | None:
     return out
 
 
-def _curve(m):
+def error_curve(m):
     """(wall seconds, relative error, steady run time) of the run's error curve: the wall time counts
     the run's settling and transient too (what a run of that length costs)."""
     c = m.flux.error
@@ -93,11 +94,11 @@ def prefix_fits(measured, d: float, min_ratio: float, prefixes: int, pile_wall_s
             blocks = np.asarray(m.flux.flux.block_values, float)
             nb = min(blocks.size, max(MIN_PREFIX_BLOCKS, math.ceil(blocks.size * i / prefixes)))
             b = blocks[:nb]
-            D.append(m.geometry["hole"])
+            D.append(m.geometry.hole)
             y.append(b.mean())
             e.append(b.std(ddof=1) / math.sqrt(nb))
             steps = (m.key.get("settle_steps") or 0) + (m.transient_steps or 0) + nb * m.block_steps
-            wall += steps * m.key["wall_per_step"]
+            wall += steps * m.key.wall_per_step
         e = np.asarray(e)
         err = e if np.all(e > 0) else None
         try:
@@ -108,55 +109,3 @@ def prefix_fits(measured, d: float, min_ratio: float, prefixes: int, pile_wall_s
         rows.append({"fraction": i / prefixes, "wall_s": wall, "k": f.params["k"], "k_err": f.errors["k"],
                      "C": f.params["C"], "C_err": f.errors["C"], "C_rel_err": f.errors["C"] / f.params["C"]})
     return rows
-
-
-def error_budget(measured, out_dir, beverloo=None, d: float | None = None, pile_wall_s: float = 0.0,
-                 figures: bool = True) -> dict:
-    """Write error_budget.csv/json, error_curves.csv (+ figure) and, with a Beverloo section,
-    fit_vs_wall.csv (+ figure) into ``out_dir``; return the summary."""
-    rows = [b for b in (run_budget(m) for m in measured) if b is not None]
-    res: dict = {"targets": list(TARGETS), "runs": rows}
-    if not rows:
-        res["note"] = "no run with a steady flux and an error curve"
-        write_json(out_dir / "error_budget.json", res)
-        return res
-    cols = {k: [r.get(k) for r in rows] for k in rows[0]}
-    write_csv(out_dir / "error_budget.csv", {k: np.array([np.nan if v is None else v for v in vals], dtype=object)
-                                              for k, vals in cols.items()})
-    totals = {}
-    for t in TARGETS:
-        tag = f"{round(t * 100)}pct"
-        w = [r[f"wall_s_to_{tag}"] for r in rows]
-        totals[f"wall_s_to_{tag}"] = float(sum(w)) if all(v is not None for v in w) else None
-    res["set_total_wall_s"] = totals
-    res["set_total_wall_s_measured"] = float(sum(m.summary.get("wall_time_s") or 0.0 for m in measured)) + pile_wall_s
-    curves = {m.name: c for m in measured if m.flux is not None for c in [_curve(m)] if c is not None}
-    if curves:
-        names, w, r, t = [], [], [], []
-        for n, (ws, rs, ts) in curves.items():
-            names += [n] * ws.size
-            w += ws.tolist()
-            r += rs.tolist()
-            t += ts.tolist()
-        write_csv(out_dir / "error_curves.csv", {"run": np.array(names, dtype=object), "run_time": np.array(t),
-                                                 "wall_s": np.array(w), "rel_error": np.array(r)})
-        if figures:
-            from ..plotting.campaign import plot_error_vs_wall
-
-            ax = plot_error_vs_wall({n: (c[0], c[1]) for n, c in curves.items()}, TARGETS)
-            save_figure(ax.figure, out_dir / "error_vs_wall")
-    if beverloo is not None and d is not None:
-        fits = prefix_fits(measured, d, beverloo.min_ratio, beverloo.prefixes, pile_wall_s)
-        res["fit_vs_wall"] = fits
-        good = [f for f in fits if "k_err" in f]
-        if good:
-            write_csv(out_dir / "fit_vs_wall.csv", {k: np.array([f[k] for f in good])
-                                                    for k in ("fraction", "wall_s", "k", "k_err", "C", "C_err")})
-            if figures:
-                from ..plotting.campaign import plot_fit_error_vs_wall
-
-                ax = plot_fit_error_vs_wall([f["wall_s"] for f in good], {"k": [f["k_err"] for f in good],
-                                                                          "C / C": [f["C_rel_err"] for f in good]})
-                save_figure(ax.figure, out_dir / "fit_error_vs_wall")
-    write_json(out_dir / "error_budget.json", res)
-    return res

@@ -1,7 +1,8 @@
-"""Key results of one finished run, measured from its folder (summary.json + exit log).
+"""Key results of one finished run, measured from its folder (summary + exit log).
 
 The flux and exit velocities come from ``analysis.measure_flux`` on the recycler's exit log
-(every base crossing at its exact step), with the campaign's ``measure`` section: blocks of
+(every base crossing at its exact step), with a campaign's ``measure`` section (any object
+with ``sample_steps``, ``n_blocks``, ``block_steps``, ``transient_steps``): blocks of
 ``block_steps`` after ``transient_steps`` (or, for an error-target run, the run's own blocks
 and transient, every block it ran). Units: flux in grains per unit time, velocities in
 length / time, steps, seconds.
@@ -9,7 +10,6 @@ length / time, steps, seconds.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,64 +17,59 @@ from pathlib import Path
 from ..analysis.exits import read_exit_log
 from ..analysis.flux import FluxResult, measure_flux
 from ..analysis.statistics import PAPER_BLOCK_STEPS
-from ..run_folder.files import EXIT_LOG
-from .spec import Measure
+from ..run_folder import RunFolder, RunGeometry, RunSummary
+from ..run_folder.campaign import RunResult
+from ..run_folder.flow_rules import fitted_block_steps, fitted_sample_steps
 
-#: blocks left for the transient when the block length is fitted to the run (as `silo-lmp run --analyze`)
-AUTO_TRANSIENT_BLOCKS = 2
-#: at least this many fine samples per run (steady-state detection needs a series)
-MIN_FINE_SAMPLES = 20
-#: flow modes with a steady flux
-STEADY_MODES = ("recycle", "periodic")
 #: n_blocks for an error-target run: every block it ran
 ALL_BLOCKS = 10**9
 
 
 @dataclass
 class Measured:
-    """One run: its summary, its flux measurement (None when it has no steady flux), key numbers."""
+    """One run: its summary, its flux measurement (None when it has no steady flux), key numbers
+    (``key``: the ``RunResult`` a campaign index records)."""
 
     name: str
     folder: Path
-    summary: dict
+    summary: RunSummary
     flux: FluxResult | None
-    key: dict
+    key: RunResult
     block_steps: int | None = None
     transient_steps: int | None = None
     values: dict = field(default_factory=dict)
 
     @property
-    def geometry(self) -> dict:
-        return self.summary["geometry"]
+    def geometry(self) -> RunGeometry:
+        return self.summary.geometry
 
 
-def measure_run(name: str, folder, measure: Measure) -> Measured:
-    """Measure run ``name`` in ``folder``; errors of a too-short run go into ``key["flux_error"]``."""
-    folder = Path(folder)
-    s = json.loads((folder / "summary.json").read_text())
-    st, g = s["steps"], s["geometry"]
-    dt = g["dt"]
-    opened, final = st["hole_opened"], st["final"]
+def measure_run(name: str, folder, measure) -> Measured:
+    """Measure run ``name`` in ``folder``; errors of a too-short run go into ``key.flux_error``."""
+    rf = RunFolder(folder)
+    s = rf.summary
+    st = s.steps
+    dt = s.dt
+    opened, final = st.hole_opened, st.final
     flow = final - opened if opened is not None and final is not None else 0
-    wall = s.get("wall_time_s")
-    key = {"settle_steps": st.get("settle"), "flow_steps": flow, "final_step": final,
+    wall = s.wall_time_s
+    key = {"settle_steps": st.settle, "flow_steps": flow, "final_step": final,
            "wall_per_step": wall / final if wall and final else None}
-    if "settle_once" in s:
-        key["pile_settle_steps"] = s["settle_once"]["pile_settle_steps"]
-    mode = s["scene"]["protocol"]["flow"]["mode"]
-    log = folder / EXIT_LOG
-    if mode not in STEADY_MODES or not log.is_file() or flow <= 0:
+    if "settle_once" in s.extra:
+        key["pile_settle_steps"] = s.extra["settle_once"]["pile_settle_steps"]
+    log = rf.exit_log
+    if not s.is_steady or not log.is_file() or flow <= 0:
         if log.is_file():
             key["n_exits"] = len(read_exit_log(log, dt))
-        return Measured(name, folder, s, None, key)
+        return Measured(name, rf.path, s, None, RunResult.new(**key))
     events = read_exit_log(log, dt)
-    budget = s.get("flow_budget")
-    sample = max(1, min(measure.sample_steps, flow // MIN_FINE_SAMPLES))
+    budget = s.extra.get("flow_budget")
+    sample = fitted_sample_steps(flow, measure.sample_steps)
     if budget:
         block, n_blocks, transient = budget["block_steps"], ALL_BLOCKS, budget["transient_steps"]
     else:
         n_blocks = measure.n_blocks
-        block = measure.block_steps or min(PAPER_BLOCK_STEPS, max(1, flow // (n_blocks + AUTO_TRANSIENT_BLOCKS)))
+        block = measure.block_steps or fitted_block_steps(flow, n_blocks, PAPER_BLOCK_STEPS)
         transient = measure.transient_steps
     steady = "auto" if transient is None else (opened + transient) * dt
     try:
@@ -82,7 +77,7 @@ def measure_run(name: str, folder, measure: Measure) -> Measured:
                           sample_steps=sample, wall_per_time=key["wall_per_step"] / dt if key["wall_per_step"] else None)
     except ValueError as exc:
         key["flux_error"] = str(exc)
-        return Measured(name, folder, s, None, key, block, transient)
+        return Measured(name, rf.path, s, None, RunResult.new(**key), block, transient)
     mean, sem = fr.flux.mean, fr.flux.sem
     key.update(flux=mean, flux_sem=sem, rel_error=sem / mean if mean > 0 and math.isfinite(sem) else None,
                n_blocks=fr.flux.n_blocks, block_steps=block, n_exits=fr.n_exits, vy=fr.mean_vy, vy_sem=fr.vy.sem,
@@ -91,4 +86,4 @@ def measure_run(name: str, folder, measure: Measure) -> Measured:
     if budget:
         key["target_error"] = budget["target_error"]
         key["budget_stopped"] = budget["stopped"]
-    return Measured(name, folder, s, fr, key, block, round(fr.t_steady / dt) - opened)
+    return Measured(name, rf.path, s, fr, RunResult.new(**key), block, round(fr.t_steady / dt) - opened)
