@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fields_common import DEFAULT_RUNS, Timer, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
+from common import DEFAULT_RUNS, Timer, summary_of, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
 
 CAMPAIGN = "fig03_outflow_velocity.yaml"
 #: k of the paper-protocol flux fit (docs/validation.md, set-up C, weighted, D/d = 6..18)
@@ -45,9 +45,8 @@ def block_values(run_dir: Path, k_eff: float, transient: int, block: int, n_bloc
 
     run = RunFolder(run_dir)
     g = run.geometry
-    s = json.loads((run_dir / "summary.json").read_text())
     dt, D, d = g.dt, g.hole_hi - g.hole_lo, g.grain_diameter
-    opened = s["steps"]["hole_opened"]
+    opened = run.summary.steps.hole_opened
     ev = read_exit_log(run.exit_log, dt)
     traj = open_trajectory(run.dump_file, g)
     out = {k: [] for k in (*AVERAGES, "flux", "density", "n_samples")}
@@ -82,15 +81,14 @@ def main(argv=None) -> None:
     from silo_lmp.analysis import fit_beverloo, fit_exit_velocity
     from silo_lmp.campaign import load_campaign
 
-    from fields_common import REPO
+    from common import REPO
 
     folder = Path(a.runs) / "fig03"
     index = run_campaign_once(CAMPAIGN, folder)
     m = load_campaign(REPO / "campaigns" / CAMPAIGN).measure
     with Timer() as tm:
         # pass 1: the flux of every hole and its 3/2-law k on these runs
-        runs = sorted((Path(e["folder"]) for e in index["runs"] if e["status"] == "done"),
-                      key=lambda p: json.loads((p / "summary.json").read_text())["geometry"]["hole"])
+        runs = sorted((Path(e.folder) for e in index.done_runs()), key=lambda p: summary_of(p).geometry.hole)
         per = [block_values(p, K_VALIDATION, m.transient_steps, m.block_steps, m.n_blocks) for p in runs]
         D = np.array([r["D"] for r in per])
         d = per[0]["d"]

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _flux_common import campaign_wall, parse_args, run, runs_table  # noqa: E402
+from common import campaign_wall, parse_args, run, runs_table  # noqa: E402
 
 from silo_lmp.analysis import fit_beverloo, fit_exit_velocity, fit_fixed_k  # noqa: E402
 from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa: E402

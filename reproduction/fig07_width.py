@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _flux_common import campaign_wall, parse_args, run, runs_table  # noqa: E402
+from common import campaign_wall, not_done, parse_args, run, runs_table  # noqa: E402
 
 from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa: E402
 from silo_lmp.plotting._axes import get_axes  # noqa: E402
@@ -77,7 +77,7 @@ def main():
         ax.errorbar([w + dx for w in ws], [curves[c][w]["flux"] for w in ws], yerr=[curves[c][w]["flux_sem"] for w in ws],
                     fmt="o-" if c != "t" else "s--", ms=4, capsize=2, color=f"C{i}", label=LABELS[c])
         ax.annotate(c, (ws[-1], curves[c][ws[-1]]["flux"]), xytext=(4, 0), textcoords="offset points")
-    failed = [e["name"] for e in json.loads((Path(args.runs) / "index.json").read_text())["runs"] if e["status"] != "done"]
+    failed = not_done(args.runs)
     note = []
     if unsteady:
         note.append("not steady (flux rising): " + ", ".join(f"{r['run']} ({r['flux']:.0f} +- {r['flux_sem']:.0f})"

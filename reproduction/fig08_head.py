@@ -22,10 +22,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _flux_common import campaign_wall, parse_args, run, runs_table  # noqa: E402
+from common import campaign_wall, not_done, summary_of, parse_args, run, runs_table  # noqa: E402
 
 from silo_lmp.analysis import fit_liquid_velocity  # noqa: E402
 from silo_lmp.analysis.head import run_head  # noqa: E402
+from silo_lmp.run_folder.campaign import CampaignFolder  # noqa: E402
 from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa: E402
 from silo_lmp.plotting._axes import get_axes  # noqa: E402
 from silo_lmp.run_folder import RunFolder  # noqa: E402
@@ -45,9 +46,9 @@ def heads(folder, transient: int) -> tuple[float, float, float, float]:
     """Measured surface height above the base (mean, std over the frames after the transient), the
     settled-height estimate, and the run's time step."""
     rf = RunFolder(folder)
-    summary = json.loads(rf.summary_file.read_text())
+    summary = rf.summary
     mean, std = run_head(folder, transient)
-    s = scene_from_dict(summary["scene"])
+    s = scene_from_dict(summary.scene)
     return mean, std, settled_height(s), s.dt
 
 
@@ -62,7 +63,7 @@ def main():
     for r in rows:
         r["H"], r["H_std"], r["H_settled"], r["dt"] = heads(Path(args.runs) / "runs" / r["run"], transient)
     g = rows[0]
-    grav = json.loads((Path(args.runs) / "runs" / g["run"] / "summary.json").read_text())["geometry"]["gravity"]
+    grav = summary_of(CampaignFolder(args.runs).run_dir(g["run"])).geometry.gravity
     ax = get_axes(figsize=(6.0, 4.5))
     fits = {}
     Hc = np.linspace(0, 1.05 * max(r["H"] for r in rows), 200)
@@ -112,8 +113,7 @@ def main():
     cols = ("run", "material", "n", "dt", "H", "H_std", "H_settled", "vy", "vy_sem", "flux", "flux_sem", "abs_vx",
             "n_blocks", "wall_time_s")
     write_csv(out / "fig08_head.csv", {k: [r.get(k) for r in rows] for k in cols})
-    failed = [e["name"] for e in json.loads((Path(args.runs) / "index.json").read_text())["runs"]
-              if e["status"] != "done"]
+    failed = not_done(args.runs)
     res = {"fits": fits, "gravity": grav, "failed": failed, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
     write_json(out / "fig08_head.json", res)
     for r in sorted(rows, key=lambda r: (r["material"], r["n"])):

@@ -25,7 +25,7 @@ import argparse
 
 import numpy as np
 
-from fields_common import DEFAULT_RUNS, Timer, figure, open_flow_run, save, write_csv, write_json
+from common import DEFAULT_RUNS, Timer, figure, open_flow_run, save, write_csv, write_json
 
 #: bins this close (grain diameters) to a side wall are left out of horizontal averages (the paper:
 #: "the behavior very close to the walls is an artifact of the spatial coarse graining")
@@ -97,7 +97,7 @@ def main(argv=None) -> None:
             ax.set_title(f"Fig. {fig_no}: {v['what']}", fontsize="small")
             save(fig, name)
         write_csv(v["csv"], {k: np.round(c, 6) for k, c in maps.tables().items()})
-    res["wall_time_run_s"] = summ.get("wall_time_s")
+    res["wall_time_run_s"] = summ.wall_time_s
     res["wall_time_analysis_s"] = round(tm.seconds, 1)
     write_json(v["json"], res)
     print({k: x for k, x in res.items() if not isinstance(x, (list, dict))})

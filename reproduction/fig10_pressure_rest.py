@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fields_common import DEFAULT_RUNS, Timer, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
+from common import DEFAULT_RUNS, Timer, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
 
 #: the linear fit of pressure against depth leaves out the top (loose surface layer) and the bottom
 #: strips (the base row), in grain diameters
@@ -32,7 +32,7 @@ def analyze_run(run_dir: Path, dy: float) -> dict:
 
     run = RunFolder(run_dir)
     g = run.geometry
-    s = json.loads((run_dir / "summary.json").read_text())
+    s = run.summary
     traj = open_trajectory(run.dump_file, g)
     walls = open_wall_forces(run_dir / "walls.lammpstrj", g)
     pp = PressureProfile(traj, g, dy=dy * g.grain_diameter, walls=walls).run(start=-1)
@@ -43,8 +43,8 @@ def analyze_run(run_dir: Path, dy: float) -> dict:
     area_dy = g.width * dy * g.grain_diameter
     integral = float(np.sum(t["sigma_xx"]) * area_dy)
     wall_half = float(-np.sum(wf.atoms["sxx"]))
-    return {"width": g.width, "d": g.grain_diameter, "gravity": g.gravity, "n_grains": s["scene"]["grains"]["n"],
-            "n_atoms": n_atoms, "step": int(traj.steps[-1]), "settle_step": s["steps"]["settle"],
+    return {"width": g.width, "d": g.grain_diameter, "gravity": g.gravity, "n_grains": s.n_grains,
+            "n_atoms": n_atoms, "step": int(traj.steps[-1]), "settle_step": s.steps.settle,
             "y_surface": pp.results.y_surface, "wall_virial_included": pp.results.wall_virial_included,
             "profile": {"depth": t["depth"], "p_total": t["p_total"], "p_wall": t["p_wall"]},
             "sigma_xx_integral": integral, "wall_half_xx": wall_half,
@@ -73,7 +73,7 @@ def main(argv=None) -> None:
     folder = Path(a.runs) / f"fig{fig_no}"
     index = run_campaign_once(campaign, folder)
     with Timer() as tm:
-        per = [analyze_run(Path(e["folder"]), dy) for e in index["runs"] if e["status"] == "done"]
+        per = [analyze_run(Path(e.folder), dy) for e in index.done_runs()]
         by_w: dict = {}
         for r in per:
             by_w.setdefault(r["width"], []).append(r)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fields_common import DEFAULT_RUNS, REPO, Timer, figure, open_flow_run, save, write_csv, write_json
+from common import DEFAULT_RUNS, REPO, Timer, figure, open_flow_run, save, write_csv, write_json
 
 SCENE = "fig12_triangles_periodic_D16_W80_N6000.yaml"
 #: two grains "touch" (a chain link) when their centres are closer than this many grain diameters
@@ -206,8 +206,8 @@ def main(argv=None) -> None:
 
     with Timer() as tm:
         summ, run, g, traj, start = open_flow_run(a.scene, folder, a.skip)
-        if summ["scene"]["name"] != name:
-            raise SystemExit(f"{folder}: holds a run of scene {summ['scene']['name']!r}, not {name!r} ({a.scene})")
+        if summ.scene["name"] != name:
+            raise SystemExit(f"{folder}: holds a run of scene {summ.scene['name']!r}, not {name!r} ({a.scene})")
         d = g.grain_diameter
         rng = np.random.default_rng(0)
         per_frame = [frame_stress(traj.frame(k), g, d, rng) for k in range(start, traj.n_frames)]
@@ -274,8 +274,8 @@ def main(argv=None) -> None:
     res["stream_x_sd_over_d"] = float(np.nanstd(sx, ddof=1)) if n_win > 1 else float("nan")
     maps = [w["map"] for w in wins]
     res["map_correlation_by_lag"] = [map_correlation(maps, k) for k in range(1, n_win)]
-    res.update({"wall_time_run_s": summ.get("wall_time_s"), "settle_steps": summ["steps"]["settle"],
-                "flow_steps": summ["steps"]["final"] - summ["steps"]["hole_opened"],
+    res.update({"wall_time_run_s": summ.wall_time_s, "settle_steps": summ.steps.settle,
+                "flow_steps": summ.steps.final - summ.steps.hole_opened,
                 "wall_time_analysis_s": round(tm.seconds, 1)})
     write_json(f"fig12_13{sfx}.json", res)
     print(res)

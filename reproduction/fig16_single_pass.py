@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fields_common import DEFAULT_RUNS, Timer, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
+from common import DEFAULT_RUNS, Timer, summary_of, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
 
 CAMPAIGN = "fig16_single_pass.yaml"
 #: the early regime (the central wedge flowing out directly) ends when this fraction of the grains
@@ -48,23 +48,23 @@ def main(argv=None) -> None:
     index = run_campaign_once(CAMPAIGN, folder)
     with Timer() as tm:
         curves, rows, t_span, by_hole = [], [], {}, {}
-        for e in index["runs"]:
-            s = json.loads((Path(e["folder"]) / "summary.json").read_text())
-            g, st = s["geometry"], s["steps"]
-            dt, D = g["dt"], g["hole"]
-            ev = read_exit_log(Path(e["folder"]) / "exits.log", dt)
-            c = single_pass_curve(ev, D, st["hole_opened"] * dt, st["final"] * dt, a.scaled_bin / D**1.5)
+        for e in index.runs:
+            s = summary_of(e.folder)
+            g, st = s.geometry, s.steps
+            dt, D = g.dt, g.hole
+            ev = read_exit_log(Path(e.folder) / "exits.log", dt)
+            c = single_pass_curve(ev, D, st.hole_opened * dt, st.final * dt, a.scaled_bin / D**1.5)
             curves.append(c)
             by_hole[D] = ev
-            t_span[D] = (st["final"] - st["hole_opened"]) * dt
+            t_span[D] = (st.final - st.hole_opened) * dt
             n_out = int(c.series.counts.sum())
             cum = np.cumsum(c.series.counts)
             t_early = float(c.series.edges[1:][np.searchsorted(cum, EARLY_FRACTION * n_out)] - c.series.edges[0])
             early = c.time < t_early
-            rows.append({"run": e["name"], "D": D, "n_out": n_out, "n_grains": s["scene"]["grains"]["n"],
-                         **remaining(Path(e["folder"]), s), **left_over_time(ev, st["hole_opened"] * dt,
-                                                                             t_span[D], s["scene"]["grains"]["n"]),
-                         "flow_state": (s.get("flow") or {}).get("state"), "t_end": (st["final"] - st["hole_opened"]) * dt,
+            rows.append({"run": e.name, "D": D, "n_out": n_out, "n_grains": s.n_grains,
+                         **remaining(Path(e.folder), s), **left_over_time(ev, st.hole_opened * dt,
+                                                                          t_span[D], s.n_grains),
+                         "flow_state": s.flow.state, "t_end": (st.final - st.hole_opened) * dt,
                          "t_early": t_early, "scaled_t_early": t_early * D**1.5,
                          "scaled_flux_early_mean": float(np.sum(c.series.counts[early]) / (t_early * D**1.5)),
                          "vy_early_mean": float(np.nanmean(np.where(early, c.vy, np.nan))),
@@ -155,9 +155,9 @@ def left_over_time(ev, t_open: float, t_end: float, n: int) -> dict:
 REST_FRAMES = 3
 
 
-def remaining(folder: Path, s: dict) -> dict:
+def remaining(folder: Path, s) -> dict:
     """The end of one single pass: how it stopped, the grains left in the silo and whether they are at rest,
-    from its summary.json and dump (grains inside = centre above the base's drop line and between the walls;
+    from its summary (``RunSummary``) and dump (grains inside = centre above the base's drop line and between the walls;
     lengths in d, energies in m g d per grain)."""
     from silo_lmp.analysis import open_trajectory
     from silo_lmp.run_folder import RunFolder
@@ -165,11 +165,11 @@ def remaining(folder: Path, s: dict) -> dict:
     run = RunFolder(folder)
     g = run.geometry
     d = g.grain_diameter
-    fl, st = s.get("flow") or {}, s["steps"]
-    n = s["scene"]["grains"]["n"]
-    out = {"stopped": fl.get("state"), "last_exit_time": (fl["last_exit_step"] - st["hole_opened"]) * g.dt
-           if fl.get("last_exit_step") is not None else None, "n_left": n - int(s["exits"]),
-           "fraction_left": (n - int(s["exits"])) / n}
+    fl, st = s.flow, s.steps
+    n = s.n_grains
+    out = {"stopped": fl.state, "last_exit_time": (fl.last_exit_step - st.hole_opened) * g.dt
+           if fl.last_exit_step is not None else None, "n_left": n - int(s.exits),
+           "fraction_left": (n - int(s.exits)) / n}
     with open_trajectory(run.dump_file, g) as traj:
         frames = [traj.frame(k) for k in range(max(0, traj.n_frames - REST_FRAMES), traj.n_frames)]
         inside = [(f.y > g.base_y - 2 * d) & (f.x > g.x_lo) & (f.x < g.x_hi) for f in frames]
