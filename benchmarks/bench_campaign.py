@@ -73,7 +73,7 @@ def _load() -> str:
 def serial(spec, folder: Path) -> tuple[float, dict]:
     """The same runs one after another (settle per run); returns the wall time and each run's measurement."""
     from silo_lmp.campaign.plan import build_plan
-    from silo_lmp.campaign.results import measure_run
+    from silo_lmp.reports.run_measure import measure_run
     from silo_lmp.runner import run_scene
 
     plan = build_plan(dataclasses.replace(spec, run=dataclasses.replace(spec.run, settle_once=False)))
@@ -83,7 +83,8 @@ def serial(spec, folder: Path) -> tuple[float, dict]:
         run_scene(r.scene, folder / r.name, np=1, engine="python", echo=False)
         print(f"  serial [{i}/{len(plan.runs)}] {r.name}: {time.perf_counter() - t:.1f} s", flush=True)
     wall = time.perf_counter() - t0
-    return wall, {r.name: measure_run(r.name, folder / r.name, spec.measure).key for r in plan.runs}
+    return wall, {r.name: measure_run(r.name, folder / r.name, spec.measure).key.to_dict()
+                  for r in plan.runs}
 
 
 def overheads(index: dict) -> dict:
@@ -125,15 +126,16 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     res = run_campaign(spec, out / "campaign", workers=a.workers, rerun_all=True, analysis=False, progress=False)
     t_campaign = time.perf_counter() - t0
+    index = res.index.to_dict()   # the index's JSON form (this benchmark reads its task times as recorded)
     if not res.ok:
-        print("bench_campaign: some campaign runs failed:", [r["name"] for r in res.index["runs"]
+        print("bench_campaign: some campaign runs failed:", [r["name"] for r in index["runs"]
                                                              if r["status"] != "done"], file=sys.stderr)
         return 1
-    ov = overheads(res.index)
+    ov = overheads(index)
     print(f"campaign ({a.workers} workers, settle once): {t_campaign:.1f} s; load average {_load()}", flush=True)
     report = {"size": "quick" if a.quick else "full", "campaign_s": t_campaign, "workers": a.workers, **ov}
-    pile_settle = [p.get("settle_steps") for p in res.index["piles"]]
-    resettle = [((r.get("result") or {}).get("settle_steps")) for r in res.index["runs"]]
+    pile_settle = [p.get("settle_steps") for p in index["piles"]]
+    resettle = [((r.get("result") or {}).get("settle_steps")) for r in index["runs"]]
     report["pile_settle_steps"], report["run_settle_steps"] = pile_settle, resettle
     if not a.campaign_only:
         t_serial, ser = serial(spec, out / "serial")
@@ -141,11 +143,11 @@ def main(argv=None) -> int:
         report["serial_s"] = t_serial
         report["ratio"] = t_campaign / t_serial
         saved = sum((ser[r["name"]]["settle_steps"] - (r["result"] or {}).get("settle_steps", 0)) *
-                    ser[r["name"]]["wall_per_step"] for r in res.index["runs"]) - \
-            sum(p.get("wall_time_s") or 0.0 for p in res.index["piles"])
+                    ser[r["name"]]["wall_per_step"] for r in index["runs"]) - \
+            sum(p.get("wall_time_s") or 0.0 for p in index["piles"])
         report["settle_once_saved_s"] = saved
         zs = {}
-        for r in res.index["runs"]:
+        for r in index["runs"]:
             c, s = r["result"], ser[r["name"]]
             z = (c["flux"] - s["flux"]) / math.hypot(c["flux_sem"], s["flux_sem"])
             zs[r["name"]] = {"campaign": c["flux"], "campaign_sem": c["flux_sem"], "serial": s["flux"],
@@ -154,7 +156,7 @@ def main(argv=None) -> int:
         print(f"ratio campaign / serial = {report['ratio']:.3f} (goal <= {RATIO_GOAL}): "
               f"{'met' if report['ratio'] <= RATIO_GOAL else 'NOT met'}")
         print(f"settling saved by settle once: about {saved:.1f} s of one core (serial settle steps "
-              f"{[ser[r['name']]['settle_steps'] for r in res.index['runs']]}, piles {pile_settle}, "
+              f"{[ser[r['name']]['settle_steps'] for r in index['runs']]}, piles {pile_settle}, "
               f"runs from the pile {resettle})")
         for name, z in zs.items():
             print(f"  {name}: flux {z['campaign']:.3f} +- {z['campaign_sem']:.3f} (settle once) vs {z['serial']:.3f} "

@@ -2,7 +2,7 @@
 
 The runs are the campaign ``campaigns/fig2_beverloo.yaml`` (run with ``silo_lmp.campaign``: the
 same code as ``silo-lmp campaign``, resumable, on every core), its measurement is the campaign's
-(``campaign.results.measure_run``) and its Beverloo fit the campaign's set analysis
+(``reports.run_measure.measure_run``) and its Beverloo fit the campaign's set analysis
 (``DIR/analysis/beverloo``); this script adds the validation's fit variants and figures:
 
     python benchmarks/validate_beverloo.py                    # runs into runs/fig2_beverloo (resumes)
@@ -41,8 +41,8 @@ import numpy as np
 from silo_lmp.analysis import fit_beverloo, fit_exit_velocity, fit_linear
 from silo_lmp.campaign import load_campaign
 from silo_lmp.campaign.driver import run_campaign
-from silo_lmp.campaign.index import read_index
-from silo_lmp.campaign.results import measure_run
+from silo_lmp.reports.run_measure import measure_run
+from silo_lmp.run_folder.campaign import CampaignFolder
 from silo_lmp.campaign.spec import Measure, Sweep
 
 REPO = Path(__file__).resolve().parents[1]
@@ -89,31 +89,31 @@ def campaign_spec(holes=None, flow_steps=None, width=None, n=None, transient=Non
 def measure(spec, runs_dir: Path) -> list[dict]:
     """One row per finished run of the campaign in ``runs_dir``: the campaign's measurement (blocks of
     the measure section) and the short-block re-analysis of the same exits."""
-    idx = read_index(runs_dir)
+    idx = CampaignFolder(runs_dir).read_index()
     short = dataclasses.replace(spec.measure, block_steps=SHORT_BLOCK_STEPS)
     rows = []
-    for e in idx["runs"]:
-        if e["status"] != "done":
-            print(f"measure: {e['name']} is {e['status']} ({e.get('error', '')}); left out", file=sys.stderr)
+    for e in idx.runs:
+        if e.status != "done":
+            print(f"measure: {e.name} is {e.status} ({e.error or ''}); left out", file=sys.stderr)
             continue
-        m = measure_run(e["name"], e["folder"], spec.measure)
-        ms = measure_run(e["name"], e["folder"], short)
+        m = measure_run(e.name, e.folder, spec.measure)
+        ms = measure_run(e.name, e.folder, short)
         if m.flux is None or ms.flux is None:
-            print(f"measure: {e['name']}: {m.key.get('flux_error') or ms.key.get('flux_error')}; left out",
+            print(f"measure: {e.name}: {m.key.flux_error or ms.key.flux_error}; left out",
                   file=sys.stderr)
             continue
         fr, fs, g = m.flux, ms.flux, m.geometry
         rows.append({
-            "D_over_d": g["hole"] / g["grain_diameter"], "hole_gap": g["hole"],
-            "hole_centre": g["hole"] + g["disk_diameter"], "d": g["grain_diameter"], "width": g["width"],
+            "D_over_d": g.hole / g.grain_diameter, "hole_gap": g.hole,
+            "hole_centre": g.hole + g.disk_diameter, "d": g.grain_diameter, "width": g.width,
             "n_blocks": fr.flux.n_blocks, "n_exits": fr.n_exits,
             "blocks_without_flow": sum(1 for v in fr.flux.block_values if v == 0),
             "flux": fr.flux.mean, "flux_sem": fr.flux.sem, "flux_std": fr.flux.std,
             "vy": fr.mean_vy, "vy_block_mean": fr.vy.mean, "vy_sem": fr.vy.sem,
             "abs_vx": fr.mean_abs_vx, "abs_vx_sem": fr.abs_vx.sem,
             "flux_short": fs.flux.mean, "flux_short_sem": fs.flux.sem,
-            "statistical_inefficiency": m.key.get("statistical_inefficiency"),
-            "settle_steps": m.key["settle_steps"], "wall_time_s": m.summary["wall_time_s"],
+            "statistical_inefficiency": m.key.statistical_inefficiency,
+            "settle_steps": m.key.settle_steps, "wall_time_s": m.summary.wall_time_s,
             "_series": fr.series,
         })
     return sorted(rows, key=lambda r: r["D_over_d"])
