@@ -130,17 +130,17 @@ def test_campaign_built_in_python_is_validated_like_a_file():
     """A CampaignSpec made in Python (or by dataclasses.replace) gets the file's checks and messages."""
     import dataclasses
 
-    from silo_lmp.campaign.spec import CampaignSpec, Measure, RunOptions, Sweep
+    from silo_lmp.campaign.spec import CampaignSpec, Measure, RunPolicy, Sweep
 
     good = spec()
     with pytest.raises(CampaignError, match=r"run\.ranks = 0"):
-        dataclasses.replace(good, run=RunOptions(ranks=0))
+        dataclasses.replace(good, run=RunPolicy(ranks=0))
     with pytest.raises(CampaignError, match=r"measure\.n_blocks = 1.*at least 2 blocks"):
         dataclasses.replace(good, measure=Measure(n_blocks=1))
     with pytest.raises(CampaignError, match=r"sweep\.zip\.grains\.n.*same length"):
         CampaignSpec("c", good.scene, sweep=Sweep(zip={"container.width": [12, 16], "grains.n": [150]}))
     with pytest.raises(CampaignError, match=r"run\.ranks"):
-        CampaignSpec("c", good.scene, run=RunOptions(ranks="2"))  # a string, as a typo in Python would give
+        CampaignSpec("c", good.scene, run=RunPolicy(ranks="2"))  # a string, as a typo in Python would give
     with pytest.raises(CampaignError, match=r"name = 'a b'"):
         CampaignSpec("a b", good.scene)
     with pytest.raises(CampaignError, match=r"scene = 'dict'.*Scene"):

@@ -8,7 +8,7 @@ import pytest
 
 from silo_lmp.progress import PLAIN_FRACTIONS, Progress, as_progress, format_duration, resolve_mode
 from silo_lmp.runner.monitor import (
-    EXPECTED_WARNINGS, FLUX_WINDOW_FRACTION, GuardLimits, LammpsWarning, LogFollower, LogParser, Marker,
+    EXPECTED_WARNINGS, FLUX_WINDOW_FRACTION, GuardLimits, LammpsWarning, LogFollower, LogParser, ProgressMarker,
     RunMonitor, Thermo, parse_log,
 )
 
@@ -137,7 +137,7 @@ def test_parser_events():
     thermo = [e for e in events if isinstance(e, Thermo)]
     assert [t.step for t in thermo] == [0, 1000, 2000, 2500, 3000]
     assert thermo[-1].values["f_recycle"] == 20 and thermo[1].values["v_ke_grain"] == pytest.approx(36.749853)
-    kinds = [e.kind for e in events if isinstance(e, Marker)]
+    kinds = [e.kind for e in events if isinstance(e, ProgressMarker)]
     # the echoed `print` command is not a marker
     assert kinds == ["settle_start", "settle_check", "settled", "hole_opened", "flow_start", "flow_done"]
     assert [e.text for e in events if isinstance(e, LammpsWarning)][1] == "Something odd happened"

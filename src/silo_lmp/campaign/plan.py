@@ -21,7 +21,7 @@ from ..scene.schema import to_dict
 from .derived import evaluate
 from .errors import CampaignError
 from .naming import check_unique, run_name
-from .spec import CampaignSpec, RunOptions
+from .spec import CampaignSpec, RunPolicy
 from .sweeps import expand, is_free_variable
 
 #: characters of the sha256 hex digest kept in hashes (64 bits: no collision in any campaign)
@@ -49,7 +49,7 @@ class RunPlan:
     name: str
     values: dict
     scene: Scene
-    options: RunOptions
+    options: RunPolicy
     hash: str
     pile: PilePlan | None = None
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..run_folder import RunFolder
 from ..runner import run_scene
 from ..runner.hooks import RunHooks
 from ..runner.settle_once import from_pile_hooks, settle_pile
@@ -15,10 +16,11 @@ from ..scene.model import Scene
 RUN_PROGRESS = "plain"
 
 
-def run_one(scene: Scene, folder, options: dict, pile_folder=None, campaign: dict | None = None) -> dict:
+def run_one(scene: Scene, folder, options: dict, pile_folder=None, campaign: dict | None = None) -> RunFolder:
     """Run ``scene`` into ``folder`` with campaign run ``options`` (``RunPlan.options_dict``);
     ``pile_folder``: the settled pile to start from (settle once); ``campaign``: entries
-    recorded as ``summary["campaign"]`` (name, hash, options). Returns the summary."""
+    recorded as the summary's ``campaign`` entry (name, hash, options). Returns the finished ``RunFolder``
+    (its typed summary is ``.summary``)."""
     hooks = RunHooks(summary={"campaign": campaign} if campaign else None)
     variables: dict = {}
     if pile_folder is not None:
@@ -32,7 +34,7 @@ def run_one(scene: Scene, folder, options: dict, pile_folder=None, campaign: dic
                      echo=False, hooks=hooks, progress=RUN_PROGRESS)
 
 
-def run_pile(scene: Scene, folder, options: dict, campaign: dict | None = None) -> dict:
-    """Settle pile ``scene`` (``PilePlan.scene``) into ``folder``; returns its summary."""
+def run_pile(scene: Scene, folder, options: dict, campaign: dict | None = None) -> RunFolder:
+    """Settle pile ``scene`` (``PilePlan.scene``) into ``folder``; returns its ``RunFolder``."""
     return settle_pile(scene, Path(folder), np=options["ranks"], engine=options["engine"],
                        summary={"campaign": campaign} if campaign else None, progress=RUN_PROGRESS)

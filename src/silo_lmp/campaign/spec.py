@@ -46,7 +46,7 @@ SWEEP_KEYS = ("grid", "zip", "derived", "name")
 
 
 @dataclass(frozen=True)
-class RunOptions:
+class RunPolicy:
     """Per-run options: MPI ranks per run, engine (auto: in-process for 1 rank, else
     ``mpirun -np ranks lmp``), an error-target flow budget, settle once per distinct pile."""
 
@@ -147,7 +147,7 @@ class CampaignSpec:
     name: str
     scene: Scene
     sweep: Sweep = field(default_factory=Sweep)
-    run: RunOptions = field(default_factory=RunOptions)
+    run: RunPolicy = field(default_factory=RunPolicy)
     measure: Measure = field(default_factory=Measure)
     analysis: Analysis = field(default_factory=Analysis)
     cluster: Cluster | None = None
@@ -161,14 +161,14 @@ class CampaignSpec:
         _check_name(self.name, src)
         if not isinstance(self.scene, Scene):
             raise CampaignError("scene", type(self.scene).__name__, "a silo_lmp Scene (load_scene, Scene.replace)", src)
-        for attr, cls in (("sweep", Sweep), ("run", RunOptions), ("measure", Measure), ("analysis", Analysis)):
+        for attr, cls in (("sweep", Sweep), ("run", RunPolicy), ("measure", Measure), ("analysis", Analysis)):
             if not isinstance(getattr(self, attr), cls):
                 raise CampaignError(attr, getattr(self, attr), f"a {cls.__name__} (silo_lmp.campaign.spec)", src)
         if self.cluster is not None and not isinstance(self.cluster, Cluster):
             raise CampaignError("cluster", self.cluster, "a Cluster (silo_lmp.campaign.spec) or None", src)
         # the typed round trip checks field types (e.g. run.ranks = "2") as a file's values are checked
         _check_sweep(self.sweep.to_dict(), src)
-        for attr, cls in (("run", RunOptions), ("measure", Measure), ("analysis", Analysis)):
+        for attr, cls in (("run", RunPolicy), ("measure", Measure), ("analysis", Analysis)):
             _typed(cls, to_dict(getattr(self, attr)), attr, src)
         if self.cluster is not None:
             _typed(Cluster, to_dict(self.cluster), "cluster", src)
@@ -256,7 +256,7 @@ def _check_sweep(data, source) -> Sweep:
     return Sweep(parts["grid"], parts["zip"], parts["derived"], name)
 
 
-def _check_run(run: RunOptions, scene: Scene, sweep: Sweep, source) -> None:
+def _check_run(run: RunPolicy, scene: Scene, sweep: Sweep, source) -> None:
     if run.ranks < 1:
         raise CampaignError("run.ranks", run.ranks, "a positive number of MPI ranks per run", source)
     if run.engine == "python" and run.ranks > 1:
@@ -348,7 +348,7 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
     else:
         raise CampaignError("scene", raw, "a scene file (path) or a mapping of scene keys", source)
     sweep = _check_sweep(data.get("sweep"), source)
-    run = _typed(RunOptions, data.get("run") or {}, "run", source)
+    run = _typed(RunPolicy, data.get("run") or {}, "run", source)
     measure = _typed(Measure, data.get("measure") or {}, "measure", source)
     analysis = _typed(Analysis, _flags_to_sections(data.get("analysis") or {}, "analysis",
                                                    ("beverloo", "single_pass"), source), "analysis", source)

@@ -67,7 +67,7 @@ class Thermo:
 
 
 @dataclass(frozen=True)
-class Marker:
+class ProgressMarker:
     """A ``silo-lmp:`` line of the deck: ``kind`` (a key of MARKERS) and its numbers."""
 
     kind: str
@@ -98,7 +98,7 @@ class LogParser:
                 m = log_line.regex.match(text)
                 if m:
                     try:
-                        return [Marker(kind, {k: _number(v) for k, v in m.groupdict().items()})]
+                        return [ProgressMarker(kind, {k: _number(v) for k, v in m.groupdict().items()})]
                     except ValueError:   # a field that is not a number: not our line
                         return []
             return []
@@ -183,7 +183,7 @@ class RunState:
             exits = [x for c, x in v.items() if c.startswith("f_")]
             if exits and exits[0] == exits[0]:
                 self.exits = int(exits[0])
-        elif isinstance(ev, Marker):
+        elif isinstance(ev, ProgressMarker):
             k, v = ev.kind, ev.values
             if k == "settle_start":
                 self.rest_ke = v["rest"]
@@ -275,7 +275,7 @@ class RunMonitor:
     # -- display -------------------------------------------------------------------------------
     def _show(self, ev) -> None:
         st = self.state
-        if isinstance(ev, Marker):
+        if isinstance(ev, ProgressMarker):
             if ev.kind == "settle_start":
                 self._start("settle", None)
             elif ev.kind in ("settled", "not_at_rest"):
