@@ -8,19 +8,26 @@
 - ``ownership``: the marker that says what silo-lmp wrote in a folder, and the rules
   for what it may remove or replace there;
 - ``log_lines``, ``dump_columns``: the deck's ``silo-lmp:`` log lines and the dump
-  columns, shared by the deck writer, the runner and the reader.
+  columns, shared by the deck writer, the runner and the reader;
+- ``exit_log``: the recycler's exit-log format and its one parser;
+- ``campaign``: a campaign folder (``CampaignFolder``) and its typed index (``CampaignIndex``);
+- ``jsonfile``: the one atomic writer and JSON sanitiser;
+- ``flow_rules``: rules shared by whoever runs or measures a flow (steady modes, fitted blocks,
+  the "auto" engine).
 
 This package imports nothing else of silo-lmp at import time (every layer may use it).
 """
 
-from . import dump_columns, files, log_lines, ownership
-from .errors import FolderInTheWay, GeometryError, SummaryError
+from . import dump_columns, exit_log, files, flow_rules, jsonfile, log_lines, ownership
+from .campaign import CampaignFolder, CampaignIndex
+from .errors import ExitLogError, FolderInTheWay, GeometryError, SummaryError
 from .folder import RunFolder, is_run_folder
 from .geometry import GRAIN_MODELS, RunGeometry
 from .ownership import Marker, OutputFolder, read_marker
 from .summary import SUMMARY_VERSION, RunSteps, RunSummary, Seeds, Stability
 
 __all__ = [
+    "CampaignFolder", "CampaignIndex", "ExitLogError", "exit_log", "flow_rules", "jsonfile",
     "FolderInTheWay", "GRAIN_MODELS", "GeometryError", "Marker", "OutputFolder", "RunFolder", "RunGeometry",
     "RunSteps", "RunSummary", "SUMMARY_VERSION", "Seeds", "Stability", "SummaryError", "dump_columns", "files",
     "is_run_folder", "log_lines", "ownership", "read_marker",

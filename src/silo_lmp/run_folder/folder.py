@@ -82,8 +82,8 @@ class RunFolder:
         """The grain dump the scene asked for (None if it asked for none), from the summary's scene,
         else the default name."""
         if self.summary_file.is_file():
-            dump = (self.summary.scene.get("outputs") or {}).get("dump")
-            return self.path / dump["file"] if isinstance(dump, dict) and dump.get("file") else None
+            name = self.summary.dump_file_name
+            return self.path / name if name else None
         return self.path / F.DUMP_FILE
 
     # -- content -----------------------------------------------------------------------------

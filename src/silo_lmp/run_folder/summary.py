@@ -135,6 +135,17 @@ class RunSummary:
         return (self.scene.get("grains") or {}).get("n")
 
     @property
+    def scene_name(self) -> str | None:
+        """The scene's ``name``."""
+        return self.scene.get("name")
+
+    @property
+    def dump_file_name(self) -> str | None:
+        """The grain dump's file name (``outputs.dump.file``; None: the scene asked for no dump)."""
+        dump = (self.scene.get("outputs") or {}).get("dump")
+        return dump["file"] if isinstance(dump, dict) and dump.get("file") else None
+
+    @property
     def campaign(self) -> dict:
         """What a campaign recorded of this run (name, hash, options, attempt; empty if none)."""
         return self.extra.get("campaign") or {}

@@ -49,7 +49,7 @@ def recap(summary: RunSummary, out: str | Path, flux: dict | None = None, next_c
     out = Path(out)
     s = summary
     steps = s.steps
-    lines = [f"silo-lmp run: {s.scene.get('name', out.name)} finished in {s.wall_time_s:.1f} s "
+    lines = [f"silo-lmp run: {s.scene_name or out.name} finished in {s.wall_time_s:.1f} s "
              f"({s.engine} engine, {s.np} rank{'s' if s.np != 1 else ''})"]
     if s.settled is True:
         lines.append(f"  settled   at step {steps.settle}")
