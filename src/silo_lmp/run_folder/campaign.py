@@ -167,16 +167,15 @@ class RunResult(_Record):
 
 
 @_record
-class RunEntry(_Record):
-    """One planned run of the campaign: its name, swept ``values``, hash, status, folder, pile,
-    how and where it ran, and its ``result``."""
+class _TaskEntry(_Record):
+    """What a run and a pile entry share: name, hash, status, folder, and how and where the task ran
+    (wall time of its LAMMPS run and of the whole task, attempt id, start and end (epoch s), host,
+    process and Dask worker; ``error``: why it failed)."""
 
     name: str | None = None
-    values: dict | None = None
     hash: str | None = None
     status: str | None = None
     folder: str | None = None
-    pile: str | None = None
     reused: bool | None = None
     wall_time_s: float | None = None
     task_wall_s: float | None = None
@@ -187,9 +186,17 @@ class RunEntry(_Record):
     worker_pid: int | None = None
     dask_worker: str | None = None
     error: str | None = None
-    result: RunResult | None = None
     extra: dict = field(default_factory=dict)
     _keys: list = field(default_factory=list, repr=False)
+
+
+@_record
+class RunEntry(_TaskEntry):
+    """One planned run of the campaign: its swept ``values``, its ``pile`` (settle once) and its ``result``."""
+
+    values: dict | None = None
+    pile: str | None = None
+    result: RunResult | None = None
 
     @classmethod
     def _convert(cls, key, value):
@@ -197,28 +204,11 @@ class RunEntry(_Record):
 
 
 @_record
-class PileEntry(_Record):
-    """One settled pile (settle once): its name, hash, status, folder, the runs it serves, its
-    settling steps and wall time."""
+class PileEntry(_TaskEntry):
+    """One settled pile (settle once): the runs it serves and its settling steps."""
 
-    name: str | None = None
-    hash: str | None = None
-    status: str | None = None
-    folder: str | None = None
     runs: list | None = None
-    reused: bool | None = None
-    wall_time_s: float | None = None
     settle_steps: int | None = None
-    task_wall_s: float | None = None
-    attempt: str | None = None
-    started: float | None = None
-    finished: float | None = None
-    host: str | None = None
-    worker_pid: int | None = None
-    dask_worker: str | None = None
-    error: str | None = None
-    extra: dict = field(default_factory=dict)
-    _keys: list = field(default_factory=list, repr=False)
 
 
 @_record
@@ -356,34 +346,14 @@ class CampaignFolder:
     def __fspath__(self) -> str:
         return str(self.path)
 
-    @property
-    def index_file(self) -> Path:
-        return self.path / INDEX_FILE
-
-    @property
-    def campaign_file(self) -> Path:
-        return self.path / CAMPAIGN_FILE
-
-    @property
-    def runs_dir(self) -> Path:
-        return self.path / RUNS_DIR
-
-    @property
-    def piles_dir(self) -> Path:
-        return self.path / PILES_DIR
-
-    @property
-    def state_dir(self) -> Path:
-        return self.path / STATE_DIR
-
-    @property
-    def analysis_dir(self) -> Path:
-        return self.path / ANALYSIS_DIR
-
-    @property
-    def runs_table(self) -> Path:
-        """The set analysis's table of runs (analysis/runs.csv)."""
-        return self.analysis_dir / RUNS_TABLE
+    index_file = property(lambda self: self.path / INDEX_FILE, doc="DIR/index.json")
+    campaign_file = property(lambda self: self.path / CAMPAIGN_FILE, doc="DIR/campaign.yaml")
+    runs_dir = property(lambda self: self.path / RUNS_DIR, doc="DIR/runs")
+    piles_dir = property(lambda self: self.path / PILES_DIR, doc="DIR/piles")
+    state_dir = property(lambda self: self.path / STATE_DIR, doc="DIR/state")
+    analysis_dir = property(lambda self: self.path / ANALYSIS_DIR, doc="DIR/analysis")
+    #: the set analysis's table of runs (DIR/analysis/runs.csv)
+    runs_table = property(lambda self: self.path / ANALYSIS_DIR / RUNS_TABLE, doc="DIR/analysis/runs.csv")
 
     def run_dir(self, name: str) -> Path:
         return self.runs_dir / name
