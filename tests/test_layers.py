@@ -26,9 +26,10 @@ ALLOWED = {
     "plotting": set(),                        # draws arrays and result objects; knows no other layer
     "analysis": {"run_folder", "plotting", "progress"},  # plotting only for result objects' plot(ax=None), see below
     "reports": {"analysis", "plotting", "run_folder", "progress"},
-    # sweeps of runs: runs them (runner), measures and fits them (analysis, reports), draws the set's figures;
+    # sweeps of runs: plans, schedules, resumes and records them (runner, scene, run_folder); measuring the runs
+    # and the set analysis are reports' (the campaign starts them, it neither measures, fits nor draws);
     # the package root for where silo_lmp lives (a run's process imports the same code)
-    "campaign": {"reports", "analysis", "plotting", "runner", "deck", "scene", "run_folder", "silo_lmp", "progress"},
+    "campaign": {"reports", "runner", "scene", "run_folder", "silo_lmp", "progress"},
     "commands": {"campaign", "reports", "analysis", "runner", "deck", "scene", "run_folder", "physics", "lmp",
                  "_plugin", "plotting", "silo_lmp", "progress"},
     "cli": {"commands"},

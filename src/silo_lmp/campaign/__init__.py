@@ -1,4 +1,5 @@
-"""Campaigns: sweeps of scenes run as one resumable set on Dask, with the set analysis.
+"""Campaigns: sweeps of scenes run as one resumable set on Dask; the campaign plans, schedules, resumes
+and records (the set analysis it starts is ``reports.set_report``).
 
 A campaign file (YAML; docs/campaigns.md) holds a base scene, sweeps over dotted scene keys
 (grid, zip, derived keys), per-run options (ranks per run, an error target, settle once),
@@ -7,10 +8,12 @@ the measurement and set analysis to run when every run is done, and optionally a
 run, an index rewritten atomically as runs finish); rerunning skips finished runs.
 
 Modules: ``spec`` (file format and validation), ``sweeps`` and ``derived`` (expansion),
-``naming`` (run names), ``plan`` (scenes, hashes, folders), ``index`` (the index and the
-status table), ``engine`` (Dask clients), ``execute`` / ``worker`` (one run in its own
-process), ``driver`` (the loop), ``results`` / ``set_analysis`` / ``budget`` (measurements,
-fits, error budget), ``eta`` (the ETA of the live view, ``silo_lmp.progress``).
+``naming`` (run names), ``plan`` (scenes, hashes, folders), ``resume`` (is a folder finished
+work?), ``index`` (the status table; the index itself is ``run_folder.campaign.CampaignIndex``),
+``engine`` (Dask clients), ``execute`` / ``worker`` / ``runone`` (one run in its own process),
+``driver`` (the loop), ``eta`` (the ETA of the live view, ``silo_lmp.progress``). Measuring a run
+is ``reports.run_measure``, the set analysis ``reports.set_report``, the error budget
+``analysis.error_budget`` (numbers) and ``reports.error_budget`` (files, figures).
 """
 
 from .errors import CampaignError

@@ -2,7 +2,7 @@
 index up to date, then run the set analysis.
 
 The folder layout and the index are ``run_folder.campaign`` (``CampaignFolder``,
-``CampaignIndex``); the set analysis is ``reports.set_analysis``.
+``CampaignIndex``); the set analysis is ``reports.set_report``.
 
 Rerunning the same command skips runs whose folder holds a complete summary of an identical
 scene and options (``resume``), reruns failed or partial ones, and adds new sweep values.
@@ -217,9 +217,9 @@ def _execute(spec: CampaignSpec, out: Path, plan: Plan, todo: list, index: Campa
 
 
 def analyze_campaign(spec: CampaignSpec, out, index: CampaignIndex) -> dict:
-    """The set analysis of the campaign's finished runs (``reports.set_analysis``), with the settled-height
+    """The set analysis of the campaign's finished runs (``reports.set_report``), with the settled-height
     estimate of the scene as the head of a run without a flow dump."""
-    from ..reports.set_analysis import analyze_set
+    from ..reports.set_report import analyze_set
     from ..scene import scene_from_dict
     from ..scene.model import settled_height
 

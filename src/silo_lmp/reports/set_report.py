@@ -1,25 +1,52 @@
-"""Analyses over a set of runs: Beverloo fits (Figs. 2-6) and single-pass curves (Figs. 16-17).
+"""Analyses over a set of runs: Beverloo fits (Figs. 2-6), single-pass curves (Figs. 16-17), pressure
+profiles averaged over runs, and a campaign's whole set analysis: one code path for ``silo-lmp analyze``
+over run folders and for a campaign.
 
-``beverloo_over_runs`` takes the per-run ``RunReport`` objects of ``run_report.analyze_run``
-(flux from the exit log when there is one, else from the dump) and writes
+``beverloo_over_runs`` takes per-run objects with ``.flux`` (``FluxResult`` or None) and ``.geometry``
+(``RunGeometry``): the ``RunReport`` objects of ``run_report.analyze_run`` (flux from the exit log when
+there is one, else from the dump), or a campaign's ``run_measure.Measured`` runs; it writes
 ``beverloo.json``, ``beverloo_runs.csv`` and the three figures.
+
+``analyze_set``: the set analysis of a campaign's finished runs, into DIR/analysis:
+
+* ``runs.csv``: one row per finished run (swept values, geometry, flux, errors, wall time);
+* Beverloo: ``beverloo_over_runs`` per group of runs that differ only in the hole and seed
+  (``beverloo/`` or ``beverloo_<group>/``);
+* flux against width (``flux_vs_width``) and against head (``flux_vs_head``, head = the measured
+  surface height of the run's flow dump after the transient, ``analysis.head.run_head``; for a run
+  without a dump the caller's estimate ``head_estimate(summary)`` (a campaign gives
+  ``scene.model.settled_height``, N grain hull areas at packing 0.8 over W, ~50 % high for soft
+  disks); ``head_source`` says which), one curve per hole;
+* single-pass curves (``single_pass``): ``single_pass_over_runs``;
+* the error budget (``error_budget``: ``analysis.error_budget``, written by ``reports.error_budget``);
+* with settle once: the estimated wall time it saved (``settle_once_saving``).
+
+Every table is also returned (analysis/summary.json). Lengths in the scenes' unit; flux in grains
+per unit time.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..analysis.beverloo import MIN_RATIO, FitResult, fit_beverloo, fit_exit_velocity, fit_linear
+from ..analysis.exits import read_exit_log
+from ..analysis.head import run_head
 from ..analysis.outputs import save_figure, write_csv, write_json
 from ..analysis.single_pass import single_pass_curve
+from ..run_folder import RunFolder
+from ..run_folder.campaign import ANALYSIS_SUMMARY, RUNS_TABLE, CampaignFolder, CampaignIndex
+from .error_budget import error_budget
+from .run_measure import Measured, measure_run
 
 
 def run_table(reports) -> dict:
     """Columns hole D, d, flux and its standard error, mean exit vy and |vx| with errors, one row per run
-    (``RunReport`` objects; runs whose flux could not be measured are left out)."""
+    (objects with ``.flux`` and ``.geometry``; runs whose flux could not be measured are left out)."""
     rows = []
     for r in reports:
         f = r.flux
@@ -60,7 +87,8 @@ class BeverlooReport:
 
 def beverloo_over_runs(reports, out_dir, min_ratio: float = MIN_RATIO, n_bootstrap: int = 1000, seed: int = 0,
                        formats=("png",), figures: bool = True) -> BeverlooReport:
-    """Fit the set of runs (``RunReport`` objects); write the outputs to ``out_dir``; return the fits."""
+    """Fit the set of runs (``RunReport`` or ``Measured`` objects); write the outputs to ``out_dir``; return
+    the fits."""
     t = run_table(reports)
     out = Path(out_dir)
     if t["hole"].size < 2:
@@ -163,3 +191,190 @@ def single_pass_over_runs(runs, out_dir, bin_time: float, formats=("png",), figu
         save_figure(plot_scaled_flux(curves).figure, out / "single_pass_scaled_flux", formats)
         save_figure(plot_vy_time(curves).figure, out / "single_pass_vy", formats)
     return curves
+
+
+# -- a campaign's set analysis ------------------------------------------------------------------
+def _group_key(scene: dict) -> str:
+    """What must be equal for runs to share a flux-against-hole fit (all but name, seed, hole, flow length)."""
+    import copy
+    import json
+
+    d = copy.deepcopy(scene)
+    d.pop("name", None)
+    d.pop("seed", None)
+    d.pop("outputs", None)
+    d["container"].pop("hole", None)
+    d["protocol"]["flow"].pop("steps", None)
+    return json.dumps(d, sort_keys=True)
+
+
+def _label_groups(groups: dict, measured) -> dict:
+    """Short labels: the swept values (other than hole and seed) of each group's first run."""
+    if len(groups) == 1:
+        return {next(iter(groups)): ""}
+    out = {}
+    for k, members in groups.items():
+        v = members[0].values
+        parts = [f"{key.split('.')[-1]}{val:g}" if isinstance(val, (int, float)) and not isinstance(val, bool)
+                 else f"{key.split('.')[-1]}{val}" for key, val in v.items()
+                 if key not in ("container.hole", "seed") and "." in key]
+        out[k] = "_".join(parts) or f"group{len(out) + 1}"
+    return out
+
+
+def _runs_table(measured, out: Path) -> None:
+    keys = []
+    for m in measured:
+        for k in m.values:
+            if k not in keys:
+                keys.append(k)
+    cols = {"run": [m.name for m in measured]}
+    for k in keys:
+        cols[k] = [m.values.get(k) for m in measured]
+    for k in ("hole", "width", "grain_diameter"):
+        cols[k] = [getattr(m.geometry, k) for m in measured]
+    cols["n"] = [m.summary.n_grains for m in measured]
+    for k in ("flux", "flux_sem", "rel_error", "n_blocks", "vy", "vy_sem", "abs_vx", "abs_vx_sem",
+              "statistical_inefficiency", "settle_steps", "flow_steps"):
+        cols[k] = [m.key.get(k) for m in measured]
+    cols["wall_time_s"] = [m.summary.wall_time_s for m in measured]
+    write_csv(out / RUNS_TABLE, {k: np.array([np.nan if v is None else v for v in vals], dtype=object)
+                                 for k, vals in cols.items()})
+
+
+def _against(measured, xfun, xlabel: str, name: str, out: Path, figures: bool) -> dict:
+    """Flux against x (one curve per hole): table and figure."""
+    rows = [(xfun(m), m.geometry.hole / m.geometry.grain_diameter, m.key.flux, m.key.flux_sem)
+            for m in measured if m.flux is not None]
+    if not rows:
+        return {"error": "no run with a steady flux"}
+    a = np.array(rows, float)
+    write_csv(out / f"{name}.csv", {"x": a[:, 0], "hole_over_d": a[:, 1], "flux": a[:, 2], "flux_sem": a[:, 3]})
+    groups = {}
+    for h in sorted(set(a[:, 1])):
+        sel = a[:, 1] == h
+        groups[f"D = {h:g} d"] = (a[sel, 0], a[sel, 2], a[sel, 3])
+    if figures:
+        from ..plotting.campaign import plot_flux_against
+
+        ax = plot_flux_against(groups, xlabel)
+        save_figure(ax.figure, out / name)
+    return {"x": xlabel, "rows": a.tolist()}
+
+
+def _head(m, transient_steps, head_estimate) -> tuple[float, str]:
+    """(head, "measured" | "estimated") of a run: the mean surface height of its flow dump after the
+    transient (``analysis.head.run_head``), else ``head_estimate(summary)`` (NaN without one)."""
+    got = run_head(m.folder, transient_steps or 0)
+    if got is not None:
+        return got[0], "measured"
+    return (head_estimate(m.summary) if head_estimate else math.nan), "estimated"
+
+
+def settle_once_saving(measured, piles) -> dict:
+    """Wall time that settling once saved, estimated: each run opened from a pile would have settled
+    about as long as its pile did (same grains and container, its own hole plugged), at its own
+    measured wall time per step; minus the piles' own wall time. Seconds of one core."""
+    settle = {p.name: p.settle_steps or 0 for p in piles}
+    saved = 0.0
+    for m in measured:
+        pile = (m.summary.extra.get("settle_once") or {}).get("pile")
+        wps = m.key.wall_per_step
+        if pile is None or not wps:
+            continue
+        steps = settle.get(Path(pile).name, 0) - (m.key.settle_steps or 0)
+        saved += steps * wps
+    pile_wall = sum(p.wall_time_s or 0.0 for p in piles)
+    return {"piles": len(piles), "pile_settle_steps": settle, "pile_wall_s": pile_wall,
+            "estimated_saved_s": saved - pile_wall}
+
+
+def measure_done_runs(index: CampaignIndex, measure) -> list[Measured]:
+    """Every finished run of the index, measured (``run_measure.measure_run``), with its swept values."""
+    measured = []
+    for e in index.done_runs():
+        m = measure_run(e.name, e.folder, measure)
+        m.values = e.values or {}
+        measured.append(m)
+    return measured
+
+
+def _beverloo_fits(measured, beverloo, out: Path, figures: bool) -> dict:
+    """One Beverloo fit per group of runs that differ only in hole and seed."""
+    groups: dict = {}
+    for m in measured:
+        if m.flux is not None:
+            groups.setdefault(_group_key(m.summary.scene), []).append(m)
+    labels = _label_groups(groups, measured)
+    fits = {}
+    for k, members in groups.items():
+        sub = out / ("beverloo" + (f"_{labels[k]}" if labels[k] else ""))
+        try:
+            r = beverloo_over_runs(members, sub, beverloo.min_ratio, beverloo.bootstrap,
+                                   figures=figures)
+            fits[labels[k] or "all"] = {"folder": str(sub), "params": dict(r.flux_fit.params),
+                                        "errors": dict(r.flux_fit.errors), "dof": r.flux_fit.dof,
+                                        "runs": [m.name for m in members]}
+        except (ValueError, RuntimeError) as exc:
+            fits[labels[k] or "all"] = {"error": str(exc), "runs": [m.name for m in members]}
+    return fits
+
+
+def _flux_vs_head(measured, transient_steps, head_estimate, out: Path, figures: bool) -> dict:
+    heads = {m.name: _head(m, transient_steps, head_estimate) for m in measured if m.flux is not None}
+    measured_all = all(src == "measured" for _, src in heads.values())
+    res = _against(measured, lambda m: heads[m.name][0] / m.geometry.grain_diameter,
+                   "head (measured surface height) / d" if measured_all else
+                   "head / d (estimated where a run has no dump: settled height of N grains)", "flux_vs_head", out,
+                   figures)
+    res["head_source"] = {k: src for k, (_, src) in heads.items()}
+    return res
+
+
+def _single_pass(measured, bin_time: float, out: Path, figures: bool) -> dict:
+    runs = []
+    for m in measured:
+        rf = RunFolder(m.folder)
+        if m.summary.flow_mode == "single" and rf.exit_log.is_file():
+            dt = m.geometry.dt
+            runs.append((read_exit_log(rf.exit_log, dt), m.geometry.hole, m.summary.steps.hole_opened * dt,
+                         m.summary.steps.final * dt, m.name))
+    if not runs:
+        return {"error": "no single-pass run (protocol.flow.mode single) with an exit log"}
+    single_pass_over_runs(runs, out / "single_pass", bin_time, figures=figures)
+    return {"folder": str(out / "single_pass"), "runs": [r[4] for r in runs]}
+
+
+def analyze_set(analysis, measure, folder, index: CampaignIndex, head_estimate=None) -> dict:
+    """The set analysis (``analysis``: a campaign's analysis section; ``measure``: its measure section)
+    of the finished runs of ``index`` into ``folder``/analysis; returns the summary (also written as
+    analysis/summary.json). ``head_estimate(summary)``: the head of a run without a flow dump."""
+    out = CampaignFolder(folder).analysis_dir
+    out.mkdir(parents=True, exist_ok=True)
+    a = analysis
+    measured = measure_done_runs(index, measure)
+    res: dict = {"folder": str(out), "runs_done": len(measured), "runs": len(index.runs)}
+    if not measured:
+        res["note"] = "no finished run"
+        write_json(out / ANALYSIS_SUMMARY, res)
+        return res
+    _runs_table(measured, out)
+    pile_wall = sum(p.wall_time_s or 0.0 for p in index.piles or ())
+    if a.beverloo is not None:
+        res["beverloo"] = _beverloo_fits(measured, a.beverloo, out, a.figures)
+    if a.flux_vs_width:
+        res["flux_vs_width"] = _against(measured, lambda m: m.geometry.width / m.geometry.grain_diameter,
+                                        "W / d", "flux_vs_width", out, a.figures)
+    if a.flux_vs_head:
+        res["flux_vs_head"] = _flux_vs_head(measured, measure.transient_steps, head_estimate, out, a.figures)
+    if a.single_pass is not None:
+        res["single_pass"] = _single_pass(measured, a.single_pass.bin_time, out, a.figures)
+    piles = [p for p in index.piles or () if p.status == "done"]
+    if piles:
+        res["settle_once"] = settle_once_saving(measured, piles)
+    if a.error_budget:
+        d = measured[0].geometry.grain_diameter
+        same_d = all(math.isclose(m.geometry.grain_diameter, d) for m in measured)
+        res["error_budget"] = error_budget(measured, out, a.beverloo, d if same_d else None, pile_wall, a.figures)
+    write_json(out / ANALYSIS_SUMMARY, res)
+    return res
