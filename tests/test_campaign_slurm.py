@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from silo_lmp.campaign.index import comparable, read_index
+from silo_lmp.run_folder.campaign import CampaignFolder
 from silo_lmp.cli import main as cli_main
 
 TINY = Path(__file__).resolve().parents[1] / "campaigns" / "tiny.yaml"
@@ -40,6 +40,6 @@ def test_tiny_campaign_through_slurm_equals_the_local_engine(tmp_path):
     logs = list((tmp_path / "slurm" / "cluster-logs").glob("dask-worker-*.out"))
     assert logs, "the Dask workers did not run as Slurm jobs"
     assert cli_main(["campaign", str(TINY), "--out", str(tmp_path / "local"), "--quiet"]) == 0
-    a, b = comparable(read_index(tmp_path / "slurm")), comparable(read_index(tmp_path / "local"))
+    a, b = (CampaignFolder(tmp_path / k).read_index().comparable() for k in ("slurm", "local"))
     assert a["runs"] == b["runs"]  # same seeds, same scenes: the same exits, fluxes and errors
     assert all(r["status"] == "done" for r in a["runs"])

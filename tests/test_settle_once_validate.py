@@ -42,14 +42,14 @@ def test_settle_once_flux_equals_separate_settles(tmp_path):
         f.write_text(yaml.safe_dump({**CAMPAIGN, "run": {"settle_once": once}}))
         res = run_campaign(load_campaign(f), tmp_path / f"c{once}", progress=False)
         assert res.ok
-        results[once] = {r["name"]: r for r in res.index["runs"]}
+        results[once] = {r.name: r for r in res.index.runs}
     zs = []
     for name, sep in results[False].items():
         one = results[True][name]
-        a, b = sep["result"], one["result"]
-        assert b["settle_steps"] < a["settle_steps"]  # the pile was settled once, the run only re-settled
-        zs.append((b["flux"] - a["flux"]) / math.hypot(a["flux_sem"], b["flux_sem"]))
-        print(f"{name}: flux {a['flux']:.3f} +- {a['flux_sem']:.3f} (own settle, {a['settle_steps']} steps) vs "
-              f"{b['flux']:.3f} +- {b['flux_sem']:.3f} (settle once, {b['settle_steps']} steps): z = {zs[-1]:+.2f}")
+        a, b = sep.result, one.result
+        assert b.settle_steps < a.settle_steps  # the pile was settled once, the run only re-settled
+        zs.append((b.flux - a.flux) / math.hypot(a.flux_sem, b.flux_sem))
+        print(f"{name}: flux {a.flux:.3f} +- {a.flux_sem:.3f} (own settle, {a.settle_steps} steps) vs "
+              f"{b.flux:.3f} +- {b.flux_sem:.3f} (settle once, {b.settle_steps} steps): z = {zs[-1]:+.2f}")
     assert all(abs(z) < Z_MAX for z in zs), zs
     assert abs(sum(zs) / len(zs)) < Z_MEAN_MAX / math.sqrt(len(zs)), zs
