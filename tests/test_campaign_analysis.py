@@ -1,17 +1,16 @@
 """The campaign's set analysis on finished run folders (no Dask): flux against width and head, single pass."""
 
 import csv
+import math
 
 import numpy as np
 import pytest
 
 from silo_lmp.analysis import read_exit_log
-from silo_lmp.campaign.plan import build_plan
 from silo_lmp.campaign.driver import analyze_campaign
-from silo_lmp.reports.run_measure import measure_run
-from silo_lmp.scene import scene_from_dict
-from silo_lmp.scene.model import settled_height
+from silo_lmp.campaign.plan import build_plan
 from silo_lmp.campaign.spec import campaign_from_dict
+from silo_lmp.reports.run_measure import measure_run
 from silo_lmp.run_folder import RunFolder
 from silo_lmp.run_folder.campaign import CampaignIndex
 from silo_lmp.runner import run_scene
@@ -42,28 +41,29 @@ def test_flux_against_width_and_head_at_constant_head(tmp_path):
     w = np.array(res["flux_vs_width"]["rows"])
     assert sorted(w[:, 0]) == [12.0, 16.0]  # W / d
     h = np.array(res["flux_vs_head"]["rows"])
-    # no flow dump: every head is the settled-height estimate of the run's own scene (d = 1), computed here
-    # independently from each run's summary; N proportional to W keeps it constant (the paper's Fig. 7 set-up)
+    # no flow dump: every head is the settled-height estimate of the run's own scene, N disk areas
+    # (pi d^2 / 4, d = r_c = 1) at packing 0.8 over W, computed here by hand from each run's summary;
+    # N proportional to W keeps it constant (the paper's Fig. 7 set-up): 12.5 pi / 4 / 0.8 = 12.27 d
     assert set(res["flux_vs_head"]["head_source"].values()) == {"estimated"}
     by_width = {}
     for r in index.runs:
         s = RunFolder(r.folder).summary
-        by_width[s.geometry.width] = (settled_height(scene_from_dict(s.scene)), s)
+        d = s.geometry.grain_diameter
+        by_width[s.geometry.width] = (s.n_grains * math.pi * d * d / 4 / (0.8 * s.geometry.width) / d, s)
+        assert by_width[s.geometry.width][0] == pytest.approx(12.5 * math.pi / 4 / 0.8, rel=1e-12)
     for row in res["flux_vs_head"]["rows"]:
-        x_w = [x for x in w if x[2] == row[2]]
-        width = x_w[0][0]
+        width = next(x[0] for x in w if x[2] == row[2])      # the same run's row in flux_vs_width (d = 1)
         est, s = by_width[width]
         assert row[0] == pytest.approx(est, rel=1e-12)
         assert row[1] == pytest.approx(s.geometry.hole / s.geometry.grain_diameter)
     assert h[0, 0] == pytest.approx(h[1, 0], rel=1e-12)
-    assert 0 < h[0, 0] < 150 / 12  # below the N d^2 / W of a square packing of unit disks
     # the flux drawn is each run's measured flux (the same numbers as the index's results)
     flux = {}
     for r in index.runs:
         m = measure_run(r.name, r.folder, spec.measure)
         flux[m.geometry.width] = (m.key.flux, m.key.flux_sem)
     for row in res["flux_vs_head"]["rows"] + res["flux_vs_width"]["rows"]:
-        assert (row[2], row[3]) in flux.values()
+        assert (row[2], row[3]) in flux.values() and row[2] > 0 and row[3] > 0
     assert sorted(r[2] for r in res["flux_vs_width"]["rows"]) == sorted(f for f, _ in flux.values())
     for f in ("flux_vs_width.csv", "flux_vs_width.png", "flux_vs_head.csv", "flux_vs_head.png", "runs.csv"):
         assert (tmp_path / "analysis" / f).is_file(), f
