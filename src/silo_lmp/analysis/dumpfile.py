@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..run_folder.jsonfile import tmp_name
 from .errors import DumpFormatError
 
 #: header lines before the atom lines of one frame (TIMESTEP x2, NUMBER x2, BOX x4, ATOMS x1)
@@ -183,7 +184,7 @@ def write_dump(path, frames, boundary=("ff", "ff", "pp")) -> None:
     double precision. The file is written to ``path`` atomically.
     """
     int_cols = {"id", "type", "mol", "ix", "iy", "iz"}
-    tmp = f"{path}.tmp{os.getpid()}"
+    tmp = tmp_name(path)   # the one temporary-name pattern (run_folder.jsonfile)
     with open(tmp, "w") as f:
         for fr in frames:
             atoms = fr["atoms"]

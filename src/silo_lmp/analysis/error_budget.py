@@ -68,6 +68,16 @@ def run_budget(m) -> dict | None:
     return out
 
 
+def set_totals(rows: list[dict]) -> dict:
+    """The set's predicted wall time to each target: the sum over runs (None if a run has no prediction)."""
+    totals = {}
+    for t in TARGETS:
+        tag = f"{round(t * 100)}pct"
+        w = [r[f"wall_s_to_{tag}"] for r in rows]
+        totals[f"wall_s_to_{tag}"] = float(sum(w)) if all(v is not None for v in w) else None
+    return totals
+
+
 def error_curve(m):
     """(wall seconds, relative error, steady run time) of the run's error curve: the wall time counts
     the run's settling and transient too (what a run of that length costs)."""
