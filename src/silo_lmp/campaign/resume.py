@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..run_folder import RunFolder, RunSummary, SummaryError
-from ..runner.settle_once import PILE_DATA, PILE_KEY
+from ..runner.settle_once import PILE_DATA
 from .plan import PilePlan, RunPlan, run_hash
 
 
@@ -36,7 +36,7 @@ def run_complete(folder, run: RunPlan) -> bool:
         if not s.settled:
             return False
         if run.options.flow is not None:
-            if "flow_budget" not in s.extra:
+            if s.flow_budget is None:
                 return False
         elif s.flow_mode != "none" and s.steps.final - s.steps.hole_opened < s.flow_steps_asked:
             return False
@@ -59,6 +59,6 @@ def run_hash_of_summary(s: RunSummary) -> str | None:
 
 def pile_complete(folder, pile: PilePlan) -> bool:
     s = load_summary(folder)
-    if not s or PILE_KEY not in s.extra or not s.settled:
+    if not s or s.pile is None or not s.settled:
         return False
     return s.campaign.get("hash") == pile.hash and (Path(folder) / PILE_DATA).is_file()

@@ -55,15 +55,15 @@ def measure_run(name: str, folder, measure) -> Measured:
     wall = s.wall_time_s
     key = {"settle_steps": st.settle, "flow_steps": flow, "final_step": final,
            "wall_per_step": wall / final if wall and final else None}
-    if "settle_once" in s.extra:
-        key["pile_settle_steps"] = s.extra["settle_once"]["pile_settle_steps"]
+    if s.settle_once is not None:
+        key["pile_settle_steps"] = s.settle_once["pile_settle_steps"]
     log = rf.exit_log
     if not s.is_steady or not log.is_file() or flow <= 0:
         if log.is_file():
             key["n_exits"] = len(read_exit_log(log, dt))
         return Measured(name, rf.path, s, None, RunResult.new(**key))
     events = read_exit_log(log, dt)
-    budget = s.extra.get("flow_budget")
+    budget = s.flow_budget
     sample = fitted_sample_steps(flow, measure.sample_steps)
     if budget:
         block, n_blocks, transient = budget["block_steps"], ALL_BLOCKS, budget["transient_steps"]

@@ -278,7 +278,7 @@ def settle_once_saving(measured, piles) -> dict:
     settle = {p.name: p.settle_steps or 0 for p in piles}
     saved = 0.0
     for m in measured:
-        pile = (m.summary.extra.get("settle_once") or {}).get("pile")
+        pile = (m.summary.settle_once or {}).get("pile")
         wps = m.key.wall_per_step
         if pile is None or not wps:
             continue

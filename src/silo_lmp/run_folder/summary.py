@@ -22,6 +22,8 @@ from .jsonfile import atomic_write_text
 SUMMARY_VERSION = 2
 #: versions this silo-lmp reads
 READABLE_VERSIONS = (1, 2)
+#: the ``extra`` entry a settled pile's summary carries (``runner.settle_once``)
+PILE_KEY = "pile"
 #: the summary's own top-level keys (anything else is an ``extra`` entry)
 KNOWN_KEYS = ("version", "scene", "seeds", "versions", "engine", "np", "variables", "steps", "settled", "atoms",
               "rest_ke_per_grain", "settle_state", "flow", "wall_time_s", "stability", "geometry", "files", "exits",
@@ -149,6 +151,22 @@ class RunSummary:
     def campaign(self) -> dict:
         """What a campaign recorded of this run (name, hash, options, attempt; empty if none)."""
         return self.extra.get("campaign") or {}
+
+    @property
+    def flow_budget(self) -> dict | None:
+        """An error-target run's ``flow_budget`` entry (target_error, stopped, block_steps, transient_steps,
+        blocks, rel_error, ...; ``runner.blocks``), None for a fixed-length run."""
+        return self.extra.get("flow_budget")
+
+    @property
+    def settle_once(self) -> dict | None:
+        """A run opened from a settled pile: ``{pile, pile_hole, pile_settle_steps, pile_wall_time_s}``."""
+        return self.extra.get("settle_once")
+
+    @property
+    def pile(self) -> dict | None:
+        """A settled pile's own entry ``{data, hole}`` (``runner.settle_once``), None for other runs."""
+        return self.extra.get(PILE_KEY)
 
     def steps_dict(self) -> dict:
         """The steps as their JSON object."""

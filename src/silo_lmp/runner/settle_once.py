@@ -27,14 +27,13 @@ from pathlib import Path
 from ..run_folder import RunFolder
 from ..run_folder.files import DATA_FILE
 from ..run_folder.jsonfile import atomic_write_text
+from ..run_folder.summary import PILE_KEY  # what a pile's run adds to its summary (the contract's key)
 from ..scene.model import Scene
 from ..scene.schema import differences
 from .hooks import RunHooks
 
 #: the settled pile, written by write_data in the pile's run folder
 PILE_DATA = "settled.data"
-#: what the pile's run adds to its summary.json (so a later run can check it is a pile)
-PILE_KEY = "pile"
 
 
 def pile_scene(scene: Scene, hole: float, name: str | None = None) -> Scene:
@@ -166,7 +165,7 @@ def from_pile_hooks(scene: Scene, pile_dir) -> RunHooks:
     """Hooks that start ``scene``'s run from the pile settled in ``pile_dir``."""
     pile_dir = Path(pile_dir).resolve()
     summ = RunFolder(pile_dir).summary
-    if PILE_KEY not in summ.extra:
+    if summ.pile is None:
         raise ValueError(f"{pile_dir}: not a settled pile (summary.json has no '{PILE_KEY}' entry)")
     from ..scene import scene_from_dict
 
@@ -177,6 +176,6 @@ def from_pile_hooks(scene: Scene, pile_dir) -> RunHooks:
                          "the flow may differ")
     n = scene.normalised().grains.n * scene.grains.disks_per_grain
     return RunHooks(prepared=lambda deck_dir: use_pile(deck_dir, pile_dir, n),
-                    summary={"settle_once": {"pile": str(pile_dir), "pile_hole": summ.extra[PILE_KEY]["hole"],
+                    summary={"settle_once": {"pile": str(pile_dir), "pile_hole": summ.pile["hole"],
                                              "pile_settle_steps": summ.steps.settle,
                                              "pile_wall_time_s": summ.wall_time_s}})
