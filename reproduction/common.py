@@ -104,7 +104,7 @@ def run_scene_once(scene_file: str, folder: Path):
     from silo_lmp.runner import run_scene
     from silo_lmp.scene import load_scene
 
-    if not RunFolder(folder).summary_file.is_file():
+    if not RunFolder(folder).has_summary:
         run_scene(load_scene(REPO / "scenes" / scene_file), folder, progress="plain")
     return summary_of(folder)
 
@@ -154,7 +154,7 @@ def campaign_wall_time(index) -> float:
     total = 0.0
     for e in list(index.runs) + list(index.piles or ()):
         rf = RunFolder(e.folder)
-        if rf.summary_file.is_file():
+        if rf.has_summary:
             total += rf.summary.wall_time_s or 0.0
     return total
 

@@ -55,7 +55,7 @@ def _summaries(folder):
     out = {}
     for r in read_index(folder).runs:
         rf = RunFolder(r.folder)
-        if r.status == "done" and rf.summary_file.is_file():
+        if r.status == "done" and rf.has_summary:
             out[r.name] = (rf.summary.campaign["attempt"], rf.summary_file.stat().st_mtime_ns)
     return out
 

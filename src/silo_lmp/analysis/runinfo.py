@@ -30,7 +30,7 @@ def loop_time_per_step(log_file: str | Path) -> float | None:
 
 def wall_time_per_step(run: RunFolder) -> float | None:
     """Wall-clock seconds per MD step of ``run``: from its summary, else its LAMMPS log; None if unknown."""
-    if run.summary_file.is_file():
+    if run.has_summary:
         w = run.summary.wall_time_per_step
         if w:
             return w
@@ -40,7 +40,7 @@ def wall_time_per_step(run: RunFolder) -> float | None:
 def rest_window(run: RunFolder) -> tuple[int, int] | None:
     """(settled step, hole-opening step) of the pile at rest, if the summary records both and the
     scene dumped the settle phase (otherwise the dump's frame at the opening step has the hole open)."""
-    if not run.summary_file.is_file():
+    if not run.has_summary:
         return None
     s = run.summary
     a, b = s.steps.settle, s.steps.hole_opened

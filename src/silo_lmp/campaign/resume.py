@@ -18,7 +18,7 @@ from .plan import PilePlan, RunPlan, run_hash
 def load_summary(folder) -> RunSummary | None:
     """The run's typed summary, None if it has none (or an unreadable one)."""
     rf = RunFolder(folder)
-    if not rf.summary_file.is_file():
+    if not rf.has_summary:
         return None
     try:
         return rf.summary

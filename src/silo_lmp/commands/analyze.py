@@ -43,7 +43,7 @@ def _locate(arg: str) -> tuple[Path | None, RunFolder | None]:
     p = Path(arg)
     if p.is_dir():
         run = RunFolder(p)
-        if not run.summary_file.is_file():
+        if not run.has_summary:
             if run.is_run_folder:   # silo-lmp's marker, no summary: the run stopped before the end
                 raise FileNotFoundError(f"{p}: the run did not finish (no {run.summary_file.name}; see its "
                                         f"{run.log_file.name}): its outputs are incomplete, run it again")
@@ -59,7 +59,7 @@ def _locate(arg: str) -> tuple[Path | None, RunFolder | None]:
     if not p.is_file():
         raise FileNotFoundError(f"{p}: no such dump file or run folder")
     run = RunFolder(p.parent)
-    return p, (run if run.summary_file.is_file() else None)
+    return p, (run if run.has_summary else None)
 
 
 def _geometry(args, run_dir: RunFolder | None) -> RunGeometry:

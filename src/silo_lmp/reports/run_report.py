@@ -254,7 +254,7 @@ def _analyze(traj, g, out, exit_log, run, o, walls=None) -> RunReport:
     flux_main = _measure(summary, "dump", ev_dump, t_start, t_last, kw, out, fluxes)
     if exit_log is not None:
         ev_log = read_exit_log(exit_log, dt)
-        if run is not None and run.summary_file.is_file():
+        if run is not None and run.has_summary:
             st = run.summary.steps
             check_log_span(ev_log, st.hole_opened, st.final, exit_log, run.path)
         in_span = ev_log.window(t_first, t_last)

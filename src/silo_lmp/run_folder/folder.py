@@ -98,6 +98,11 @@ class RunFolder:
         return m is not None and m.kind == "run"
 
     @property
+    def has_summary(self) -> bool:
+        """Whether the folder holds a summary.json (readable or not: ``summary`` says)."""
+        return self.summary_file.is_file()
+
+    @property
     def is_complete(self) -> bool:
         """The run finished: a readable summary.json that the marker lists."""
         m = self.marker
