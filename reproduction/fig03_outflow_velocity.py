@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from common import DEFAULT_RUNS, Timer, summary_of, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
+from common import (DEFAULT_RUNS, Timer, campaign_wall_time, figure, run_campaign_once, save, summary_of, write_csv,
+                    write_json)
 
 CAMPAIGN = "fig03_outflow_velocity.yaml"
 #: k of the paper-protocol flux fit (docs/validation.md, set-up C, weighted, D/d = 6..18)

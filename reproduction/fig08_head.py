@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import campaign_wall, not_done, summary_of, parse_args, run, runs_table  # noqa: E402
+from common import campaign_wall, not_done, parse_args, run, runs_table, summary_of  # noqa: E402
 
 from silo_lmp.analysis import fit_liquid_velocity  # noqa: E402
 from silo_lmp.analysis.head import run_head  # noqa: E402

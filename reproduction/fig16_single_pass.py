@@ -16,12 +16,12 @@ displacement between the last two, kinetic energy per grain).
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
-from common import DEFAULT_RUNS, Timer, summary_of, campaign_wall_time, figure, run_campaign_once, save, write_csv, write_json
+from common import (DEFAULT_RUNS, Timer, campaign_wall_time, figure, run_campaign_once, save, summary_of, write_csv,
+                    write_json)
 
 CAMPAIGN = "fig16_single_pass.yaml"
 #: the early regime (the central wedge flowing out directly) ends when this fraction of the grains
