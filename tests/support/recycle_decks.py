@@ -241,10 +241,10 @@ class RunResult:
     final: dict = field(default_factory=dict)
 
     def exits(self) -> np.ndarray:
-        """Exit log rows (step, id, x, vx, vy)."""
-        rows = [list(map(float, line.split())) for line in (self.folder / "exits.log").read_text().splitlines()
-                if line and not line.startswith("#")]
-        return np.array(rows).reshape(-1, 5)
+        """Exit log rows (step, id, x, vx, vy), read by the format's one parser (``run_folder.exit_log``)."""
+        from silo_lmp.run_folder.exit_log import read_exit_rows
+
+        return np.array(read_exit_rows(self.folder / "exits.log"), dtype=float).reshape(-1, 5)
 
     def log_header(self) -> list[str]:
         return [l for l in (self.folder / "exits.log").read_text().splitlines() if l.startswith("#")]
