@@ -100,8 +100,8 @@ def test_wall_types_render_their_commands():
     assert has(ro, r"^fix side_walls grains wall/reflect/stochastic diffusive ")
     pe = lines(disk(container=Container(width=15, hole=5, walls=Walls(type="periodic"))))
     assert has(pe, r"^boundary p f p$") and not has(pe, "wall/reflect")
-    gr = SiloLayout(disk().normalised())
-    assert len(gr.sides) > 0
+    layout = SiloLayout(disk().normalised())
+    assert len(layout.sides) > 0
     assert SiloLayout(disk(container=Container(width=15, hole=5, walls=Walls(type="elastic"))).normalised()).sides == []
 
 

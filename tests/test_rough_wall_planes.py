@@ -17,23 +17,23 @@ from silo_lmp.scene import Container, Grains, Scene, SiloLayout, Walls
 N_TRIES = 100_000
 
 
-def rough_geometry(width=30.0):
+def rough_layout(width=30.0):
     sc = Scene(name="r", grains=Grains(n=200), container=Container(width=width, hole=10.0, walls=Walls(type="rough")))
     return SiloLayout(sc.normalised())
 
 
-def planes(geom):
-    (fix,) = side_walls(geom)
+def planes(layout):
+    (fix,) = side_walls(layout)
     args = list(fix.args)
     return float(args[args.index("xlo") + 1]), float(args[args.index("xhi") + 1])
 
 
 def test_rounded_placements_at_the_wall_stay_inside_the_rough_planes():
-    geom = rough_geometry()
-    lo, hi = planes(geom)
-    old = np.random.default_rng(7).uniform(geom.reflect_lo, geom.reflect_hi, N_TRIES)
+    layout = rough_layout()
+    lo, hi = planes(layout)
+    old = np.random.default_rng(7).uniform(layout.reflect_lo, layout.reflect_hi, N_TRIES)
     crossed = []
-    for limit, plane, beyond in ((geom.reflect_hi, hi, np.greater), (geom.reflect_lo, lo, np.less)):
+    for limit, plane, beyond in ((layout.reflect_hi, hi, np.greater), (layout.reflect_lo, lo, np.less)):
         placed = old + (limit - old)              # what displace_atoms computes
         crossed.append(beyond(placed, limit).any())
         assert not beyond(placed, plane).any()    # never reaches the wall's plane
@@ -42,5 +42,5 @@ def test_rounded_placements_at_the_wall_stay_inside_the_rough_planes():
 
 
 def test_margin_is_far_below_anything_physical():
-    geom = rough_geometry()
-    assert ROUGH_PLANE_MARGIN < 1e-6 * geom.scene.grains.diameter
+    layout = rough_layout()
+    assert ROUGH_PLANE_MARGIN < 1e-6 * layout.scene.grains.diameter

@@ -67,7 +67,7 @@ def data_positions(deck_dir):
 
 def test_settle_reaches_rest_walls_fixed_plug_removed_n_constant(tmp_path):
     s = small(mode="none")
-    geo = SiloLayout(s)
+    layout = SiloLayout(s)
     lmp = run_in_process(s, tmp_path)
     try:
         ids, x, v, t, m = atoms(lmp)
@@ -79,7 +79,7 @@ def test_settle_reaches_rest_walls_fixed_plug_removed_n_constant(tmp_path):
         start = data_positions(tmp_path / "deck")
         assert np.array_equal(x[t == 2][:, :2], start[start[:, 0] == 2][:, 1:])
         assert np.array_equal(x[t == 3][:, :2], start[start[:, 0] == 3][:, 1:])
-        assert np.allclose(start[start[:, 0] == 2][:, 1:], np.array(geo.base + geo.sides), rtol=0, atol=1e-10)
+        assert np.allclose(start[start[:, 0] == 2][:, 1:], np.array(layout.base + layout.sides), rtol=0, atol=1e-10)
         # no grain fell through the plugged hole
         assert x[grains, 1].min() > 0.0
         n0 = lmp.get_natoms()

@@ -144,18 +144,18 @@ def test_triangle_moment_of_inertia_from_body_coordinates():
 
 def test_hole_is_the_clear_gap_between_base_disk_surfaces():
     s = Scene(container=Container(width=30, hole=7.3)).normalised()
-    geo = SiloLayout(s)
+    layout = SiloLayout(s)
     a = s.grains.r_c / 2
-    left = max(x for x, _ in geo.base if x < 0)
-    right = min(x for x, _ in geo.base if x > 0)
+    left = max(x for x, _ in layout.base if x < 0)
+    right = min(x for x, _ in layout.base if x > 0)
     assert (right - a) - (left + a) == pytest.approx(7.3, abs=1e-12)
     # the plug closes the hole at a spacing no larger than the base spacing
-    xs = [left] + [x for x, _ in geo.plug] + [right]
+    xs = [left] + [x for x, _ in layout.plug] + [right]
     gaps = [b - c for c, b in zip(xs, xs[1:])]
     assert max(gaps) <= s.container.walls.base_spacing + 1e-12 and min(gaps) > 0
     # base spacing honoured and the corner disks sit under the side walls
-    bx = [x for x, _ in geo.base]
-    assert min(bx) == pytest.approx(geo.x_lo - a) and max(bx) == pytest.approx(geo.x_hi + a)
+    bx = [x for x, _ in layout.base]
+    assert min(bx) == pytest.approx(layout.x_lo - a) and max(bx) == pytest.approx(layout.x_hi + a)
     same_side = [b - c for c, b in zip(bx, bx[1:]) if not (c < 0 < b)]
     assert max(same_side) <= 0.5 * s.grains.sigma + 1e-12  # Sec. III B: 0.5 sigma
 

@@ -26,19 +26,19 @@ def _run(args) -> int:
         raise ValueError("give a scene file or --default (not both)")
     check_output_folder(args.output, "-o")
     scene = default_scene() if args.default else load_scene(args.scene)
-    geom = SiloLayout(scene.normalised())
+    layout = SiloLayout(scene.normalised())
     warning = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            check_timestep(geom)
+            check_timestep(layout)
         except StabilityError as exc:
             if not args.unchecked:
                 raise exc.with_source(args.scene) if args.scene else exc
             warning = f"{exc} -- written with --unchecked; the run may blow up"
     for w in caught:
         print(f"silo-lmp deck: warning: {w.message}", file=sys.stderr)
-    for w in flow_warnings(geom):
+    for w in flow_warnings(layout):
         print(f"silo-lmp deck: warning: {w}", file=sys.stderr)
     if warning:
         print(f"silo-lmp deck: warning: {warning}", file=sys.stderr)

@@ -27,30 +27,30 @@ KE_EXPR = "$(v_ke_grain:%.6e)"
 HEATING_TOL = 0.05
 
 
-def floor_y(geom: SiloLayout) -> float:
+def floor_y(layout: SiloLayout) -> float:
     """The lowest level an integrated grain reaches: the bottom of the box (length)."""
-    return geom.box[2]
+    return layout.box[2]
 
 
-def free_fall_energy(geom: SiloLayout) -> float:
+def free_fall_energy(layout: SiloLayout) -> float:
     """Largest energy per grain any dissipative motion can give a grain (epsilon): the fall from
     the top of the fill (periodic y: of the box) to the box floor, plus the tail of the initial
     speeds and the recycler's entry speed."""
-    s = geom.scene
+    s = layout.scene
     g = s.grains
-    top = geom.box[3] if geom.periodic_y else geom.fill_region[3]
+    top = layout.box[3] if layout.periodic_y else layout.fill_region[3]
     v_tail = s.protocol.fill.speed * math.sqrt(max(math.log(g.n), 1.0))
     v_in = s.protocol.flow.entry_speed or 0.0
-    return g.grain_mass * (s.gravity * (top - floor_y(geom)) + 0.5 * v_tail ** 2 + 0.5 * v_in ** 2)
+    return g.grain_mass * (s.gravity * (top - floor_y(layout)) + 0.5 * v_tail ** 2 + 0.5 * v_in ** 2)
 
 
 #: thermo columns of every stage: KE per grain (rest criterion) and closest pair (overlap guard)
 THERMO_COLUMNS = ("step", "atoms", "ke", "v_ke_grain", "v_dmin")
 
 
-def energy_guard(geom: SiloLayout) -> float:
+def energy_guard(layout: SiloLayout) -> float:
     """KE per grain (epsilon) above which ``guard_energy`` halts: the free-fall energy of the fill."""
-    return free_fall_energy(geom)
+    return free_fall_energy(layout)
 
 
 def thermo_output(extra: tuple[str, ...] = (), comment: str | None = None) -> list[Command]:
@@ -66,12 +66,12 @@ def thermo_output(extra: tuple[str, ...] = (), comment: str | None = None) -> li
     ]
 
 
-def monitor(geom: SiloLayout) -> list[Command]:
+def monitor(layout: SiloLayout) -> list[Command]:
     """KE per grain, closest pair distance, thermo columns and the halt guards."""
-    s = geom.scene
+    s = layout.scene
     n = s.grains.n
-    st = analyze(geom)
-    ke_max = energy_guard(geom)
+    st = analyze(layout)
+    ke_max = energy_guard(layout)
     every = s.protocol.guards.every
     cmds: list[Command] = [
         Blank(comment="monitoring: kinetic energy per grain (rest criterion, Sec. III D) and closest pair"),
@@ -96,8 +96,8 @@ def monitor(geom: SiloLayout) -> list[Command]:
         Fix("guard_energy", "all", "halt", (every, "v_ke_grain", ">", ke_max, "error", "hard",
                                              "message", "yes")),
     ]
-    if not geom.periodic_y:
-        top = geom.box[3] - s.grains.r_c
+    if not layout.periodic_y:
+        top = layout.box[3] - s.grains.r_c
         cmds += [
             Compute("ymax", "grains", "reduce", ("max", "y")),
             Variable("ymax", "equal", "c_ymax"),
@@ -108,12 +108,12 @@ def monitor(geom: SiloLayout) -> list[Command]:
     return cmds
 
 
-def heating_guard(geom: SiloLayout) -> list[Command]:
+def heating_guard(layout: SiloLayout) -> list[Command]:
     """guard_heating: while settling (no energy input) the mechanical energy cannot grow."""
-    s = geom.scene
+    s = layout.scene
     g = s.grains
     n_atoms = g.n * g.disks_per_grain
-    y0 = floor_y(geom)
+    y0 = floor_y(layout)
     return [
         Blank(comment="mechanical energy per grain (translational kinetic + WCA + gravitational above the box "
               f"floor y = {y0:.6g});\nwhile settling it can only decrease: guard_heating halts if it rises by "
@@ -123,7 +123,7 @@ def heating_guard(geom: SiloLayout) -> list[Command]:
         Variable("e_mech", "equal",
                  f"(c_ke_grains+c_pe_pair+{g.mass * s.gravity!r}*(c_ysum-{n_atoms}*({y0!r})))/{g.n}"),
         Setting("run", (0, "post", "no"), comment="energies and the closest pair at the start (step 0)"),
-        If(f"${{dmin}} < {analyze(geom).guard_distance!r}",
+        If(f"${{dmin}} < {analyze(layout).guard_distance!r}",
            ("fix initial_overlap all halt 1 v_dmin < 1e30 error hard message yes", "run 1"),
            comment="an initial configuration that already overlaps beyond the guard: stop (fix initial_overlap)"),
         Setting("variable", ("e_start", "equal", "${e_mech}"), comment="a number: substituted when read"),
@@ -133,9 +133,9 @@ def heating_guard(geom: SiloLayout) -> list[Command]:
     ]
 
 
-def settle(geom: SiloLayout) -> list[Command]:
+def settle(layout: SiloLayout) -> list[Command]:
     """Fall with the hole plugged until KE per grain < rest_ke, in chunks (Sec. III D)."""
-    s = geom.scene
+    s = layout.scene
     st = s.protocol.settle
     rest = st.rest_ke
     cmds: list[Command] = [
@@ -146,7 +146,7 @@ def settle(geom: SiloLayout) -> list[Command]:
         cmds.append(Fix("settle_damp", "grains", "viscous", (st.damping,),
                         comment="temporary viscous damping while settling (Sec. III D)"))
     cmds.append(Print(L.SETTLE_START.deck(rest=f"{rest:.6g}", chunk="${settle_chunk}", chunks="${settle_max_chunks}")))
-    cmds += heating_guard(geom)  # its step-0 "run 0" belongs to the settle stage (progress display)
+    cmds += heating_guard(layout)  # its step-0 "run 0" belongs to the settle stage (progress display)
     cmds += [
         Variable("settle_i", "loop", "${settle_max_chunks}"),
         Label("settle_loop"),
@@ -170,7 +170,7 @@ def settle(geom: SiloLayout) -> list[Command]:
     return cmds
 
 
-def open_hole(geom: SiloLayout) -> list[Command]:
+def open_hole(layout: SiloLayout) -> list[Command]:
     """Remove the plug without changing N or atom ids: plug disks stop interacting."""
     return [
         Blank(comment="open the hole (Sec. III B, D): the plug disks stay in place but no longer interact\n"

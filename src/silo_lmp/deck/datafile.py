@@ -29,16 +29,16 @@ DATA_DENSITY = 1.0
 class SiloData:
     """All atoms of the scene; ``text()`` is the data file."""
 
-    geom: SiloLayout
+    layout: SiloLayout
 
     @cached_property
     def state(self) -> GrainState:
-        return random_fill(self.geom)
+        return random_fill(self.layout)
 
     @cached_property
     def grain_atoms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(positions (M, 2), velocities (M, 2), molecule ids (M,)) of the grain disks."""
-        g = self.geom.scene.grains
+        g = self.layout.scene.grains
         st = self.state
         if g.model == "disk":
             return st.centres, st.velocities, np.zeros(g.n, dtype=int)
@@ -57,23 +57,23 @@ class SiloData:
 
     @property
     def n_wall_atoms(self) -> int:
-        return len(self.geom.base) + len(self.geom.sides)
+        return len(self.layout.base) + len(self.layout.sides)
 
     @property
     def n_plug_atoms(self) -> int:
-        return len(self.geom.plug)
+        return len(self.layout.plug)
 
     @property
     def n_atoms(self) -> int:
         return self.n_grain_atoms + self.n_wall_atoms + self.n_plug_atoms
 
     def text(self) -> str:
-        g = self.geom.scene.grains
-        xlo, xhi, ylo, yhi = self.geom.box
+        g = self.layout.scene.grains
+        xlo, xhi, ylo, yhi = self.layout.box
         pos, vel, mol = self.grain_atoms
         d = g.r_c
         lines = [
-            f"silo-lmp data file, scene {self.geom.scene.name} (types: 1 grain, 2 wall, 3 plug)",
+            f"silo-lmp data file, scene {self.layout.scene.name} (types: 1 grain, 2 wall, 3 plug)",
             "",
             f"{self.n_atoms} atoms",
             f"{N_TYPES} atom types",
@@ -90,10 +90,10 @@ class SiloData:
         for (x, y) in pos:
             aid += 1
             rows.append(f"{aid} {GRAIN_TYPE} {num(d)} {num(DATA_DENSITY)} {num(x)} {num(y)} 0")
-        for (x, y) in list(self.geom.base) + list(self.geom.sides):
+        for (x, y) in list(self.layout.base) + list(self.layout.sides):
             aid += 1
             rows.append(f"{aid} {WALL_TYPE} {num(d)} {num(DATA_DENSITY)} {num(x)} {num(y)} 0")
-        for (x, y) in self.geom.plug:
+        for (x, y) in self.layout.plug:
             aid += 1
             rows.append(f"{aid} {PLUG_TYPE} {num(d)} {num(DATA_DENSITY)} {num(x)} {num(y)} 0")
         lines += rows
@@ -111,9 +111,9 @@ class SiloData:
         return "\n".join(lines) + "\n"
 
 
-def molecule_text(geom: SiloLayout) -> str:
+def molecule_text(layout: SiloLayout) -> str:
     """LAMMPS molecule template of one triangular grain (body frame, Sec. III A)."""
-    g = geom.scene.grains
+    g = layout.scene.grains
     body = triangle_body(g.spacing, g.r_c)
     lines = [
         f"silo-lmp triangular grain: 3 corner disks at spacing {num(g.spacing)} r_c + centre disk",

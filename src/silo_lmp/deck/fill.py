@@ -34,14 +34,14 @@ class GrainState:
     angles: np.ndarray
 
 
-def random_fill(geom: SiloLayout) -> GrainState:
-    """Place ``grains.n`` grains at random in ``geom.fill_region`` without overlap."""
-    s = geom.scene
+def random_fill(layout: SiloLayout) -> GrainState:
+    """Place ``grains.n`` grains at random in ``layout.fill_region`` without overlap."""
+    s = layout.scene
     n = s.grains.n
     rng = np.random.default_rng(s.seed)
-    xlo, xhi, ylo, yhi = geom.fill_region
+    xlo, xhi, ylo, yhi = layout.fill_region
     dmin = s.grains.diameter * (1.0 + CLEARANCE)
-    period = (xhi - xlo) if geom.periodic_x else None
+    period = (xhi - xlo) if layout.periodic_x else None
     cell = dmin
     ncx = max(1, int((xhi - xlo) / cell))
     ncy = max(1, int((yhi - ylo) / cell))

@@ -28,10 +28,10 @@ JAM_FALL_TIMES = 20.0
 UNJAM_SEED_OFFSET = 13
 
 
-def jam_steps(geom: SiloLayout) -> int:
+def jam_steps(layout: SiloLayout) -> int:
     """Default jam window in steps (a multiple of protocol.flow.every): protocol.flow.jam_time,
     else JAM_FALL_TIMES sqrt(d/g)."""
-    s = geom.scene
+    s = layout.scene
     t = s.protocol.flow.jam_time
     if t is None:
         t = JAM_FALL_TIMES * math.sqrt(s.grains.diameter / s.gravity)
@@ -50,19 +50,19 @@ class RecyclerStage:
     """The flow stage driven by the recycler in any of its modes (recycle, periodic, single):
     ``fix silo/recycle`` and its chunked run (``deck.recycle``)."""
 
-    geom: SiloLayout
+    layout: SiloLayout
 
     def fix(self) -> RecycleFix:
-        s = self.geom.scene
+        s = self.layout.scene
         fl = s.protocol.flow
         g = s.grains
-        width = self.geom.x_hi - self.geom.x_lo
+        width = self.layout.x_hi - self.layout.x_lo
         what = {"recycle": "continuous feed: exited grains return to the free surface (Sec. III C)",
                 "periodic": "vertical coordinate periodic: exited grains re-enter at the top, no repositioning\n"
                             "(Figs. 12-13); the recycler fix only logs the exits",
                 "single": "single pass: exited grains are parked below the silo (Figs. 16-17)"}[fl.mode]
         return RecycleFix(
-            base_y=BASE_Y, x_lo=self.geom.x_lo, x_hi=self.geom.x_hi, diameter=g.diameter,
+            base_y=BASE_Y, x_lo=self.layout.x_lo, x_hi=self.layout.x_hi, diameter=g.diameter,
             fix_id="recycle", group="grains", mode=fl.mode,
             rigid_fix="integrate" if g.model == "triangle" else None,
             drop=fl.drop_depth / g.diameter, strip=width / fl.strips,
@@ -74,12 +74,12 @@ class RecyclerStage:
         return [fix,
                 *thermo_output((f"f_{fix.fix_id}",), comment="thermo: + cumulative exits (the recycler's count)"),
                 Print(FLOW_START.deck(steps="${flow_steps}", step="$(step)")),
-                *self.chunked(RecycleRun(fix, steps="${flow_n}", every=self.geom.scene.protocol.flow.every))]
+                *self.chunked(RecycleRun(fix, steps="${flow_n}", every=self.layout.scene.protocol.flow.every))]
 
     def chunked(self, run: RecycleRun) -> list[Command]:
         """``run`` in chunks of ${jam_steps} (${flow_steps} in all): a whole chunk without an exit is
         a jam (log line JAMMED); a single pass stops once every grain has exited (EMPTIED)."""
-        s = self.geom.scene
+        s = self.layout.scene
         rest = "v_flow_steps-(step-v_flow_start)"
         jammed = JAMMED.deck(step="$(step)", steps="${flow_n}", exits="$(f_recycle)")
         jam = "$(f_recycle) == ${exits_prev} && ${flow_n} == ${jam_steps}"
@@ -117,7 +117,7 @@ class RecyclerStage:
     def unjam_setup(self) -> list[Command]:
         """The kick's region (a circle of protocol.flow.unjam.radius around the hole centre), its
         (empty) groups, the temperature compute that scales it, the kick counter."""
-        u = self.geom.scene.protocol.flow.unjam
+        u = self.layout.scene.protocol.flow.unjam
         return [
             Setting("region", ("unjam_zone", "sphere", 0.0, BASE_Y, 0.0, u.radius, "side", "in", "units", "box"),
                     comment=(f"jams are restarted (protocol.flow.unjam, beyond the paper): after a whole window "
@@ -134,7 +134,7 @@ class RecyclerStage:
 
     def unjam_kick(self) -> tuple[str, ...]:
         """Commands of one kick (inside the jam test's ``if``: no double quotes)."""
-        s = self.geom.scene
+        s = self.layout.scene
         u = s.protocol.flow.unjam
         temp = s.grains.grain_mass * u.speed ** 2
         line = UNJAM_KICK.deck(kick="$(v_unjam_k)", step="$(step)", steps="${flow_n}", exits="$(f_recycle)",
@@ -147,9 +147,9 @@ class RecyclerStage:
                 f"print '{line}'")
 
 
-def flow(geom: SiloLayout) -> list[Command]:
-    mode = geom.scene.protocol.flow.mode
+def flow(layout: SiloLayout) -> list[Command]:
+    mode = layout.scene.protocol.flow.mode
     if mode == "none":
         return []
-    cmds: list[Command] = [Blank(comment="flow")] + RecyclerStage(geom).commands()
+    cmds: list[Command] = [Blank(comment="flow")] + RecyclerStage(layout).commands()
     return cmds + [Print(FLOW_DONE.deck(step="$(step)"))]

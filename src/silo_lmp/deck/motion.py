@@ -7,9 +7,9 @@ from .commands import Blank, Command, Fix, Setting
 from .system import MOLECULE_FILE
 
 
-def integration(geom: SiloLayout) -> list[Command]:
+def integration(layout: SiloLayout) -> list[Command]:
     """Grains integrate (walls and plug never do); gravity acts on grains only."""
-    s = geom.scene
+    s = layout.scene
     g = s.grains
     cmds: list[Command] = [Blank(comment="equations of motion (velocity Verlet; the paper uses leapfrog / "
                                        "predictor-corrector), gravity g (Sec. III A)")]
@@ -59,11 +59,11 @@ def thermo_temp_dof(n_bodies: int, disks_per_body: int) -> Command:
 ROUGH_PLANE_MARGIN = 1.0e-9
 
 
-def side_walls(geom: SiloLayout) -> list[Command]:
+def side_walls(layout: SiloLayout) -> list[Command]:
     """Reflecting side walls (rough / elastic, Sec. III B); granular walls are atoms, periodic none."""
-    s = geom.scene
+    s = layout.scene
     w = s.container.walls
-    lo, hi = geom.reflect_lo, geom.reflect_hi
+    lo, hi = layout.reflect_lo, layout.reflect_hi
     if w.type == "elastic":
         return [Fix("side_walls", "grains", "wall/reflect", ("xlo", lo, "xhi", hi, "units", "box"),
                     comment="elastic side walls: specular reflection, spin unchanged (Sec. III B)")]

@@ -12,12 +12,12 @@ DUMP_ID = "silo"
 WALL_DUMP_ID = "walls"
 
 
-def _dump(geom: SiloLayout) -> list[Command]:
-    d = geom.scene.outputs.dump
+def _dump(layout: SiloLayout) -> list[Command]:
+    d = layout.scene.outputs.dump
     attrs = lammps_attributes(d.columns)
     cmds: list[Command] = [Blank(comment="dump of the grains (walls and plug excluded)")]
     if "stress" in d.columns:
-        if geom.scene.outputs.wall_forces:
+        if layout.scene.outputs.wall_forces:
             # on every atom: the container disks' values are their half of each grain-wall pair virial
             # (LAMMPS books half of a pair on each atom), dumped in walls.lammpstrj; the grains' are unchanged
             cmds.append(Compute(STRESS_COMPUTE_ID, "all", "stress/atom", ("NULL",),
@@ -30,14 +30,14 @@ def _dump(geom: SiloLayout) -> list[Command]:
         Setting("dump", (DUMP_ID, "grains", "custom", d.every, d.file, *attrs)),
         Setting("dump_modify", (DUMP_ID, "sort", "id")),
     ]
-    if geom.scene.outputs.wall_forces:
-        cmds += _wall_dump(geom)
+    if layout.scene.outputs.wall_forces:
+        cmds += _wall_dump(layout)
     return cmds
 
 
-def _wall_dump(geom: SiloLayout) -> list[Command]:
+def _wall_dump(layout: SiloLayout) -> list[Command]:
     """Forces of the grains on the container disks, at the grain dump's steps (outputs.wall_forces)."""
-    d = geom.scene.outputs.dump
+    d = layout.scene.outputs.dump
     cols = WALL_FORCE_COLUMNS + (STRESS_COLUMNS if "stress" in d.columns else ())
     return [
         Blank(comment="forces of the grains on the container disks (side walls, base, plug): side-wall pressure,\n"
@@ -49,20 +49,20 @@ def _wall_dump(geom: SiloLayout) -> list[Command]:
     ]
 
 
-def dumps_before_settle(geom: SiloLayout) -> list[Command]:
-    d = geom.scene.outputs.dump
-    return _dump(geom) if d is not None and "settle" in d.phases else []
+def dumps_before_settle(layout: SiloLayout) -> list[Command]:
+    d = layout.scene.outputs.dump
+    return _dump(layout) if d is not None and "settle" in d.phases else []
 
 
-def dumps_before_flow(geom: SiloLayout) -> list[Command]:
+def dumps_before_flow(layout: SiloLayout) -> list[Command]:
     """Start, keep or stop the dump when the flow begins; restart files during the flow."""
-    s = geom.scene
+    s = layout.scene
     d = s.outputs.dump
     cmds: list[Command] = []
     if d is not None:
         in_settle, in_flow = "settle" in d.phases, "flow" in d.phases
         if in_flow and not in_settle:
-            cmds += _dump(geom)
+            cmds += _dump(layout)
         elif in_settle and not in_flow:
             cmds.append(Setting("undump", (DUMP_ID,)))
             if s.outputs.wall_forces:

@@ -1,6 +1,6 @@
 """Warnings before a run about flow that cannot happen or cannot stop (docs/stability.md).
 
-``flow_warnings(geom)`` returns sentences naming the scene keys; the runner and
+``flow_warnings(layout)`` returns sentences naming the scene keys; the runner and
 ``silo-lmp deck`` print them. Lengths in the scene's unit (r_c for disks, sigma for
 triangles).
 """
@@ -17,10 +17,10 @@ JAM_PRONE_DIAMETERS = 4.0
 PERIODIC_MIN_LAYERS = 2.0
 
 
-def flow_warnings(geom: SiloLayout) -> list[str]:
+def flow_warnings(layout: SiloLayout) -> list[str]:
     """Holes no wider than a grain (the scene refuses those no grain can pass), holes that jam
     often, and periodic-y boxes whose pile cannot stop the falling grains."""
-    s = geom.scene
+    s = layout.scene
     g = s.grains
     mode = s.protocol.flow.mode
     out: list[str] = []

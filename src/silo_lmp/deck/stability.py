@@ -210,17 +210,17 @@ def _contact_mass(g) -> float:
     return reduced_mass(body, body)
 
 
-def _impact(geom: SiloLayout) -> tuple[float, float, tuple[tuple[str, object], ...], str]:
+def _impact(layout: SiloLayout) -> tuple[float, float, tuple[tuple[str, object], ...], str]:
     """(speed, fall height, keys, where): the fastest grain expected to hit something."""
-    s = geom.scene
+    s = layout.scene
     g = s.grains
-    fill_top = geom.fill_region[3]
+    fill_top = layout.fill_region[3]
     height = fill_top - BASE_Y
     where = f"a grain falling {height:.3g} from the top of the fill"
     keys: tuple[tuple[str, object], ...] = (("gravity", s.gravity), ("grains.n", g.n),
                                             ("protocol.fill.packing", s.protocol.fill.packing))
-    if geom.periodic_y:
-        box = geom.box
+    if layout.periodic_y:
+        box = layout.box
         height = box[3] - box[2] + s.container.hole
         where = (f"a grain falling {height:.3g} (periodic y: the whole box after passing the hole, "
                  "protocol.flow.mode = periodic)")
@@ -237,9 +237,9 @@ def _impact(geom: SiloLayout) -> tuple[float, float, tuple[tuple[str, object], .
     return math.sqrt(v2), height, keys, where
 
 
-def analyze(geom: SiloLayout) -> Stability:
-    """Every mode's limit for the scene of ``geom`` (module docstring)."""
-    s = geom.scene
+def analyze(layout: SiloLayout) -> Stability:
+    """Every mode's limit for the scene of ``layout`` (module docstring)."""
+    s = layout.scene
     g = s.grains
     eps, sig = g.epsilon, g.sigma
     m_r = _contact_mass(g)
@@ -251,7 +251,7 @@ def analyze(geom: SiloLayout) -> Stability:
     r_load = distance_at_force(load, eps, sig, r_lo=R_SEARCH_LOAD)
     k_load = wca_stiffness(r_load, eps, sig)
 
-    speed, _, imp_keys, where = _impact(geom)
+    speed, _, imp_keys, where = _impact(layout)
     e_imp = 0.5 * g.grain_mass * speed * speed  # all of it into one contact with an immobile partner
     r_imp = distance_at_energy(e_imp, eps, sig, r_lo=R_SEARCH_LOAD)
     k_imp = wca_stiffness(r_imp, eps, sig)
@@ -339,12 +339,12 @@ def analyze(geom: SiloLayout) -> Stability:
     return Stability(tuple(limits), r_load, r_imp, k_load, k_imp, m_r, speed, e_imp, guard)
 
 
-def check_timestep(geom: SiloLayout, strict: bool = True) -> Stability:
+def check_timestep(layout: SiloLayout, strict: bool = True) -> Stability:
     """Refuse (StabilityError, a SceneError on ``dt`` naming the keys that set the limit) if dt
     >= dt_max; warn if dt > WARN_FRACTION dt_max, beyond an accuracy limit, or if a user-set
     overlap guard lies above the deepest expected approach."""
-    st = analyze(geom)
-    dt = geom.scene.dt
+    st = analyze(layout)
+    dt = layout.scene.dt
     if dt >= st.dt_max:
         if strict:
             raise StabilityError(dt, st)
@@ -356,7 +356,7 @@ def check_timestep(geom: SiloLayout, strict: bool = True) -> Stability:
         if lim.kind == ACCURACY and dt >= lim.dt_max:
             warnings.warn(f"dt = {dt:g} is above the accuracy limit {lim.dt_max:.2g} of the {lim.mode} set "
                           f"by {lim.named()}", RuntimeWarning, stacklevel=2)
-    user_guard = geom.scene.protocol.guards.min_distance
+    user_guard = layout.scene.protocol.guards.min_distance
     if user_guard is not None and user_guard >= st.r_min_impact:
         warnings.warn(f"protocol.guards.min_distance = {user_guard:g} is above the deepest expected approach "
                       f"{st.r_min_impact:.4g} (impact speed {st.impact_speed:.3g}): the overlap guard may stop "

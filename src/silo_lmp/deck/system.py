@@ -14,14 +14,14 @@ from ..run_folder.files import DATA_FILE, MOLECULE_FILE
 SKIN = 0.3
 
 
-def knobs(geom: SiloLayout) -> list[Command]:
+def knobs(layout: SiloLayout) -> list[Command]:
     """index variables a user (or test) may override with ``lmp -var NAME VALUE``."""
-    s = geom.scene
+    s = layout.scene
     st, fl = s.protocol.settle, s.protocol.flow
     values = {"settle_chunk": st.chunk, "settle_max_chunks": st.max_chunks, "settle_strict": 1,
               "flow_steps": fl.steps}
     if fl.mode != "none":
-        values["jam_steps"] = jam_steps(geom)  # no exit for this many steps = jammed (deck/flow.py)
+        values["jam_steps"] = jam_steps(layout)  # no exit for this many steps = jammed (deck/flow.py)
     return [
         Blank(comment="run-length knobs (override with: lmp -var NAME VALUE -in in.silo)"),
         Variable(DECK_DIR_KNOB, "index", "."),
@@ -29,13 +29,13 @@ def knobs(geom: SiloLayout) -> list[Command]:
     ]
 
 
-def system(geom: SiloLayout) -> list[Command]:
-    s = geom.scene
+def system(layout: SiloLayout) -> list[Command]:
+    s = layout.scene
     g = s.grains
-    bx = "p" if geom.periodic_x else "f"
+    bx = "p" if layout.periodic_x else "f"
     # single pass parks exited grains in rows below the silo (docs/recycler.md):
     # the box follows them down (shrink-wrapped with a minimum)
-    by = "p" if geom.periodic_y else ("m" if s.protocol.flow.mode == "single" else "f")
+    by = "p" if layout.periodic_y else ("m" if s.protocol.flow.mode == "single" else "f")
     cmds: list[Command] = [
         Blank(comment=f"system: 2D, reduced units (Sec. III D): epsilon = m = 1, sigma = {g.sigma:.6g}, "
               f"r_c = {g.r_c:.6g}\n(length unit: r_c for disks, sigma for triangles)"),
@@ -62,8 +62,8 @@ def system(geom: SiloLayout) -> list[Command]:
     return cmds
 
 
-def interactions(geom: SiloLayout) -> list[Command]:
-    s = geom.scene
+def interactions(layout: SiloLayout) -> list[Command]:
+    s = layout.scene
     g = s.grains
     gamma_s = g.gamma_s if g.transverse else 0.0
     mu = g.mu if g.transverse else 0.0

@@ -36,8 +36,8 @@ class Deck:
         return render(self.commands)
 
 
-def header(geom: SiloLayout, warning: str | None = None) -> list[Command]:
-    s = geom.scene
+def header(layout: SiloLayout, warning: str | None = None) -> list[Command]:
+    s = layout.scene
     g = s.grains
     warn = [Blank(comment=f"WARNING: unchecked deck: {warning}")] if warning else []
     return warn + [Blank(comment=(
@@ -55,24 +55,24 @@ def build(scene: Scene, warning: str | None = None) -> Deck:
     """The deck of a scene (normalised first if needed). ``warning``: a sentence put at the top
     of the deck (an expert's unchecked deck, e.g. a time step above the stability limit)."""
     scene = scene.normalised()
-    geom = SiloLayout(scene)
+    layout = SiloLayout(scene)
     cmds: list[Command] = []
-    cmds += header(geom, warning)
-    cmds += system.knobs(geom)
-    cmds += system.system(geom)
-    cmds += system.interactions(geom)
-    cmds += motion.integration(geom)
-    cmds += motion.side_walls(geom)
+    cmds += header(layout, warning)
+    cmds += system.knobs(layout)
+    cmds += system.system(layout)
+    cmds += system.interactions(layout)
+    cmds += motion.integration(layout)
+    cmds += motion.side_walls(layout)
     cmds += motion.enforce2d()
-    cmds += control.monitor(geom)
-    cmds += outputs.dumps_before_settle(geom)
-    cmds += control.settle(geom)
-    cmds += control.open_hole(geom)
-    cmds += outputs.dumps_before_flow(geom)
-    cmds += flow.flow(geom)
-    files = {system.DATA_FILE: SiloData(geom).text()}
+    cmds += control.monitor(layout)
+    cmds += outputs.dumps_before_settle(layout)
+    cmds += control.settle(layout)
+    cmds += control.open_hole(layout)
+    cmds += outputs.dumps_before_flow(layout)
+    cmds += flow.flow(layout)
+    files = {system.DATA_FILE: SiloData(layout).text()}
     if scene.grains.model == "triangle":
-        files[system.MOLECULE_FILE] = molecule_text(geom)
+        files[system.MOLECULE_FILE] = molecule_text(layout)
     return Deck(scene, tuple(cmds), files)
 
 
