@@ -11,7 +11,7 @@ import pytest
 from silo_lmp.deck.stability import ACCURACY, check_timestep
 from silo_lmp.runner import run_scene
 from silo_lmp.scene import Container, Flow, Grains, Protocol, Scene, SceneError, SiloLayout
-from silo_lmp.scene.model import settled_height
+from silo_lmp.scene.geometry import settled_height
 
 
 def test_a_hole_no_grain_can_pass_is_refused_naming_the_hole():

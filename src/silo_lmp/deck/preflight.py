@@ -7,8 +7,7 @@ triangles).
 
 from __future__ import annotations
 
-from ..scene.geometry import SiloLayout
-from ..scene.model import settled_height
+from ..scene.geometry import SiloLayout, settled_height
 
 #: below this many grain diameters a hole jams often (Sec. II: "blockage is common for D < 4 d")
 JAM_PRONE_DIAMETERS = 4.0

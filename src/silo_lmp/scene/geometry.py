@@ -17,6 +17,10 @@ triangles, Sec. III D -- origin at the hole centre on the base):
   two base disks bounding the hole (centres at hole_lo - a and hole_hi + a).
 - the plug fills the hole with disks on the base line at a spacing no larger
   than the base spacing.
+
+The layout's estimates (fill height, settled height, wall-disk counts) are made
+here only; ``Scene.normalised()`` checks a scene against them (``scene/checks.py``),
+so this module reads a scene but does not import the scene model.
 """
 
 from __future__ import annotations
@@ -26,7 +30,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from ..run_folder.geometry import RunGeometry
-from .model import FILL_PACKING_MAX, Scene, grain_area, settled_height
 
 #: the base level (length unit)
 BASE_Y = 0.0
@@ -36,6 +39,32 @@ BOX_MARGIN_DIAMETERS = 2.0
 TOP_MARGIN_DIAMETERS = 3.0
 #: tolerance for lattice end points (length unit)
 EPS = 1.0e-9
+#: area fraction of settled disks (random close packing in 2D ~0.82-0.84), used
+#: to check that N fits below container.height
+SETTLED_PACKING = 0.8
+
+
+def grain_area(g) -> float:
+    """Area of one grain (``Grains``) for packing estimates (length^2): its circumscribed circle
+    for triangles (orientation-independent), the disk for circular grains."""
+    return math.pi * (0.5 * g.diameter) ** 2
+
+
+def hull_area(g) -> float:
+    """Area of the convex hull of one grain (``Grains``; length^2): the disk itself, or for a
+    triangle of corner spacing L and disk radius a, sqrt(3)/4 L^2 + 3 L a + pi a^2."""
+    a = 0.5 * g.r_c
+    if g.model == "disk":
+        return math.pi * a * a
+    L = g.spacing * g.r_c
+    return math.sqrt(3.0) / 4.0 * L * L + 3.0 * L * a + math.pi * a * a
+
+
+def settled_height(scene) -> float:
+    """Rough height of the settled column of a normalised ``Scene`` (length unit): N hull areas
+    at SETTLED_PACKING."""
+    g = scene.grains
+    return g.n * hull_area(g) / (SETTLED_PACKING * scene.container.width)
 
 
 def _row(start: float, stop: float, step: float) -> list[float]:
@@ -48,7 +77,9 @@ def _row(start: float, stop: float, step: float) -> list[float]:
 class SiloLayout:
     """Layout of a normalised scene; see the module docstring for conventions."""
 
-    scene: Scene
+    #: the normalised ``silo_lmp.scene.Scene`` laid out (not imported here: the model checks
+    #: scenes against this layout, so the model imports this module, never the reverse)
+    scene: "Scene"  # noqa: F821
 
     @property
     def wall_radius(self) -> float:
@@ -161,7 +192,17 @@ class SiloLayout:
 
     @property
     def settled_height(self) -> float:
+        """Rough height of the settled column (``settled_height``)."""
         return settled_height(self.scene)
+
+    def wall_disk_count(self) -> tuple[int, int]:
+        """(base + plug, side-wall) disk counts: estimates within a few disks from the widths,
+        ``wall_top`` and the spacings, without laying the disks out (a scene with far too many
+        wall disks is refused by this count before any list is built)."""
+        c, w = self.scene.container, self.scene.container.walls
+        base = (c.width + c.hole + 2.0 * self.scene.grains.r_c) / w.base_spacing + 2.0
+        sides = 2.0 * self.wall_top / w.side_spacing if w.type == "granular" else 0.0
+        return int(math.ceil(base)), int(math.ceil(sides))
 
     def run_geometry(self) -> RunGeometry:
         """The run geometry (summary.json["geometry"], docs/CONTRACTS.md) of this layout."""
@@ -173,4 +214,4 @@ class SiloLayout:
             mass=g.mass,
         )
 
-__all__ = ["SiloLayout", "BASE_Y", "FILL_PACKING_MAX"]
+__all__ = ["SiloLayout", "BASE_Y", "SETTLED_PACKING", "grain_area", "hull_area", "settled_height"]

@@ -16,7 +16,7 @@ import yaml
 
 from .errors import SceneError
 from .model import Scene
-from .schema import from_dict, to_dict
+from .schema import from_dict_normalised, to_dict
 
 #: exponent notation that YAML 1.1 leaves as a string: no dot (1e6, 5e-4) or an unsigned
 #: exponent (2.5e3); the standard float pattern already covers 1.0e-3 and .5
@@ -75,11 +75,8 @@ def parse_scene_yaml(text: str, source: str = "scene"):
 
 
 def scene_from_dict(data: dict, source: str | None = None) -> Scene:
-    """Validated, normalised scene from a plain dict (as read from YAML)."""
-    try:
-        return from_dict(Scene, data).normalised()
-    except SceneError as exc:
-        raise (exc.with_source(source) if source else exc) from None
+    """Validated, normalised scene from a plain dict (as read from YAML); errors name ``source``."""
+    return from_dict_normalised(Scene, data, source)
 
 
 def read_scene_text(path: str | os.PathLike) -> str:

@@ -2,7 +2,9 @@
 
 Build them from Python (``Scene(grains=Grains(n=500), ...)``) or from a dict /
 YAML (``scene_from_dict``); both go through ``Scene.normalised()``, which fills
-model-dependent defaults (the paper's values, ``defaults.py``) and validates.
+model-dependent defaults (the paper's values, ``defaults.py``) and validates
+(``checks.py``: one check per concern; the size estimates are the layout's,
+``geometry.py``).
 Units (Sec. III D): energies in epsilon, masses in the disk mass; lengths in the
 paper's unit L, which is r_c for circular grains (default sigma = 2^(-1/6)) and
 sigma for triangular grains (default sigma = 1); times in L sqrt(m/epsilon).
@@ -19,9 +21,12 @@ from ..run_folder.dump_columns import DEFAULT_SCENE_COLUMNS
 from ..run_folder.files import DUMP_FILE, RESTART_FILE
 from ..run_folder.geometry import GRAIN_MODELS
 from . import defaults as D
+from .checks import SCENE_CHECKS
+from .checks import positive as _positive
 from .errors import SceneError
-from .output_names import check_output_names
-from .schema import MAX_INT, OMIT_IF_NONE, validate
+from .geometry import settled_height  # noqa: F401 (its home is scene.geometry; kept importable from here)
+from .replace import replace_scene
+from .schema import OMIT_IF_NONE, validate
 
 WALL_TYPES = ("granular", "rough", "elastic", "periodic")
 FLOW_MODES = ("recycle", "periodic", "single", "none")
@@ -30,20 +35,6 @@ DUMP_COLUMNS = (
     "stress",  # per-atom stress*volume xx yy xy (compute stress/atom)
 )
 DUMP_PHASES = ("settle", "flow")
-
-#: random-sequential-addition jamming coverage of disks in 2D is 0.547; stay
-#: well below it so the random fill always succeeds quickly
-FILL_PACKING_MAX = 0.45
-#: area fraction of settled disks (random close packing in 2D ~0.82-0.84), used
-#: to check that N fits below container.height
-SETTLED_PACKING = 0.8
-
-
-def _positive(path, v, strict=True):
-    if v is None:
-        return
-    if (v <= 0) if strict else (v < 0):
-        raise SceneError(path, v, "must be > 0" if strict else "must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -346,6 +337,12 @@ class Outputs:
     wall_forces: bool = False
 
 
+#: default unjam kick radius: D/2 + this many grain diameters around the hole centre
+UNJAM_RADIUS_DIAMETERS = 2.0
+#: default rest criterion: KE per grain below this fraction of m_grain g d
+REST_KE_FRACTION = 1.0e-4
+
+
 @dataclass(frozen=True)
 class Scene:
     name: str = "silo"
@@ -362,8 +359,6 @@ class Scene:
         as a YAML scene: ``scene.replace({"container.hole": 8})``. Defaults derived from a
         changed key are re-derived (``silo_lmp.scene.replace``); ``source`` names the file
         the changes came from in error messages."""
-        from .replace import replace_scene
-
         return replace_scene(self, changes, source)
 
     def normalised(self) -> "Scene":
@@ -406,195 +401,6 @@ class Scene:
         return s
 
     def check(self) -> None:
-        g, c = self.grains, self.container
-        if not self.name or any(ch.isspace() or ch in "/\\" for ch in self.name):
-            raise SceneError("name", self.name, "a non-empty name without spaces or slashes")
-        if self.seed < 1 or self.seed > 900_000_000:
-            raise SceneError("seed", self.seed, "an integer in 1..900000000 (LAMMPS seed range)")
-        _positive("dt", self.dt)
-        _positive("gravity", self.gravity)
-        _positive("container.width", c.width)
-        _positive("container.hole", c.hole, strict=False)
-        _positive("container.height", c.height)
-        if c.hole >= c.width:
-            raise SceneError("container.hole", c.hole, f"must be smaller than container.width = {c.width:g}")
-        if c.width < 2.0 * g.diameter:
-            raise SceneError("container.width", c.width,
-                             f"must hold at least two grains: >= 2 d = {2 * g.diameter:.4g}")
-        c.walls.check(g)
-        f = self.protocol.fill
-        if not (0.0 < f.packing <= FILL_PACKING_MAX):
-            raise SceneError("protocol.fill.packing", f.packing,
-                             f"area fraction in (0, {FILL_PACKING_MAX}] (random fill jams near 0.55)")
-        _positive("protocol.fill.speed", f.speed, strict=False)
-        st = self.protocol.settle
-        _positive("protocol.settle.damping", st.damping, strict=False)
-        _positive("protocol.settle.rest_ke", st.rest_ke)
-        for k in ("chunk", "max_chunks"):
-            if getattr(st, k) < 1:
-                raise SceneError(f"protocol.settle.{k}", getattr(st, k), "must be a positive integer")
-        fl = self.protocol.flow
-        if fl.steps < 0:
-            raise SceneError("protocol.flow.steps", fl.steps, "must be >= 0")
-        if fl.every < 1:
-            raise SceneError("protocol.flow.every", fl.every, "must be a positive integer")
-        _positive("protocol.flow.drop_depth", fl.drop_depth)
-        _positive("protocol.flow.entry_speed", fl.entry_speed)   # the recycler needs a speed > 0 (None: measured)
-        if fl.strips is not None and fl.strips < 1:
-            raise SceneError("protocol.flow.strips", fl.strips, "must be a positive integer")
-        _positive("protocol.flow.jam_time", fl.jam_time)
-        if fl.unjam is not None:
-            _positive("protocol.flow.unjam.speed", fl.unjam.speed)
-            _positive("protocol.flow.unjam.radius", fl.unjam.radius)
-            if fl.unjam.max_kicks < 1:
-                raise SceneError("protocol.flow.unjam.max_kicks", fl.unjam.max_kicks, "must be a positive integer")
-            if g.model != "disk":
-                raise SceneError("protocol.flow.unjam", to_plain(fl.unjam),
-                                 "the kick acts on single atoms and would break rigid triangles: disks only")
-        gd = self.protocol.guards
-        _positive("protocol.guards.min_distance", gd.min_distance)
-        if gd.every < 1:
-            raise SceneError("protocol.guards.every", gd.every, "must be a positive integer")
-        if gd.min_distance is not None and gd.min_distance >= g.r_c:
-            raise SceneError("protocol.guards.min_distance", gd.min_distance,
-                             f"must be below the contact distance r_c = {g.r_c:.6g}")
-        o = self.outputs
-        for k in ("thermo",):
-            v = getattr(o, k)
-            if v is not None and v < 1:
-                raise SceneError(f"outputs.{k}", v, "a positive step interval (or omit it)")
-        if o.dump is not None:
-            if o.dump.every < 1:
-                raise SceneError("outputs.dump.every", o.dump.every, "a positive step interval")
-            cols = o.dump.columns or ()
-            if "mol" in cols and g.model == "disk":
-                raise SceneError("outputs.dump.columns", list(cols),
-                                 "circular grains have no molecule id: drop 'mol' (grain id = atom id)")
-            if not cols:
-                raise SceneError("outputs.dump.columns", list(cols), "at least one column")
-            if not set(o.dump.phases):
-                raise SceneError("outputs.dump.phases", list(o.dump.phases), "at least one of settle, flow")
-        if o.wall_forces:
-            if o.dump is None:
-                raise SceneError("outputs.wall_forces", True,
-                                 "needs outputs.dump (the wall forces are written at the dump's steps and phases)")
-            if c.walls.type != "granular":
-                raise SceneError("outputs.wall_forces", True,
-                                 f"needs side walls made of disks (container.walls.type = granular), "
-                                 f"got container.walls.type = {c.walls.type}")
-        check_output_names(o)
-        if o.restart is not None and o.restart.every < 1:
-            raise SceneError("outputs.restart.every", o.restart.every, "a positive step interval")
-        _check_applies(self)
-        _check_cost(self)
-        # N must fit: settled column below the side-wall top, if a height is given
-        if c.height is not None:
-            settled = settled_height(self)
-            if settled > c.height:
-                raise SceneError(
-                    "grains.n", g.n,
-                    f"{g.n} grains settle to a height of about {settled:.4g} at packing "
-                    f"{SETTLED_PACKING}, above container.height = {c.height:g}; use fewer grains or taller walls",
-                )
-
-
-#: most grains a scene may hold: the random fill runs in Python (a few microseconds per try)
-#: and the data file takes about 100 bytes per disk, both impractical beyond this
-MAX_GRAINS = 10_000_000
-#: most wall + plug disks a scene may hold; a default disk silo has about 500. Wall disks are
-#: never integrated but every grain near a wall visits all wall disks within r_c + skin in
-#: its neighbour search, so a wall spacing far below the paper's (0.5 sigma) multiplies
-#: the cost of those grains and makes the deck and data file huge
-MAX_WALL_DISKS = 100_000
-
-
-def _check_applies(s: "Scene") -> None:
-    """Refuse settings that the chosen model or protocol would silently ignore, and holes
-    that cannot flow."""
-    g, c, fl, o = s.grains, s.container, s.protocol.flow, s.outputs
-    if fl.mode != "none" and c.hole <= g.min_width:
-        raise SceneError(
-            "container.hole", c.hole,
-            f"no grain can pass a hole this narrow: the narrowest {g.model} grain is {g.min_width:.4g} wide "
-            f"(d = {g.diameter:.4g}), so nothing would flow; use a hole wider than that (the flow law holds "
-            "for D above about 5 d) or protocol.flow.mode: none for a pile at rest",
-        )
-    if fl.mode == "none":
-        for key, v in (("protocol.flow.unjam", fl.unjam), ("protocol.flow.jam_time", fl.jam_time)):
-            if v is not None:
-                raise SceneError(key, to_plain(v), "protocol.flow.mode = none has no flow, so nothing can jam: "
-                                 "drop it or choose a flow mode")
-        if o.restart is not None:
-            raise SceneError("outputs.restart", to_plain(o.restart),
-                             "restart files are written during the flow, but protocol.flow.mode = none "
-                             "has no flow: drop outputs.restart or choose a flow mode")
-        if o.dump is not None and "settle" not in o.dump.phases:
-            raise SceneError("outputs.dump.phases", list(o.dump.phases),
-                             "protocol.flow.mode = none has no flow phase, so this dump would never be "
-                             "written: use phases: [settle]")
-
-
-def to_plain(obj):
-    """A dataclass as a plain dict (for error messages)."""
-    return dataclasses.asdict(obj) if dataclasses.is_dataclass(obj) else obj
-
-
-def wall_disk_count(s: "Scene") -> tuple[int, int]:
-    """(base + plug, side-wall) disk counts of a scene: estimates within a few disks from the
-    widths, the filled or given height and the spacings (scene/geometry.py lays them out)."""
-    g, c = s.grains, s.container
-    w = c.walls
-    base = (c.width + c.hole + 2.0 * g.r_c) / w.base_spacing + 2.0
-    sides = 0.0
-    if w.type == "granular":
-        fill_h = g.n * grain_area(g) / (s.protocol.fill.packing * c.width) + (3.0 + 1.0) * g.diameter
-        sides = 2.0 * max(c.height or 0.0, fill_h) / w.side_spacing
-    return int(math.ceil(base)), int(math.ceil(sides))
-
-
-def _check_cost(s: "Scene") -> None:
-    """Refuse scenes whose size would make the run hang for a long time without a word."""
-    g, w = s.grains, s.container.walls
-    if g.n > MAX_GRAINS:
-        raise SceneError("grains.n", g.n, f"at most {MAX_GRAINS} grains (the random fill and the data file "
-                         "become impractical beyond)")
-    base, sides = wall_disk_count(s)
-    if base + sides > MAX_WALL_DISKS:
-        key = "base_spacing" if base >= sides else "side_spacing"
-        per_contact = 2.0 * g.r_c / getattr(w, key)
-        raise SceneError(
-            f"container.walls.{key}", getattr(w, key),
-            f"gives about {base + sides} wall disks ({base} base and plug, {sides} side) for {g.n} grains, "
-            f"more than {MAX_WALL_DISKS}: each grain at that wall would overlap about {per_contact:.0f} wall "
-            f"disks (r_c = {g.r_c:.4g}) and the run would take very long without progress; use a spacing "
-            "near the paper's (base 0.5 sigma, sides sigma)",
-        )
-
-
-#: default unjam kick radius: D/2 + this many grain diameters around the hole centre
-UNJAM_RADIUS_DIAMETERS = 2.0
-#: default rest criterion: KE per grain below this fraction of m_grain g d
-REST_KE_FRACTION = 1.0e-4
-
-
-
-def grain_area(g: Grains) -> float:
-    """Area of one grain for packing estimates (length^2): its circumscribed circle
-    for triangles (orientation-independent), the disk for circular grains."""
-    return math.pi * (0.5 * g.diameter) ** 2
-
-
-def hull_area(g: Grains) -> float:
-    """Area of the convex hull of one grain (length^2): the disk itself, or for a
-    triangle of corner spacing L and disk radius a, sqrt(3)/4 L^2 + 3 L a + pi a^2."""
-    a = 0.5 * g.r_c
-    if g.model == "disk":
-        return math.pi * a * a
-    L = g.spacing * g.r_c
-    return math.sqrt(3.0) / 4.0 * L * L + 3.0 * L * a + math.pi * a * a
-
-
-def settled_height(scene: Scene) -> float:
-    """Rough height of the settled column (length unit): N hull areas at SETTLED_PACKING."""
-    g = scene.grains
-    return g.n * hull_area(g) / (SETTLED_PACKING * scene.container.width)
+        """Refuse a scene that cannot run as asked: every check of ``scene/checks.py``, in order."""
+        for check in SCENE_CHECKS:
+            check(self)

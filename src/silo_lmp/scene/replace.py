@@ -2,7 +2,8 @@
 
 ``Scene.replace({"container.hole": 8})`` and a campaign's sweeps both go through
 ``apply_changes`` (dotted keys into the scene's plain-dict form) and then
-``scene_from_dict`` (the YAML schema check and ``Scene.normalised``), so Python, YAML
+``schema.from_dict_normalised`` (the YAML schema check and ``Scene.normalised``; the
+same path as ``io.scene_from_dict``), so Python, YAML
 and campaign files accept and reject exactly the same input, with the same messages
 (``file: key = value: what is allowed``).
 
@@ -12,6 +13,9 @@ mass, gravity and diameter, every grain default from ``grains.model``). ``replac
 first puts back None for each value that still equals its default, so that changing a key
 re-derives what depends on it; a value set to anything else is kept. (A value set by hand
 to exactly its default is therefore treated as the default.)
+
+The scene model's ``Scene.replace`` calls ``replace_scene``; this module works on any scene
+through its class (``type(scene)``) and so imports neither the model nor the YAML reader.
 """
 
 from __future__ import annotations
@@ -23,9 +27,7 @@ import types
 import typing
 
 from .errors import SceneError
-from .io import scene_from_dict
-from .model import Scene
-from .schema import to_dict
+from .schema import from_dict_normalised, to_dict
 
 
 def _dataclass_of(tp):
@@ -38,8 +40,9 @@ def _dataclass_of(tp):
     return tp if dataclasses.is_dataclass(tp) else None
 
 
-def defaultable_keys(cls=Scene, prefix: str = "") -> list[str]:
-    """Dotted keys whose default is None (filled in, or left unset, by ``normalised``)."""
+def defaultable_keys(cls, prefix: str = "") -> list[str]:
+    """Dotted keys of dataclass ``cls`` (the scene class) whose default is None (filled in,
+    or left unset, by ``normalised``)."""
     out = []
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
@@ -96,16 +99,17 @@ def apply_changes(data: dict, changes: dict, source: str | None = None) -> dict:
     return out
 
 
-def _defaults_reset(scene: Scene) -> dict:
+def _defaults_reset(scene) -> dict:
     """Plain dict of ``scene`` with None for every value that equals its (derived) default."""
     return copy.deepcopy(_defaults_reset_cached(scene))
 
 
 @functools.lru_cache(maxsize=64)
-def _defaults_reset_cached(scene: Scene) -> dict:
+def _defaults_reset_cached(scene) -> dict:
+    cls = type(scene)
     data = to_dict(scene)
     reset = []
-    for key in defaultable_keys():
+    for key in defaultable_keys(cls):
         try:
             value = get_dotted(data, key)
         except KeyError:
@@ -114,7 +118,7 @@ def _defaults_reset_cached(scene: Scene) -> dict:
             continue
         probe = apply_changes(data, {key: None})
         try:
-            default = get_dotted(to_dict(scene_from_dict(probe)), key)
+            default = get_dotted(to_dict(from_dict_normalised(cls, probe)), key)
         except (SceneError, KeyError):
             continue
         if default == value:
@@ -124,11 +128,11 @@ def _defaults_reset_cached(scene: Scene) -> dict:
     return data
 
 
-def replace_scene(scene: Scene, changes: dict, source: str | None = None) -> Scene:
+def replace_scene(scene, changes: dict, source: str | None = None):
     """A new normalised scene: ``scene`` with the dotted keys of ``changes`` set.
 
     Example: ``replace_scene(base, {"container.hole": 8, "grains.n": 1500})``. Validation
     and messages are those of a YAML scene; ``source`` names the file the changes came
     from in the messages. See the module docstring for derived defaults.
     """
-    return scene_from_dict(apply_changes(_defaults_reset(scene), changes, source), source=source)
+    return from_dict_normalised(type(scene), apply_changes(_defaults_reset(scene), changes, source), source)

@@ -8,7 +8,9 @@ paths into a scene:
   mappings and lists and rejecting unknown keys;
 * ``validate`` checks an already built dataclass tree (Python, or the result of
   ``from_dict``); ``Scene.normalised()`` calls it first, so a scene built in
-  Python is refused exactly like the same values in YAML.
+  Python is refused exactly like the same values in YAML;
+* ``from_dict_normalised`` is the one way from a plain dict to a normalised scene
+  (``io.scene_from_dict`` for YAML, ``replace.replace_scene`` for dotted changes).
 
 Only the types the scene model uses are supported: bool, int, float, str,
 ``X | None``, ``tuple[str, ...]`` and nested dataclasses. Errors are
@@ -173,6 +175,15 @@ def from_dict(cls, data, path: str = ""):
         if name in data:
             kwargs[name] = check_value(hints[name], data[name], _key(path, name), f.metadata, mappings=True)
     return cls(**kwargs)
+
+
+def from_dict_normalised(cls, data, source: str | None = None):
+    """``from_dict(cls, data).normalised()``: the validated, normalised scene (``cls``: the
+    scene class) of plain dict ``data``; errors name ``source`` (the file) if given."""
+    try:
+        return from_dict(cls, data).normalised()
+    except SceneError as exc:
+        raise (exc.with_source(source) if source else exc) from None
 
 
 #: field metadata key: an option beyond the paper that is left out of the plain-dict form

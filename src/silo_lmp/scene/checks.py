@@ -1,0 +1,207 @@
+"""The checks of a normalised scene, one function per concern (``SCENE_CHECKS``).
+
+``Scene.normalised()`` runs them in order after filling in the defaults; the first
+refusal is a ``SceneError`` naming the dotted key, its value and what is allowed.
+Types and choices are checked before, by ``schema.validate``; the grains and wall
+checks are ``Grains.check`` and ``Walls.check`` (scene/model.py). The size estimates
+checked here (wall-disk count, settled height) are the layout's (``SiloLayout``).
+The functions take a normalised ``Scene`` (they read it, they do not import its model).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from .errors import SceneError
+from .geometry import SETTLED_PACKING, SiloLayout, settled_height
+from .output_names import check_output_names
+
+#: random-sequential-addition jamming coverage of disks in 2D is 0.547; stay
+#: well below it so the random fill always succeeds quickly
+FILL_PACKING_MAX = 0.45
+#: most grains a scene may hold: the random fill runs in Python (a few microseconds per try)
+#: and the data file takes about 100 bytes per disk, both impractical beyond this
+MAX_GRAINS = 10_000_000
+#: most wall + plug disks a scene may hold; a default disk silo has about 500. Wall disks are
+#: never integrated but every grain near a wall visits all wall disks within r_c + skin in
+#: its neighbour search, so a wall spacing far below the paper's (0.5 sigma) multiplies
+#: the cost of those grains and makes the deck and data file huge
+MAX_WALL_DISKS = 100_000
+
+
+def positive(path, v, strict=True):
+    """Refuse ``v`` at dotted key ``path`` unless > 0 (``strict``) or >= 0; None passes."""
+    if v is None:
+        return
+    if (v <= 0) if strict else (v < 0):
+        raise SceneError(path, v, "must be > 0" if strict else "must be >= 0")
+
+
+def _positive_int(path, v, what="must be a positive integer"):
+    if v < 1:
+        raise SceneError(path, v, what)
+
+
+def to_plain(obj):
+    """A dataclass as a plain dict (for error messages)."""
+    return dataclasses.asdict(obj) if dataclasses.is_dataclass(obj) else obj
+
+
+def check_identity(s) -> None:
+    """Name, seed, time step and gravity."""
+    if not s.name or any(ch.isspace() or ch in "/\\" for ch in s.name):
+        raise SceneError("name", s.name, "a non-empty name without spaces or slashes")
+    if s.seed < 1 or s.seed > 900_000_000:
+        raise SceneError("seed", s.seed, "an integer in 1..900000000 (LAMMPS seed range)")
+    positive("dt", s.dt)
+    positive("gravity", s.gravity)
+
+
+def check_container(s) -> None:
+    """Width, hole and height against each other and the grain size; the walls."""
+    g, c = s.grains, s.container
+    positive("container.width", c.width)
+    positive("container.hole", c.hole, strict=False)
+    positive("container.height", c.height)
+    if c.hole >= c.width:
+        raise SceneError("container.hole", c.hole, f"must be smaller than container.width = {c.width:g}")
+    if c.width < 2.0 * g.diameter:
+        raise SceneError("container.width", c.width,
+                         f"must hold at least two grains: >= 2 d = {2 * g.diameter:.4g}")
+    c.walls.check(g)
+
+
+def check_fill_and_settle(s) -> None:
+    """The random fill and the settling stage."""
+    f = s.protocol.fill
+    if not (0.0 < f.packing <= FILL_PACKING_MAX):
+        raise SceneError("protocol.fill.packing", f.packing,
+                         f"area fraction in (0, {FILL_PACKING_MAX}] (random fill jams near 0.55)")
+    positive("protocol.fill.speed", f.speed, strict=False)
+    st = s.protocol.settle
+    positive("protocol.settle.damping", st.damping, strict=False)
+    positive("protocol.settle.rest_ke", st.rest_ke)
+    for k in ("chunk", "max_chunks"):
+        _positive_int(f"protocol.settle.{k}", getattr(st, k))
+
+
+def check_flow(s) -> None:
+    """The flow stage: steps, intervals, recycler knobs, the jam window and the unjam kick."""
+    fl = s.protocol.flow
+    if fl.steps < 0:
+        raise SceneError("protocol.flow.steps", fl.steps, "must be >= 0")
+    _positive_int("protocol.flow.every", fl.every)
+    positive("protocol.flow.drop_depth", fl.drop_depth)
+    positive("protocol.flow.entry_speed", fl.entry_speed)   # the recycler needs a speed > 0 (None: measured)
+    if fl.strips is not None:
+        _positive_int("protocol.flow.strips", fl.strips)
+    positive("protocol.flow.jam_time", fl.jam_time)
+    if fl.unjam is not None:
+        positive("protocol.flow.unjam.speed", fl.unjam.speed)
+        positive("protocol.flow.unjam.radius", fl.unjam.radius)
+        _positive_int("protocol.flow.unjam.max_kicks", fl.unjam.max_kicks)
+        if s.grains.model != "disk":
+            raise SceneError("protocol.flow.unjam", to_plain(fl.unjam),
+                             "the kick acts on single atoms and would break rigid triangles: disks only")
+
+
+def check_guards(s) -> None:
+    """The run-time stability guards."""
+    gd = s.protocol.guards
+    positive("protocol.guards.min_distance", gd.min_distance)
+    _positive_int("protocol.guards.every", gd.every)
+    if gd.min_distance is not None and gd.min_distance >= s.grains.r_c:
+        raise SceneError("protocol.guards.min_distance", gd.min_distance,
+                         f"must be below the contact distance r_c = {s.grains.r_c:.6g}")
+
+
+def check_outputs(s) -> None:
+    """Thermo interval, the dump, the wall forces, output file names and restart files."""
+    o = s.outputs
+    if o.thermo is not None:
+        _positive_int("outputs.thermo", o.thermo, "a positive step interval (or omit it)")
+    if o.dump is not None:
+        _positive_int("outputs.dump.every", o.dump.every, "a positive step interval")
+        cols = o.dump.columns or ()
+        if "mol" in cols and s.grains.model == "disk":
+            raise SceneError("outputs.dump.columns", list(cols),
+                             "circular grains have no molecule id: drop 'mol' (grain id = atom id)")
+        if not cols:
+            raise SceneError("outputs.dump.columns", list(cols), "at least one column")
+        if not set(o.dump.phases):
+            raise SceneError("outputs.dump.phases", list(o.dump.phases), "at least one of settle, flow")
+    if o.wall_forces:
+        if o.dump is None:
+            raise SceneError("outputs.wall_forces", True,
+                             "needs outputs.dump (the wall forces are written at the dump's steps and phases)")
+        walls = s.container.walls.type
+        if walls != "granular":
+            raise SceneError("outputs.wall_forces", True,
+                             f"needs side walls made of disks (container.walls.type = granular), "
+                             f"got container.walls.type = {walls}")
+    check_output_names(o)
+    if o.restart is not None:
+        _positive_int("outputs.restart.every", o.restart.every, "a positive step interval")
+
+
+def check_applies(s) -> None:
+    """Refuse settings that the chosen model or protocol would silently ignore, and holes
+    that cannot flow."""
+    g, c, fl, o = s.grains, s.container, s.protocol.flow, s.outputs
+    if fl.mode != "none" and c.hole <= g.min_width:
+        raise SceneError(
+            "container.hole", c.hole,
+            f"no grain can pass a hole this narrow: the narrowest {g.model} grain is {g.min_width:.4g} wide "
+            f"(d = {g.diameter:.4g}), so nothing would flow; use a hole wider than that (the flow law holds "
+            "for D above about 5 d) or protocol.flow.mode: none for a pile at rest",
+        )
+    if fl.mode == "none":
+        for key, v in (("protocol.flow.unjam", fl.unjam), ("protocol.flow.jam_time", fl.jam_time)):
+            if v is not None:
+                raise SceneError(key, to_plain(v), "protocol.flow.mode = none has no flow, so nothing can jam: "
+                                 "drop it or choose a flow mode")
+        if o.restart is not None:
+            raise SceneError("outputs.restart", to_plain(o.restart),
+                             "restart files are written during the flow, but protocol.flow.mode = none "
+                             "has no flow: drop outputs.restart or choose a flow mode")
+        if o.dump is not None and "settle" not in o.dump.phases:
+            raise SceneError("outputs.dump.phases", list(o.dump.phases),
+                             "protocol.flow.mode = none has no flow phase, so this dump would never be "
+                             "written: use phases: [settle]")
+
+
+def check_cost(s) -> None:
+    """Refuse scenes whose size would make the run hang for a long time without a word."""
+    g, w = s.grains, s.container.walls
+    if g.n > MAX_GRAINS:
+        raise SceneError("grains.n", g.n, f"at most {MAX_GRAINS} grains (the random fill and the data file "
+                         "become impractical beyond)")
+    base, sides = SiloLayout(s).wall_disk_count()
+    if base + sides > MAX_WALL_DISKS:
+        key = "base_spacing" if base >= sides else "side_spacing"
+        per_contact = 2.0 * g.r_c / getattr(w, key)
+        raise SceneError(
+            f"container.walls.{key}", getattr(w, key),
+            f"gives about {base + sides} wall disks ({base} base and plug, {sides} side) for {g.n} grains, "
+            f"more than {MAX_WALL_DISKS}: each grain at that wall would overlap about {per_contact:.0f} wall "
+            f"disks (r_c = {g.r_c:.4g}) and the run would take very long without progress; use a spacing "
+            "near the paper's (base 0.5 sigma, sides sigma)",
+        )
+
+
+def check_fits(s) -> None:
+    """N must fit: the settled column below the side-wall top, if a height is given."""
+    g, c = s.grains, s.container
+    if c.height is not None:
+        settled = settled_height(s)
+        if settled > c.height:
+            raise SceneError(
+                "grains.n", g.n,
+                f"{g.n} grains settle to a height of about {settled:.4g} at packing "
+                f"{SETTLED_PACKING}, above container.height = {c.height:g}; use fewer grains or taller walls",
+            )
+
+
+#: the checks ``Scene.check`` runs, in this order (the first refusal is reported)
+SCENE_CHECKS = (check_identity, check_container, check_fill_and_settle, check_flow, check_guards,
+                check_outputs, check_applies, check_cost, check_fits)
