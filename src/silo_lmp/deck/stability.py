@@ -68,7 +68,7 @@ from ..physics.modes import (
 from ..scene.errors import SceneError
 from ..scene.geometry import BASE_Y, SiloLayout
 
-__all__ = ["Limit", "Stability", "StabilityError", "analyze", "check_timestep", "describe",
+__all__ = ["Limit", "StabilityAnalysis", "StabilityError", "analyze", "check_timestep", "describe",
            "wca_energy", "wca_force", "wca_stiffness"]
 
 #: static-load safety factor: arching concentrates stress on some contacts
@@ -120,8 +120,10 @@ class Limit:
 
 
 @dataclass(frozen=True)
-class Stability:
-    """Stability numbers of a scene (reduced units; see the module docstring).
+class StabilityAnalysis:
+    """The time-step analysis of a scene (``analyze``): every mode's limit and the contact numbers
+    behind them (reduced units; see the module docstring). Not the run summary's record of it
+    (``run_folder.Stability``: dt, dt_max, the binding limit, the guard).
 
     limits: every mode's Limit; dt_max: the smallest STABILITY limit; r_min_load,
     r_min_impact: contact distances under the design load and at the deepest impact;
@@ -167,7 +169,7 @@ class StabilityError(SceneError):
     """dt above a stability limit. ``limit`` is the binding Limit, ``keys`` the scene keys
     (dotted) that set it, with ``dt`` itself first."""
 
-    def __init__(self, dt: float, stability: Stability, source: str | None = None):
+    def __init__(self, dt: float, stability: StabilityAnalysis, source: str | None = None):
         self.stability = stability
         self.limit = stability.binding
         self.keys = ("dt",) + tuple(k for k, _ in self.limit.keys)
@@ -177,7 +179,7 @@ class StabilityError(SceneError):
         return StabilityError(self.value, self.stability, source)
 
 
-def describe(dt: float, st: Stability) -> str:
+def describe(dt: float, st: StabilityAnalysis) -> str:
     """'exceeds the stability limit 4.1e-4 set by grains.gamma_n = 1000 (normal damping ...)'."""
     lim = st.binding
     others = [f"{o.mode} {o.dt_max:.2g}" for o in sorted(st.stability_limits, key=lambda o: o.dt_max)
@@ -237,7 +239,7 @@ def _impact(layout: SiloLayout) -> tuple[float, float, tuple[tuple[str, object],
     return math.sqrt(v2), height, keys, where
 
 
-def analyze(layout: SiloLayout) -> Stability:
+def analyze(layout: SiloLayout) -> StabilityAnalysis:
     """Every mode's limit for the scene of ``layout`` (module docstring)."""
     s = layout.scene
     g = s.grains
@@ -336,10 +338,10 @@ def analyze(layout: SiloLayout) -> Stability:
     guard = s.protocol.guards.min_distance
     if guard is None:
         guard = distance_at_energy(GUARD_ENERGY_FACTOR * e_imp, eps, sig)
-    return Stability(tuple(limits), r_load, r_imp, k_load, k_imp, m_r, speed, e_imp, guard)
+    return StabilityAnalysis(tuple(limits), r_load, r_imp, k_load, k_imp, m_r, speed, e_imp, guard)
 
 
-def check_timestep(layout: SiloLayout, strict: bool = True) -> Stability:
+def check_timestep(layout: SiloLayout, strict: bool = True) -> StabilityAnalysis:
     """Refuse (StabilityError, a SceneError on ``dt`` naming the keys that set the limit) if dt
     >= dt_max; warn if dt > WARN_FRACTION dt_max, beyond an accuracy limit, or if a user-set
     overlap guard lies above the deepest expected approach."""

@@ -132,9 +132,3 @@ def linear_restitution(gamma: float, k: float, m_r: float) -> float:
         return 0.0
     return math.exp(-math.pi * z / math.sqrt(1.0 - z * z))
 
-
-def verlet_limit(omega_spring: float, rate: float) -> float:
-    """Largest stable velocity-Verlet step for a spring-dashpot mode, bound form:
-    2 / (omega_spring + rate) (time). A sufficient bound (|lambda| <= omega + rate);
-    see ``silo_lmp.physics.modes`` for the exact limit."""
-    return 2.0 / (omega_spring + rate)

@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 
 from ..deck.preflight import PERIODIC_MIN_LAYERS
-from ..deck.stability import ELASTIC_RESTITUTION, WEAK_RESTITUTION, Stability
+from ..deck.stability import ELASTIC_RESTITUTION, WEAK_RESTITUTION, StabilityAnalysis
 from ..physics.contact import contact_stiffness, linear_restitution
 from ..run_folder.log_lines import EMPTIED, HOLE_OPENED, JAMMED, SETTLE_CHECK
 from ..run_folder.summary import FlowState
@@ -34,7 +34,7 @@ class RunContext:
     """What the diagnosis needs to know about the scene (normalised) and its check."""
 
     scene: Scene
-    stability: Stability | None = None
+    stability: StabilityAnalysis | None = None
 
     @property
     def restitution(self) -> float:
