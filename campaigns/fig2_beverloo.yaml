@@ -7,7 +7,7 @@
 # opened from it (the same flux as separate settles: docs/campaigns.md). About 9 min for 13 holes on
 # 2 idle cores (70 s per run).
 #   silo-lmp campaign campaigns/fig2_beverloo.yaml --out runs/fig2
-#   python benchmarks/validate_beverloo.py          # the same campaign + the validation's fit variants
+#   python validation/validate_beverloo.py          # the same campaign + the validation's fit variants
 name: fig2_beverloo
 scene:
   name: fig2

@@ -4,7 +4,7 @@
 # A jam (no exit for protocol.flow.jam_time = 2 time units) is restarted by a random kick to the
 # grains near the hole (protocol.flow.unjam), so each run gives many avalanches (grains between
 # jams) and times to jam. One pile settled once for every hole.
-#   python benchmarks/friction_experiments.py clogging --out runs/friction/clogging
+#   python experiments/friction_experiments.py clogging --out runs/friction/clogging
 name: friction_clogging
 scene:
   name: clog

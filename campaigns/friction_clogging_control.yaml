@@ -1,7 +1,7 @@
 # Control of campaigns/friction_clogging.yaml: the same silo (W = 20 d, N = 400, continuous feed,
 # jam window 2 time units, jams restarted by kicks) with the paper's frictionless disks (no
 # grains.friction_kt), at the two smallest holes, 300 time units each (docs/friction.md).
-#   python benchmarks/friction_experiments.py clogging_control --out runs/friction/clogging0
+#   python experiments/friction_experiments.py clogging_control --out runs/friction/clogging0
 name: friction_clogging_control
 scene:
   name: clog0

@@ -2,7 +2,7 @@
 # (campaigns/fig2_beverloo.yaml) reduced: W = 30 d, N = 1200 (head about 38 d), holes D/d = 5..10,
 # transient 1e4 steps + ten blocks of 5e3 steps, with and without grains.friction_kt; one pile per
 # friction setting (settle once). Beverloo fit over D/d >= 6, as in the paper.
-#   python benchmarks/friction_experiments.py flux --out runs/friction/flux
+#   python experiments/friction_experiments.py flux --out runs/friction/flux
 name: friction_flux
 scene:
   name: fluxf

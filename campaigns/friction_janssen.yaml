@@ -7,7 +7,7 @@
 # default). Hole plugged throughout (flow mode none); the last settle frame of the grain dump and
 # of walls.lammpstrj (the grains' forces on the wall disks) give the side-wall pressure profile,
 # fitted with p(h) = p_inf (1 - exp(-h / lambda)).
-#   python benchmarks/friction_experiments.py janssen --out runs/friction/janssen
+#   python experiments/friction_experiments.py janssen --out runs/friction/janssen
 name: friction_janssen
 scene:
   name: janssen

@@ -2,7 +2,7 @@
 something, or is refused with a message naming the parameter. Reduced units (disks r_c = 1).
 
 The fast ones run here; the very deep head is a validate-marked run. Elastic energy drift,
-very large damping, epsilon = 100 and g x 10 are measured by benchmarks/stability_map.py
+very large damping, epsilon = 100 and g x 10 are measured by validation/stability_map.py
 (the check's refusals for them: tests/test_stability_check.py).
 """
 

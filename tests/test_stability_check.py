@@ -1,7 +1,7 @@
 """The pre-run time-step check (silo_lmp.deck.stability) against measured stability limits.
 
 The (dt stable, dt unstable) pairs are real runs of a 300-disk silo, W = 15, D = 5
-(gamma_s = gamma_n, mu = 0.5; an earlier survey and benchmarks/stability_map.py, docs/stability.md):
+(gamma_s = gamma_n, mu = 0.5; an earlier survey and validation/stability_map.py, docs/stability.md):
 the check must accept the stable dt and refuse the unstable one, naming the key that sets it.
 """
 
@@ -105,7 +105,7 @@ def test_cli_deck_refuses_then_writes_an_unchecked_deck_with_a_warning(tmp_path,
 
 
 def map_scene(dt, gamma):
-    """The stability map's disk silo (benchmarks/stability_map.py): 300 disks, W = 15, D = 5, fill
+    """The stability map's disk silo (validation/stability_map.py): 300 disks, W = 15, D = 5, fill
     packing 0.45, side walls 250 high (weakly damped grains bounce far above the fill)."""
     from silo_lmp.scene import Fill, Protocol
 

@@ -1,6 +1,6 @@
-"""Checks of the pair-style benchmark's pieces (run: python -m pytest benchmarks/ -q, ~10 s).
-
-Not collected by the default suite (testpaths = tests). Reduced LJ units.
+"""Checks of the pair-style benchmark's pieces in benchmarks/ (bench_pair.py and its helpers:
+stiffness matching, pair variants, the silo state, LAMMPS log timings, verdicts), ~10 s.
+Reduced LJ units.
 """
 
 from __future__ import annotations
@@ -8,16 +8,21 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import tempfile
+from pathlib import Path
 
 import pytest
 
-import bench_pair
-from lammps_log import all_runs
-from pair_variants import VARIANTS, parse_candidate
-from silo_state import BASE_SPACING, FALL_DEPTH, SIDE_SPACING, SiloSpec, _box_top, _wall_sites
-from stiffness import WCA_CUT, match_contact, wca_force, wca_stiffness
-from verdict import stats, verdict
+#: the benchmark's scripts import each other by module name, as when run from benchmarks/
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+import bench_pair  # noqa: E402
+from lammps_log import all_runs  # noqa: E402
+from pair_variants import VARIANTS, parse_candidate  # noqa: E402
+from silo_state import BASE_SPACING, FALL_DEPTH, SIDE_SPACING, SiloSpec, _box_top, _wall_sites  # noqa: E402
+from stiffness import WCA_CUT, match_contact, wca_force, wca_stiffness  # noqa: E402
+from verdict import stats, verdict  # noqa: E402
 
 #: relative tolerance of a central finite difference with step FD_STEP on these smooth
 #: functions (truncation ~ h^2 f''' / 6 ~ 1e-10 relative, round-off ~ eps / h ~ 1e-10)

@@ -1,9 +1,9 @@
 """The static-friction experiments of docs/friction.md (beyond the paper), one command each:
 
-    python benchmarks/friction_experiments.py janssen  --out runs/friction/janssen
-    python benchmarks/friction_experiments.py clogging --out runs/friction/clogging
-    python benchmarks/friction_experiments.py flux     --out runs/friction/flux
-    python benchmarks/friction_experiments.py clogging_control --out runs/friction/clogging0
+    python experiments/friction_experiments.py janssen  --out runs/friction/janssen
+    python experiments/friction_experiments.py clogging --out runs/friction/clogging
+    python experiments/friction_experiments.py flux     --out runs/friction/flux
+    python experiments/friction_experiments.py clogging_control --out runs/friction/clogging0
 
 Each runs its committed campaign (campaigns/friction_<name>.yaml; resumable: rerunning skips the
 finished runs; ``--workers`` Dask workers, default 1), then its analysis, and writes the small

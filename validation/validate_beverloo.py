@@ -5,9 +5,9 @@ same code as ``silo-lmp campaign``, resumable, on every core), its measurement i
 (``campaign.results.measure_run``) and its Beverloo fit the campaign's set analysis
 (``DIR/analysis/beverloo``); this script adds the validation's fit variants and figures:
 
-    python benchmarks/validate_beverloo.py                    # runs into runs/fig2_beverloo (resumes)
-    python benchmarks/validate_beverloo.py --analyze-only     # re-fit the finished runs
-    python benchmarks/validate_beverloo.py --holes 6 8 10 12 14 --workers 1
+    python validation/validate_beverloo.py                    # runs into runs/fig2_beverloo (resumes)
+    python validation/validate_beverloo.py --analyze-only     # re-fit the finished runs
+    python validation/validate_beverloo.py --holes 6 8 10 12 14 --workers 1
 
 Protocol (Hirshfeld, Radzyner & Rapaport, PRE 56, 4404 (1997), Secs. III D and IV A), set in the
 campaign file: N = 3000 disks, W = 50 d, granular walls, continuous feed, no dump; each run settles
