@@ -19,6 +19,7 @@ import sys
 import time
 import warnings
 from collections import deque
+from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
@@ -28,10 +29,11 @@ from ..deck.flow import RECYCLE_SEED_OFFSET, jam_steps
 from ..deck.knobs import check_variables
 from ..deck.motion import ROUGH_SEED_OFFSET
 from ..deck.preflight import flow_warnings
-from ..deck.stability import check_timestep
+from ..deck.stability import StabilityAnalysis, check_timestep
 from ..lmp import lammps_env
 from ..progress import Progress, as_progress
 from ..run_folder import RunFolder, RunSteps, RunSummary, Seeds, Stability
+from ..run_folder.summary import FlowState
 from ..run_folder import files as F
 from ..run_folder.log_lines import UNJAM_KICK
 from ..run_folder.ownership import OutputFolder
@@ -192,6 +194,141 @@ def _versions() -> dict:
     return v
 
 
+@dataclass(frozen=True)
+class _Plan:
+    """A run decided before anything is written: the normalised scene, its layout and time-step
+    analysis, the checked deck variables, the engine, and the warnings found before the run."""
+
+    scene: Scene
+    layout: SiloLayout
+    stability: StabilityAnalysis
+    variables: dict
+    engine: str
+    pre_run: list[str]
+
+
+def _engine_for(engine: str, np: int, oversubscribe: bool) -> str:
+    """The engine a run uses (``auto``: python on one rank, lmp on more); refuses an unknown
+    engine, a bad rank count and the in-process engine on several ranks."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    check_ranks(np, oversubscribe)
+    if engine == "auto":
+        engine = "python" if np == 1 else "lmp"
+    if engine == "python" and np > 1:
+        raise ValueError("the in-process python engine runs on one rank; use --engine lmp with --np > 1")
+    return engine
+
+
+def _plan(scene: Scene, engine: str, variables: dict | None, check_dt: bool) -> _Plan:
+    """Normalise the scene, check the variables and the time step; the pre-run warnings (dt near
+    its limit, flow that cannot happen) are kept to be shown at the end of the run."""
+    scene = scene.normalised()
+    variables = check_variables(variables, scene)
+    layout = SiloLayout(scene)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        stab = check_timestep(layout, strict=check_dt)
+    # shown at the end of the run (summary, or the error if a guard stops it), not lost in the scroll
+    pre_run = [str(w.message) for w in caught] + list(flow_warnings(layout))
+    return _Plan(scene, layout, stab, dict(variables or {}), engine, pre_run)
+
+
+def _output_folder(plan: _Plan, out: Path, hooks: RunHooks, overwrite: bool,
+                   scene_file: str | os.PathLike | None) -> OutputFolder:
+    """The run folder's ownership rules (docs/CONTRACTS.md): what the run and its hooks write."""
+    names, patterns = run_outputs(plan.scene)
+    names = names + tuple(hooks.writes) + ((RUN_INPUT,) if hooks.commands else ())
+    return OutputFolder(out, "run", writes=names, patterns=patterns, dirs=(F.DECK_DIR,), overwrite=overwrite,
+                        keep=[scene_file] if scene_file else (), hashed=(F.SCENE_FILE, F.SUMMARY_FILE),
+                        what="run")
+
+
+def _with_warnings(message: str, warns: list[str]) -> str:
+    return message + "".join(f"\n  warning: {w}" for w in warns)
+
+
+def _execute(plan: _Plan, out: Path, np: int, echo: bool, hooks: RunHooks, ctx: RunContext,
+             display: Progress) -> tuple[RunMonitor, dict | None, float]:
+    """Run LAMMPS on the written deck while following its log: (monitor, what the after-deck hook
+    returned, wall time in s). A RunError that stops the run carries the warnings so far."""
+    monitor = RunMonitor(display, plan.scene.dt, GuardLimits(plan.stability.guard_distance,
+                                                             energy_guard(plan.layout)))
+    follower = LogFollower(out / F.LOG_FILE, monitor.feed).start()
+    t0 = time.perf_counter()
+    extra = None
+    try:
+        if plan.engine == "python":
+            extra = _run_python(out, plan.variables, echo, hooks, ctx)
+        else:
+            _run_subprocess(out, np, plan.variables, echo, hooks, ctx)
+    except BaseException as exc:
+        try:
+            follower.stop()
+        finally:
+            monitor.close(failed=True)
+        warns = plan.pre_run + monitor.warnings()
+        if isinstance(exc, RunError) and warns:   # no summary then: the warnings go with the error
+            raise RunError(_with_warnings(str(exc), warns), exc.detector) from None
+        raise
+    wall = time.perf_counter() - t0
+    follower.stop()   # the engine has closed the log: this reads it to the end
+    monitor.close()
+    return monitor, extra, wall
+
+
+def _outcome(plan: _Plan, out: Path, info: LogInfo, log: str, ctx: RunContext,
+             monitor: RunMonitor) -> tuple[str | None, FlowState, list[str]]:
+    """(settle state, flow outcome, what the detectors found) of a finished run; RunError if its
+    results must not be written (NaN in the thermo output, a pile that never came to rest)."""
+    scene = plan.scene
+    if info.nan_in_thermo:
+        raise RunError("run produced NaN in the thermo output; results not written (lower dt)", "nan_thermo")
+    settle_state = "settled" if info.settled else None
+    post: list[str] = []  # what the detectors found in a finished run (shown with the warnings)
+    if info.settled is False:
+        # settle_strict = 0 let an unsettled pile flow: never write up a boiling one
+        verdict = settle_verdict(log, ctx)
+        if verdict.failed:
+            raise RunError(_with_warnings(f"results not written: {verdict.message}",
+                                          plan.pre_run + monitor.warnings()), verdict.state)
+        settle_state = verdict.state
+        post.append(verdict.message)
+    exits = out / F.EXIT_LOG
+    flow = flow_outcome(log, scene.dt, exits.read_text(errors="replace") if exits.is_file() else "")
+    kicks = UNJAM_KICK.find_all(log)
+    if kicks:
+        post.append(f"{len(kicks)} jams restarted by a kick (protocol.flow.unjam; the log's 'kick' lines)")
+    if flow.state == "jammed":
+        window = int(float(plan.variables.get("jam_steps", jam_steps(plan.layout)))) * scene.dt
+        post.append(f"the flow jammed: no grain exited for {window:.3g} time units after the last exit "
+                    f"(step {flow.last_exit_step}); time to jam {flow.time_to_jam:.4g}")
+    return settle_state, flow, post
+
+
+def _summary(plan: _Plan, out: Path, np: int, info: LogInfo, settle_state: str | None, flow: FlowState,
+             warns: list[str], wall: float, extra: dict) -> RunSummary:
+    """The run summary (summary.json, docs/CONTRACTS.md) of a finished run."""
+    scene, stab = plan.scene, plan.stability
+    return RunSummary(
+        scene=scene_to_dict(scene),
+        geometry=plan.layout.run_geometry(),
+        seeds=Seeds(fill=scene.seed, rough_walls=scene.seed + ROUGH_SEED_OFFSET,
+                    recycler=scene.seed + RECYCLE_SEED_OFFSET),
+        steps=RunSteps(settle=info.settle_steps, hole_opened=info.hole_opened_step, final=info.final_step),
+        settled=info.settled, atoms=info.atoms, rest_ke_per_grain=info.rest_ke_per_grain,
+        settle_state=settle_state, flow=flow,
+        wall_time_s=round(wall, 3),
+        stability=Stability(dt=scene.dt, dt_max=stab.dt_max, omega_max=stab.omega_max,
+                            guard_distance=stab.guard_distance,
+                            limit=f"{stab.binding.mode}: {stab.binding.named()}"),
+        engine=plan.engine, np=np, variables=dict(plan.variables), versions=_versions(),
+        exits=info.exits, warnings=tuple(warns),
+        files=tuple(sorted(p.name for p in out.iterdir() if p.is_file() and not p.name.startswith("."))),
+        extra=extra,
+    )
+
+
 def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "auto",
               variables: dict | None = None, echo: bool = False, check_dt: bool = True,
               overwrite: bool = False, scene_file: str | os.PathLike | None = None,
@@ -227,93 +364,21 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
     if not isinstance(scene, Scene):
         raise SceneError("scene", scene, "expected a Scene object (read a YAML file with load_scene)")
     hooks = hooks or RunHooks()
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    check_ranks(np, oversubscribe)
-    if engine == "auto":
-        engine = "python" if np == 1 else "lmp"
-    if engine == "python" and np > 1:
-        raise ValueError("the in-process python engine runs on one rank; use --engine lmp with --np > 1")
+    engine = _engine_for(engine, np, oversubscribe)
     display = as_progress("off" if echo and not isinstance(progress, Progress) else progress)
-    scene = scene.normalised()
-    variables = check_variables(variables, scene)
-    layout = SiloLayout(scene)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        stab = check_timestep(layout, strict=check_dt)
-    # shown at the end of the run (summary, or the error if a guard stops it), not lost in the scroll
-    pre_run = [str(w.message) for w in caught] + list(flow_warnings(layout))
+    plan = _plan(scene, engine, variables, check_dt)
     out = Path(out).resolve()
-    names, patterns = run_outputs(scene)
-    names = names + tuple(hooks.writes) + ((RUN_INPUT,) if hooks.commands else ())
-    with OutputFolder(out, "run", writes=names, patterns=patterns, dirs=(F.DECK_DIR,), overwrite=overwrite,
-                      keep=[scene_file] if scene_file else (), hashed=(F.SCENE_FILE, F.SUMMARY_FILE),
-                      what="run") as folder:
-        prepare(scene, out)
+    with _output_folder(plan, out, hooks, overwrite, scene_file) as folder:
+        prepare(plan.scene, out)
         if hooks.prepared is not None:
             hooks.prepared(out / F.DECK_DIR)
-        ctx = RunContext(scene, stab)
-        monitor = RunMonitor(display, scene.dt, GuardLimits(stab.guard_distance, energy_guard(layout)))
-        follower = LogFollower(out / F.LOG_FILE, monitor.feed).start()
-        t0 = time.perf_counter()
-        extra = None
-        try:
-            if engine == "python":
-                extra = _run_python(out, variables or {}, echo, hooks, ctx)
-            else:
-                _run_subprocess(out, np, variables or {}, echo, hooks, ctx)
-        except BaseException as exc:
-            try:
-                follower.stop()
-            finally:
-                monitor.close(failed=True)
-            warns = pre_run + monitor.warnings()
-            if isinstance(exc, RunError) and warns:   # no summary then: the warnings go with the error
-                raise RunError(str(exc) + "".join(f"\n  warning: {w}" for w in warns), exc.detector) from None
-            raise
-        wall = time.perf_counter() - t0
-        follower.stop()   # the engine has closed the log: this reads it to the end
-        monitor.close()
+        ctx = RunContext(plan.scene, plan.stability)
+        monitor, extra, wall = _execute(plan, out, np, echo, hooks, ctx, display)
         info = monitor.info()
         log = (out / F.LOG_FILE).read_text(errors="replace")
-        if info.nan_in_thermo:
-            raise RunError("run produced NaN in the thermo output; results not written (lower dt)", "nan_thermo")
-        settle_state = "settled" if info.settled else None
-        post: list[str] = []  # what the detectors found in a finished run (shown with the warnings)
-        if info.settled is False:
-            # settle_strict = 0 let an unsettled pile flow: never write up a boiling one
-            verdict = settle_verdict(log, ctx)
-            if verdict.failed:
-                warns = "".join(f"\n  warning: {w}" for w in pre_run + monitor.warnings())
-                raise RunError(f"results not written: {verdict.message}{warns}", verdict.state)
-            settle_state = verdict.state
-            post.append(verdict.message)
-        exits = out / F.EXIT_LOG
-        flow = flow_outcome(log, scene.dt, exits.read_text(errors="replace") if exits.is_file() else "")
-        kicks = UNJAM_KICK.find_all(log)
-        if kicks:
-            post.append(f"{len(kicks)} jams restarted by a kick (protocol.flow.unjam; the log's 'kick' lines)")
-        if flow.state == "jammed":
-            window = int(float((variables or {}).get("jam_steps", jam_steps(layout)))) * scene.dt
-            post.append(f"the flow jammed: no grain exited for {window:.3g} time units after the last exit "
-                        f"(step {flow.last_exit_step}); time to jam {flow.time_to_jam:.4g}")
-        summary = RunSummary(
-            scene=scene_to_dict(scene),
-            geometry=layout.run_geometry(),
-            seeds=Seeds(fill=scene.seed, rough_walls=scene.seed + ROUGH_SEED_OFFSET,
-                        recycler=scene.seed + RECYCLE_SEED_OFFSET),
-            steps=RunSteps(settle=info.settle_steps, hole_opened=info.hole_opened_step, final=info.final_step),
-            settled=info.settled, atoms=info.atoms, rest_ke_per_grain=info.rest_ke_per_grain,
-            settle_state=settle_state, flow=flow,
-            wall_time_s=round(wall, 3),
-            stability=Stability(dt=scene.dt, dt_max=stab.dt_max, omega_max=stab.omega_max,
-                                guard_distance=stab.guard_distance,
-                                limit=f"{stab.binding.mode}: {stab.binding.named()}"),
-            engine=engine, np=np, variables=dict(variables or {}), versions=_versions(),
-            exits=info.exits, warnings=tuple(pre_run + monitor.warnings() + post),
-            files=tuple(sorted(p.name for p in out.iterdir() if p.is_file() and not p.name.startswith("."))),
-            extra={**(hooks.summary or {}), **(extra or {})},
-        )
+        settle_state, flow, post = _outcome(plan, out, info, log, ctx, monitor)
+        summary = _summary(plan, out, np, info, settle_state, flow, plan.pre_run + monitor.warnings() + post,
+                           wall, {**(hooks.summary or {}), **(extra or {})})
         summary.write(out / F.SUMMARY_FILE)
     del folder
     return RunFolder(out)
