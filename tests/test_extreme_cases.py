@@ -20,14 +20,24 @@ def test_a_hole_no_grain_can_pass_is_refused_naming_the_hole():
 
 
 def test_a_container_three_grains_wide_settles_and_reports_its_jam(tmp_path):
-    # W = 3 d, D = 2 d: far below the 4 d where blockage is common; an arch stops the flow
-    s = Scene(name="narrow", grains=Grains(n=60), container=Container(width=3.0, hole=2.0),
+    """W = 3 d, D = 1.5 d: far below the 4 d where blockage is common; an arch stops the flow (at
+    the scene's seed it forms after 13 exits, about 11 time units after the hole opens). The jam is
+    checked against the exit log: a whole jam window without an exit before the run stopped, long
+    before its step cap, and the time to jam is the last exit's."""
+    window = 3000
+    s = Scene(name="narrow", grains=Grains(n=60), container=Container(width=3.0, hole=1.5),
               protocol=Protocol(flow=Flow(steps=30000))).normalised()
-    summ = run_scene(s, tmp_path / "n", engine="python", echo=False, variables={"jam_steps": 3000}).summary
+    summ = run_scene(s, tmp_path / "n", engine="python", echo=False, variables={"jam_steps": window}).summary
     assert summ.settled and summ.atoms is not None
-    assert summ.flow.state in ("jammed", "flowing")
-    if summ.flow.state == "jammed":
-        assert summ.flow.time_to_jam is not None and summ.steps.final < summ.steps.hole_opened + 30000
+    assert summ.flow.state == "jammed"
+    exits = [int(ln.split()[0]) for ln in (tmp_path / "n" / "exits.log").read_text().splitlines()
+             if not ln.startswith("#")]
+    assert 0 < len(exits) == summ.exits
+    assert summ.flow.last_exit_step == max(exits)
+    assert summ.steps.final - max(exits) >= window                  # a whole window without an exit
+    assert summ.steps.final < summ.steps.hole_opened + 30000        # stopped by the jam, not the cap
+    assert summ.flow.time_to_jam == pytest.approx((max(exits) - summ.steps.hole_opened) * s.dt)
+    assert any("the flow jammed" in w for w in summ.warnings)
 
 
 def test_triangles_with_gamma_n_100_pass_the_check_and_settle_without_a_guard(tmp_path):
