@@ -8,9 +8,12 @@ Fig. 7 stopped that way (docs/reproduction.md). The deck puts the rough walls' p
 ROUGH_PLANE_MARGIN outside the limit.
 """
 
-import numpy as np
+import math
 
-from silo_lmp.deck.motion import ROUGH_PLANE_MARGIN, side_walls
+import numpy as np
+import pytest
+
+from silo_lmp.deck.motion import ROUGH_PLANE_MARGIN, rough_plane_margin, side_walls
 from silo_lmp.scene import Container, Grains, Scene, SiloLayout, Walls
 
 #: random old positions tried (fixed seed): enough to hit the rounding case thousands of times
@@ -38,9 +41,31 @@ def test_rounded_placements_at_the_wall_stay_inside_the_rough_planes():
         crossed.append(beyond(placed, limit).any())
         assert not beyond(placed, plane).any()    # never reaches the wall's plane
         assert np.isclose(abs(plane - limit), ROUGH_PLANE_MARGIN, rtol=1e-3)
+        assert rough_plane_margin(limit) == ROUGH_PLANE_MARGIN   # a silo of ordinary width
     assert any(crossed)                           # the failure mode is real without the margin
 
 
-def test_margin_is_far_below_anything_physical():
-    layout = rough_layout()
-    assert ROUGH_PLANE_MARGIN < 1e-6 * layout.scene.grains.diameter
+#: the margin must stay this many rounding errors (units in the last place of the wall position)
+#: clear of the plane: displace_atoms' a + (b - a) is off by at most one
+MIN_MARGIN_ULPS = 1000
+#: and below this fraction of a grain diameter, so that no grain feels the wall moved
+MAX_MARGIN_DIAMETERS = 1e-6
+
+
+def deck_planes(layout):
+    """(xlo, xhi) of the rough walls as LAMMPS reads them: parsed from the rendered deck line."""
+    words = side_walls(layout)[0].line().split()
+    return float(words[words.index("xlo") + 1]), float(words[words.index("xhi") + 1])
+
+
+@pytest.mark.parametrize("width", [12.0, 30.0, 333.3, 2500.0, 20001.7])
+def test_the_deck_keeps_a_margin_far_above_rounding_and_far_below_anything_physical(width):
+    """The margin as written in the deck text (not the Python constant): on both walls, outside
+    the grain-centre limit by many rounding errors of the wall position, and by far less than
+    a grain diameter. The widths include limits that are not short decimals and walls more than
+    1000 lengths out, where the deck's 12 significant digits would round a 1e-9 margin away."""
+    layout = rough_layout(width)
+    lo, hi = deck_planes(layout)
+    d = layout.scene.grains.diameter
+    for margin, limit in ((hi - layout.reflect_hi, layout.reflect_hi), (layout.reflect_lo - lo, layout.reflect_lo)):
+        assert MIN_MARGIN_ULPS * math.ulp(limit) < margin < MAX_MARGIN_DIAMETERS * d, (width, margin)

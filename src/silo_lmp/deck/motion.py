@@ -57,6 +57,16 @@ def thermo_temp_dof(n_bodies: int, disks_per_body: int) -> Command:
 #: NaN coordinates (4 of 7 rough-wall runs of Fig. 7 stopped so, docs/reproduction.md). 1e-9 r_c
 #: is far above the rounding error (~1e-15 r_c) and far below anything physical.
 ROUGH_PLANE_MARGIN = 1.0e-9
+#: ... but the deck writes numbers with 12 significant digits (deck.commands.num), which round a
+#: 1e-9 margin away once the wall is 1000 lengths from the centre: the margin is at least this
+#: fraction of the wall's distance, twice the largest rounding error of the plane and the limit
+#: each (0.5e-11 relative); it only takes over beyond 50 lengths (W > 100), so smaller decks keep 1e-9
+ROUGH_PLANE_MARGIN_REL = 2.0e-11
+
+
+def rough_plane_margin(limit: float) -> float:
+    """How far (length) outside the grain-centre limit ``limit`` a rough wall's plane lies."""
+    return max(ROUGH_PLANE_MARGIN, ROUGH_PLANE_MARGIN_REL * abs(limit))
 
 
 def side_walls(layout: SiloLayout) -> list[Command]:
@@ -69,7 +79,7 @@ def side_walls(layout: SiloLayout) -> list[Command]:
                     comment="elastic side walls: specular reflection, spin unchanged (Sec. III B)")]
     if w.type == "rough":
         t = w.rough_temperature
-        lo, hi = lo - ROUGH_PLANE_MARGIN, hi + ROUGH_PLANE_MARGIN
+        lo, hi = lo - rough_plane_margin(lo), hi + rough_plane_margin(hi)
         return [Fix("side_walls", "grains", "wall/reflect/stochastic",
                     ("diffusive", s.seed + ROUGH_SEED_OFFSET, "xlo", lo, t, 0, 0, 0, "xhi", hi, t, 0, 0, 0,
                      "units", "box"),
