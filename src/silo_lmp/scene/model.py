@@ -21,8 +21,7 @@ from ..run_folder.dump_columns import DEFAULT_SCENE_COLUMNS
 from ..run_folder.files import DUMP_FILE, RESTART_FILE
 from ..run_folder.geometry import GRAIN_MODELS
 from . import defaults as D
-from .checks import SCENE_CHECKS
-from .checks import positive as _positive
+from .checks import SCENE_CHECKS, positive
 from .errors import SceneError
 from .geometry import settled_height  # noqa: F401 (its home is scene.geometry; kept importable from here)
 from .replace import replace_scene
@@ -88,10 +87,10 @@ class Grains:
         if self.n < 1:
             raise SceneError("grains.n", self.n, "must be a positive integer")
         for k in ("epsilon", "sigma", "mass"):
-            _positive(f"grains.{k}", getattr(self, k))
+            positive(f"grains.{k}", getattr(self, k))
         for k in ("gamma_n", "gamma_s", "mu"):
-            _positive(f"grains.{k}", getattr(self, k), strict=False)
-        _positive("grains.friction_kt", self.friction_kt)
+            positive(f"grains.{k}", getattr(self, k), strict=False)
+        positive("grains.friction_kt", self.friction_kt)
         if self.friction_kt is not None:
             if self.model != "disk":
                 raise SceneError("grains.friction_kt", self.friction_kt,
@@ -196,9 +195,9 @@ class Walls:
         return w
 
     def check(self, grains: Grains) -> None:
-        _positive("container.walls.base_spacing", self.base_spacing)
-        _positive("container.walls.side_spacing", self.side_spacing)
-        _positive("container.walls.rough_temperature", self.rough_temperature, strict=False)
+        positive("container.walls.base_spacing", self.base_spacing)
+        positive("container.walls.side_spacing", self.side_spacing)
+        positive("container.walls.rough_temperature", self.rough_temperature, strict=False)
         # a bulk disk must not slip between two wall disks (gap < one disk diameter)
         for k in ("base_spacing", "side_spacing"):
             v = getattr(self, k)
