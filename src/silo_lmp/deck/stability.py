@@ -68,7 +68,7 @@ from ..physics.modes import (
 from ..scene.errors import SceneError
 from ..scene.geometry import BASE_Y, SiloLayout
 
-__all__ = ["Limit", "Stability", "StabilityError", "analyze", "check_timestep", "describe",
+__all__ = ["Limit", "StabilityAnalysis", "StabilityError", "analyze", "check_timestep", "describe",
            "wca_energy", "wca_force", "wca_stiffness"]
 
 #: static-load safety factor: arching concentrates stress on some contacts
@@ -120,8 +120,10 @@ class Limit:
 
 
 @dataclass(frozen=True)
-class Stability:
-    """Stability numbers of a scene (reduced units; see the module docstring).
+class StabilityAnalysis:
+    """The time-step analysis of a scene (``analyze``): every mode's limit and the contact numbers
+    behind them (reduced units; see the module docstring). Not the run summary's record of it
+    (``run_folder.Stability``: dt, dt_max, the binding limit, the guard).
 
     limits: every mode's Limit; dt_max: the smallest STABILITY limit; r_min_load,
     r_min_impact: contact distances under the design load and at the deepest impact;
@@ -167,7 +169,7 @@ class StabilityError(SceneError):
     """dt above a stability limit. ``limit`` is the binding Limit, ``keys`` the scene keys
     (dotted) that set it, with ``dt`` itself first."""
 
-    def __init__(self, dt: float, stability: Stability, source: str | None = None):
+    def __init__(self, dt: float, stability: StabilityAnalysis, source: str | None = None):
         self.stability = stability
         self.limit = stability.binding
         self.keys = ("dt",) + tuple(k for k, _ in self.limit.keys)
@@ -177,7 +179,7 @@ class StabilityError(SceneError):
         return StabilityError(self.value, self.stability, source)
 
 
-def describe(dt: float, st: Stability) -> str:
+def describe(dt: float, st: StabilityAnalysis) -> str:
     """'exceeds the stability limit 4.1e-4 set by grains.gamma_n = 1000 (normal damping ...)'."""
     lim = st.binding
     others = [f"{o.mode} {o.dt_max:.2g}" for o in sorted(st.stability_limits, key=lambda o: o.dt_max)
@@ -210,17 +212,17 @@ def _contact_mass(g) -> float:
     return reduced_mass(body, body)
 
 
-def _impact(geom: SiloLayout) -> tuple[float, float, tuple[tuple[str, object], ...], str]:
+def _impact(layout: SiloLayout) -> tuple[float, float, tuple[tuple[str, object], ...], str]:
     """(speed, fall height, keys, where): the fastest grain expected to hit something."""
-    s = geom.scene
+    s = layout.scene
     g = s.grains
-    fill_top = geom.fill_region[3]
+    fill_top = layout.fill_region[3]
     height = fill_top - BASE_Y
     where = f"a grain falling {height:.3g} from the top of the fill"
     keys: tuple[tuple[str, object], ...] = (("gravity", s.gravity), ("grains.n", g.n),
                                             ("protocol.fill.packing", s.protocol.fill.packing))
-    if geom.periodic_y:
-        box = geom.box
+    if layout.periodic_y:
+        box = layout.box
         height = box[3] - box[2] + s.container.hole
         where = (f"a grain falling {height:.3g} (periodic y: the whole box after passing the hole, "
                  "protocol.flow.mode = periodic)")
@@ -237,9 +239,9 @@ def _impact(geom: SiloLayout) -> tuple[float, float, tuple[tuple[str, object], .
     return math.sqrt(v2), height, keys, where
 
 
-def analyze(geom: SiloLayout) -> Stability:
-    """Every mode's limit for the scene of ``geom`` (module docstring)."""
-    s = geom.scene
+def analyze(layout: SiloLayout) -> StabilityAnalysis:
+    """Every mode's limit for the scene of ``layout`` (module docstring)."""
+    s = layout.scene
     g = s.grains
     eps, sig = g.epsilon, g.sigma
     m_r = _contact_mass(g)
@@ -251,7 +253,7 @@ def analyze(geom: SiloLayout) -> Stability:
     r_load = distance_at_force(load, eps, sig, r_lo=R_SEARCH_LOAD)
     k_load = wca_stiffness(r_load, eps, sig)
 
-    speed, _, imp_keys, where = _impact(geom)
+    speed, _, imp_keys, where = _impact(layout)
     e_imp = 0.5 * g.grain_mass * speed * speed  # all of it into one contact with an immobile partner
     r_imp = distance_at_energy(e_imp, eps, sig, r_lo=R_SEARCH_LOAD)
     k_imp = wca_stiffness(r_imp, eps, sig)
@@ -336,15 +338,15 @@ def analyze(geom: SiloLayout) -> Stability:
     guard = s.protocol.guards.min_distance
     if guard is None:
         guard = distance_at_energy(GUARD_ENERGY_FACTOR * e_imp, eps, sig)
-    return Stability(tuple(limits), r_load, r_imp, k_load, k_imp, m_r, speed, e_imp, guard)
+    return StabilityAnalysis(tuple(limits), r_load, r_imp, k_load, k_imp, m_r, speed, e_imp, guard)
 
 
-def check_timestep(geom: SiloLayout, strict: bool = True) -> Stability:
+def check_timestep(layout: SiloLayout, strict: bool = True) -> StabilityAnalysis:
     """Refuse (StabilityError, a SceneError on ``dt`` naming the keys that set the limit) if dt
     >= dt_max; warn if dt > WARN_FRACTION dt_max, beyond an accuracy limit, or if a user-set
     overlap guard lies above the deepest expected approach."""
-    st = analyze(geom)
-    dt = geom.scene.dt
+    st = analyze(layout)
+    dt = layout.scene.dt
     if dt >= st.dt_max:
         if strict:
             raise StabilityError(dt, st)
@@ -356,7 +358,7 @@ def check_timestep(geom: SiloLayout, strict: bool = True) -> Stability:
         if lim.kind == ACCURACY and dt >= lim.dt_max:
             warnings.warn(f"dt = {dt:g} is above the accuracy limit {lim.dt_max:.2g} of the {lim.mode} set "
                           f"by {lim.named()}", RuntimeWarning, stacklevel=2)
-    user_guard = geom.scene.protocol.guards.min_distance
+    user_guard = layout.scene.protocol.guards.min_distance
     if user_guard is not None and user_guard >= st.r_min_impact:
         warnings.warn(f"protocol.guards.min_distance = {user_guard:g} is above the deepest expected approach "
                       f"{st.r_min_impact:.4g} (impact speed {st.impact_speed:.3g}): the overlap guard may stop "
