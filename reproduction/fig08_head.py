@@ -31,7 +31,7 @@ from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa
 from silo_lmp.plotting._axes import get_axes  # noqa: E402
 from silo_lmp.run_folder import RunFolder  # noqa: E402
 from silo_lmp.scene import scene_from_dict  # noqa: E402
-from silo_lmp.scene.model import settled_height  # noqa: E402
+from silo_lmp.scene.geometry import settled_height  # noqa: E402
 
 STYLE = {"granular": ("o", "C0", "grains (the paper's disks)"),
          "liquid": ("s", "C3", "liquid: gamma_n = 2, no rotation, no transverse force")}

@@ -99,7 +99,7 @@ def test_flux_against_head_uses_the_measured_surface_when_the_flow_is_dumped(tmp
     from silo_lmp.analysis.head import run_head
     from silo_lmp.run_folder import RunFolder
     from silo_lmp.scene import scene_from_dict
-    from silo_lmp.scene.model import settled_height
+    from silo_lmp.scene.geometry import settled_height
 
     dumped = {**BASE, "outputs": {"dump": {"every": 500, "phases": ["flow"]}}}
     spec = campaign_from_dict({

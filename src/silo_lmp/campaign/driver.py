@@ -221,7 +221,7 @@ def analyze_campaign(spec: CampaignSpec, out, index: CampaignIndex) -> dict:
     estimate of the scene as the head of a run without a flow dump."""
     from ..reports.set_report import analyze_set
     from ..scene import scene_from_dict
-    from ..scene.model import settled_height
+    from ..scene.geometry import settled_height
 
     return analyze_set(spec.analysis, spec.measure, out, index,
                        head_estimate=lambda summary: settled_height(scene_from_dict(summary.scene)))

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..run_folder.files import DECK_FILE
+from ..run_folder.jsonfile import atomic_write_text
 from ..run_folder.ownership import OutputFolder
 from ..scene.geometry import SiloLayout
 from ..scene.model import Scene
@@ -76,20 +77,14 @@ def build(scene: Scene, warning: str | None = None) -> Deck:
     return Deck(scene, tuple(cmds), files)
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def write_files(deck: Deck, directory: str | os.PathLike) -> Path:
     """Write a deck's files into ``directory`` with no ownership checks (canonical decks); returns the deck path."""
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     for name, text in deck.files.items():
-        _atomic_write(d / name, text)
+        atomic_write_text(d / name, text)
     path = d / DECK_FILE
-    _atomic_write(path, deck.text)
+    atomic_write_text(path, deck.text)
     return path
 
 

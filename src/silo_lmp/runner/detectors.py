@@ -18,7 +18,8 @@ from ..physics.contact import contact_stiffness, linear_restitution
 from ..run_folder.exit_log import last_exit_step
 from ..run_folder.log_lines import EMPTIED, HOLE_OPENED, JAMMED, SETTLE_CHECK
 from ..run_folder.summary import FlowState
-from ..scene.model import Scene, settled_height
+from ..scene.geometry import settled_height
+from ..scene.model import Scene
 
 #: a pile whose KE per grain stays above this fraction of m_grain g d without decaying boils: every
 #: grain would move at sqrt(0.2 g d), 1.4 d per time unit for the paper's disks -- no pile at all

@@ -33,6 +33,7 @@ from ..deck.stability import StabilityAnalysis, check_timestep
 from ..lmp import lammps_env
 from ..progress import Progress, as_progress
 from ..run_folder import RunFolder, RunSteps, RunSummary, Seeds, Stability
+from ..run_folder.flow_rules import ENGINES, resolve_engine
 from ..run_folder.summary import FlowState
 from ..run_folder import files as F
 from ..run_folder.log_lines import UNJAM_KICK
@@ -45,7 +46,6 @@ from .errors import RunError
 from .hooks import RUN_INPUT, RunHooks
 from .monitor import GuardLimits, LogFollower, LogInfo, RunMonitor, parse_log  # noqa: F401 (re-exported)
 
-ENGINES = ("auto", "python", "lmp")
 #: exception classes the lammps module raises for a LAMMPS error (lammps.core: a bare Exception, or
 #: MPIAbortException)
 LAMMPS_EXCEPTIONS = ("Exception", "MPIAbortException")
@@ -213,8 +213,7 @@ def _engine_for(engine: str, np: int, oversubscribe: bool) -> str:
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     check_ranks(np, oversubscribe)
-    if engine == "auto":
-        engine = "python" if np == 1 else "lmp"
+    engine = resolve_engine(engine, np)
     if engine == "python" and np > 1:
         raise ValueError("the in-process python engine runs on one rank; use --engine lmp with --np > 1")
     return engine

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import yaml
 
+from ..run_folder.jsonfile import atomic_write_text
+
 from .errors import SceneError
 from .model import Scene
 from .schema import from_dict_normalised, to_dict
@@ -130,8 +132,4 @@ def scene_to_yaml(scene: Scene) -> str:
 
 def dump_scene(scene: Scene, path: str | os.PathLike) -> Path:
     """Write the scene as YAML (atomically: temp file + rename)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(scene_to_yaml(scene))
-    os.replace(tmp, path)
-    return path
+    return atomic_write_text(path, scene_to_yaml(scene))

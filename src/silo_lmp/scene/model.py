@@ -23,7 +23,6 @@ from ..run_folder.geometry import GRAIN_MODELS
 from . import defaults as D
 from .checks import SCENE_CHECKS, positive
 from .errors import SceneError
-from .geometry import settled_height  # noqa: F401 (its home is scene.geometry; kept importable from here)
 from .replace import replace_scene
 from .schema import OMIT_IF_NONE, validate
 
