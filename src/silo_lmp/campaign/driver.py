@@ -23,6 +23,7 @@ from ..run_folder.jsonfile import atomic_write_text
 from ..scene.schema import differences, to_dict
 from .errors import CampaignError
 from .execute import execute
+from .lifeline import driver_identity, register_plugin
 from .plan import Plan, build_plan
 from .resume import load_summary, pile_complete, run_complete
 from .spec import CampaignSpec
@@ -69,7 +70,7 @@ def _task(spec, out: Path, kind: str, name: str, scene, options: dict, hash_: st
     owner = cf.piles_dir if kind == "pile" else cf.runs_dir
     return {"kind": kind, "name": name, "campaign": spec.name, "folder": str(owner / name), "owner_dir": str(owner),
             "state_dir": str(cf.state_dir), "scene": to_dict(scene), "options": options, "hash": hash_,
-            "pile_folder": str(pile_folder) if pile_folder else None}
+            "pile_folder": str(pile_folder) if pile_folder else None, "driver": driver_identity()}
 
 
 def _entry(run, out: Path) -> RunEntry:
@@ -202,6 +203,7 @@ def _execute(spec: CampaignSpec, out: Path, plan: Plan, todo: list, index: Campa
                     kind="scheduler" if scheduler else (spec.cluster.kind if spec.cluster else "local"),
                     workers=n_workers if not (scheduler or spec.cluster) else None,
                     start_s=round(time.perf_counter() - t_engine, 3)))
+                register_plugin(client)
                 _submit_and_wait(spec, out, plan, todo, index, client, view, display, n_workers, wait)
                 t_stop = time.perf_counter()
             index.engine.update(stop_s=round(time.perf_counter() - t_stop, 3))

@@ -3,9 +3,11 @@
 A LAMMPS error, a guard, a segfault or an out-of-memory kill ends that process only: the
 task returns ``status: failed`` with the message (the run's own, or how the process ended
 plus the last lines it printed) and the folder, and the campaign goes on. The process runs
-in its own session (process group) with a watchdog thread (``worker``) that kills the group
-(LAMMPS, or mpirun and its ranks) if the Dask worker that started it dies, so a killed
-worker or driver leaves nothing running that could write into a folder later. LAMMPS
+in its own session (process group) tied to the Dask worker and to the campaign driver
+(``lifeline``): a worker whose driver is gone starts nothing, the run's process kills its
+group (LAMMPS, or mpirun and its ranks) as soon as either dies, and the worker kills the
+groups it started when it closes, so a killed worker or driver leaves nothing running that
+could write into a folder later. LAMMPS
 screen output goes to DIR/state/NAME.out, never to the terminal.
 """
 
@@ -23,6 +25,7 @@ import uuid
 from pathlib import Path
 
 from ..run_folder.jsonfile import write_json
+from .lifeline import GROUPS, driver_alive
 from .worker import result_path
 
 #: lines of the process's output quoted when it died without a result
@@ -117,6 +120,9 @@ def execute(task: dict, pile_result: dict | None = None) -> dict:
     if pile_result is not None and pile_result.get("status") != "done":
         return {**base, "status": "failed", "finished": time.time(), "task_wall_s": 0.0,
                 "error": f"its pile {pile_result.get('name')} failed: {pile_result.get('error')}"}
+    if not driver_alive(task.get("driver")):  # a worker outliving its driver hands out nothing, clears nothing
+        return {**base, "status": "failed", "finished": time.time(), "task_wall_s": 0.0,
+                "error": f"not started: the campaign driver (pid {task['driver']['pid']}) is gone"}
     state = Path(task["state_dir"])
     state.mkdir(parents=True, exist_ok=True)
     task_path = state / f"{task['name']}.task.json"
@@ -129,12 +135,18 @@ def execute(task: dict, pile_result: dict | None = None) -> dict:
     fresh_folder(Path(task["folder"]), Path(task["owner_dir"]))
     write_json(task_path, task, indent=1)
     with open(out_path, "w") as log:
-        proc = subprocess.Popen([sys.executable, "-m", "silo_lmp.campaign.worker", str(task_path)],
-                                stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+        cmd = [sys.executable, "-m", "silo_lmp.campaign.worker", str(task_path), "--parent", str(os.getpid())]
+        if task.get("driver"):
+            cmd += ["--driver", json.dumps(task["driver"])]
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                                 cwd=task["folder"], start_new_session=True, env=child_env())
-        write_json(marker, {"pid": proc.pid, "host": base["host"], "started": t0, "attempt": task["attempt"]},
-                   indent=1)
-        rc = proc.wait()
+        GROUPS.add(proc.pid)  # its own session: the group id is its pid
+        try:
+            write_json(marker, {"pid": proc.pid, "host": base["host"], "started": t0, "attempt": task["attempt"]},
+                       indent=1)
+            rc = proc.wait()
+        finally:
+            GROUPS.reap(proc.pid)  # whatever is left of the group (an mpirun whose parent was killed)
     marker.unlink(missing_ok=True)
     try:
         res = json.loads(res_path.read_text())

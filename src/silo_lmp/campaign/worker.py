@@ -1,43 +1,24 @@
 """``python -m silo_lmp.campaign.worker TASK.json``: one run of a campaign in its own process.
 
 Started by ``execute`` for every run, so that a LAMMPS error or crash ends this process
-only. Reads the task (scene, options, folders), runs it, and writes the result (status,
+only. First ties itself to its parent (the Dask worker, ``--parent``) and to the campaign
+driver (``--driver``): it exits at once if either is gone and kills its process group as
+soon as either goes (``lifeline``). Then reads the task (scene, options, folders), runs it, and writes the result (status,
 message) atomically next to the task file; exit status 0 when done, 1 when failed.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-import os
-import signal
 import sys
-import threading
 import time
 import traceback
 from pathlib import Path
 
 from ..scene import scene_from_dict
 from ..run_folder.jsonfile import write_json
-
-
-#: seconds between two checks that the process that started this one is still alive
-WATCH_S = 0.5
-
-
-def _watch_parent() -> None:
-    """Kill this process group (this process, mpirun and its ranks) once the parent dies.
-
-    Runs in a thread: the lammps module releases the GIL in LAMMPS calls, so this works
-    while LAMMPS runs in the main thread."""
-    parent = os.getppid()
-
-    def loop():
-        while True:
-            time.sleep(WATCH_S)
-            if os.getppid() != parent:
-                os.killpg(os.getpgid(0), signal.SIGKILL)
-
-    threading.Thread(target=loop, daemon=True, name="silo-lmp-watch-parent").start()
+from .lifeline import guard
 
 
 def result_path(task_path: Path) -> Path:
@@ -45,9 +26,13 @@ def result_path(task_path: Path) -> Path:
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    task_path = Path(argv[0])
-    _watch_parent()
+    p = argparse.ArgumentParser(prog="python -m silo_lmp.campaign.worker")
+    p.add_argument("task", type=Path)
+    p.add_argument("--parent", type=int, help="pid of the process that started this one (the Dask worker)")
+    p.add_argument("--driver", type=json.loads, help="the campaign driver's identity (JSON: pid, host, start)")
+    args = p.parse_args(sys.argv[1:] if argv is None else argv)
+    guard(args.parent, args.driver)  # before anything else: the campaign may be gone already
+    task_path = args.task
     task = json.loads(task_path.read_text())
     t0 = time.time()
     out = {"name": task["name"], "kind": task["kind"], "started": t0, "attempt": task["attempt"]}

@@ -10,6 +10,7 @@ section or these flags). docs/campaigns.md.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -53,12 +54,18 @@ def _run(args) -> int:
         import dataclasses
 
         spec = dataclasses.replace(spec, cluster=None)
+    def _terminated(signum, frame):  # SIGTERM (a batch system's kill, `kill PID`) ends like Ctrl-C:
+        raise KeyboardInterrupt  # the index says "interrupted", the Dask cluster and its runs are closed
+
+    previous = signal.signal(signal.SIGTERM, _terminated)
     try:
         res = run_campaign(spec, Path(args.out), scheduler=args.scheduler, workers=args.workers,
                            rerun_all=args.rerun_all, analysis=not args.no_analysis, progress=not args.quiet)
     except KeyboardInterrupt:
         print(f"silo-lmp campaign: interrupted; rerun the same command to resume ({args.out})", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(status_table(res.index))
     bev = (res.analysis or {}).get("beverloo") or {}
     for label, f in bev.items():
