@@ -17,7 +17,7 @@ from silo_lmp.lmp import new_lammps
 from silo_lmp.run_folder import SUMMARY_VERSION, FolderInTheWay, RunFolder, RunSummary
 from silo_lmp.runner import RunError, run_scene
 from silo_lmp.scene import (
-    Container, Dump, Flow, Grains, Guards, Outputs, Protocol, Scene, SceneError, Settle, SiloLayout, dump_scene,
+    Container, Dump, Flow, Grains, Guards, Outputs, Protocol, Scene, SceneError, Settle, SiloLayout, dump_scene, load_scene,
 )
 
 CONTRACT_KEYS = {"grain_model", "grain_diameter", "base_y", "hole_lo", "hole_hi", "x_lo", "x_hi", "width",
@@ -67,7 +67,7 @@ def data_positions(deck_dir):
 
 def test_settle_reaches_rest_walls_fixed_plug_removed_n_constant(tmp_path):
     s = small(mode="none")
-    geo = SiloLayout(s)
+    layout = SiloLayout(s)
     lmp = run_in_process(s, tmp_path)
     try:
         ids, x, v, t, m = atoms(lmp)
@@ -79,7 +79,7 @@ def test_settle_reaches_rest_walls_fixed_plug_removed_n_constant(tmp_path):
         start = data_positions(tmp_path / "deck")
         assert np.array_equal(x[t == 2][:, :2], start[start[:, 0] == 2][:, 1:])
         assert np.array_equal(x[t == 3][:, :2], start[start[:, 0] == 3][:, 1:])
-        assert np.allclose(start[start[:, 0] == 2][:, 1:], np.array(geo.base + geo.sides), rtol=0, atol=1e-10)
+        assert np.allclose(start[start[:, 0] == 2][:, 1:], np.array(layout.base + layout.sides), rtol=0, atol=1e-10)
         # no grain fell through the plugged hole
         assert x[grains, 1].min() > 0.0
         n0 = lmp.get_natoms()
@@ -147,7 +147,7 @@ def test_run_scene_python_writes_contract_summary(tmp_path):
     summ = run.summary
     assert summ.settled is True and summ.steps.final == summ.steps.settle + 500 == summ.steps.hole_opened + 500
     assert summ.seeds.fill == s.seed and summ.versions["lammps"] and summ.rest_ke_per_grain < s.protocol.settle.rest_ke
-    assert run.scene == s
+    assert load_scene(run.scene_file) == s and run.scene_dict == run.summary.scene
     assert run.scene_file.is_file() and run.deck_file.is_file() and run.log_file.is_file()
     assert not list(out.glob("*.tmp*")) and not list(out.glob(".*.tmp*"))
 

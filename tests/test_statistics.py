@@ -119,3 +119,25 @@ def test_poisson_flux_error_is_sqrt_n_over_t():
         assert r.vy_error.error == pytest.approx(1.0 / np.sqrt(r.n_exits), rel=0.25)
     assert np.mean(ratios) == pytest.approx(1.0, abs=0.05)
     assert np.all(np.abs(np.array(ratios) - 1.0) < 0.25)
+
+
+def test_error_budget_predicts_the_poisson_length():
+    """analysis.error_budget.run_budget from a run's flux_error: Poisson exits at 40 per time unit
+    reach 1 % after T = 1 / (40 x 0.01^2) = 250 time units = 250000 steps of dt 1e-3 (plus the
+    transient); the predicted length scales as (error / target)^2, whose noise here is ~2 x 9 %:
+    30 % is ~2 sd."""
+    from types import SimpleNamespace
+
+    from silo_lmp.analysis.error_budget import run_budget
+
+    dt, steps, rate = 1.0e-3, 100_000, 40.0
+    rng = np.random.default_rng(11)
+    t = np.sort(rng.uniform(0.0, steps * dt, rng.poisson(rate * steps * dt)))
+    ev = ExitEvents(t / dt, t, np.arange(t.size), np.zeros(t.size), np.zeros(t.size), np.zeros(t.size), "log", dt)
+    fr = measure_flux(ev, 0.0, steps * dt, block_steps=10_000, steady=None)
+    m = SimpleNamespace(flux=fr, geometry=SimpleNamespace(dt=dt, hole=8.0), key={"wall_per_step": 1e-4},
+                        transient_steps=0, summary=SimpleNamespace(wall_time_s=10.0), name="poisson")
+    b = run_budget(m)
+    assert b["rel_error_fine"] == fr.flux_error.rel_error and b["n_eff"] == fr.flux_error.n_eff
+    assert b["flow_steps_to_1pct"] == pytest.approx(250_000, rel=0.3)
+    assert b["flow_steps_to_2pct"] == pytest.approx(b["flow_steps_to_1pct"] / 4, rel=1e-3)

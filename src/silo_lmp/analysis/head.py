@@ -83,7 +83,6 @@ def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0, err
     error: return (mean, standard deviation, SeriesError of the mean over the frames:
     ``statistics.series_error``, the frames' correlation accounted for).
     """
-    import json
     import math
 
     from ..run_folder import RunFolder
@@ -93,7 +92,7 @@ def run_head(folder, transient_steps: int = 0, strip_diameters: float = 2.0, err
     dump = rf.dump_file
     if dump is None or not dump.is_file():
         return None
-    opened = json.loads(rf.summary_file.read_text())["steps"]["hole_opened"]
+    opened = rf.summary.steps.hole_opened
     if opened is None:
         return None
     traj = open_trajectory(dump, rf.geometry, check=False)

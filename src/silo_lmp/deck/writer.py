@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..run_folder.files import DECK_FILE
+from ..run_folder.jsonfile import atomic_write_text
 from ..run_folder.ownership import OutputFolder
 from ..scene.geometry import SiloLayout
 from ..scene.model import Scene
@@ -36,8 +37,8 @@ class Deck:
         return render(self.commands)
 
 
-def header(geom: SiloLayout, warning: str | None = None) -> list[Command]:
-    s = geom.scene
+def header(layout: SiloLayout, warning: str | None = None) -> list[Command]:
+    s = layout.scene
     g = s.grains
     warn = [Blank(comment=f"WARNING: unchecked deck: {warning}")] if warning else []
     return warn + [Blank(comment=(
@@ -55,31 +56,25 @@ def build(scene: Scene, warning: str | None = None) -> Deck:
     """The deck of a scene (normalised first if needed). ``warning``: a sentence put at the top
     of the deck (an expert's unchecked deck, e.g. a time step above the stability limit)."""
     scene = scene.normalised()
-    geom = SiloLayout(scene)
+    layout = SiloLayout(scene)
     cmds: list[Command] = []
-    cmds += header(geom, warning)
-    cmds += system.knobs(geom)
-    cmds += system.system(geom)
-    cmds += system.interactions(geom)
-    cmds += motion.integration(geom)
-    cmds += motion.side_walls(geom)
+    cmds += header(layout, warning)
+    cmds += system.knobs(layout)
+    cmds += system.system(layout)
+    cmds += system.interactions(layout)
+    cmds += motion.integration(layout)
+    cmds += motion.side_walls(layout)
     cmds += motion.enforce2d()
-    cmds += control.monitor(geom)
-    cmds += outputs.dumps_before_settle(geom)
-    cmds += control.settle(geom)
-    cmds += control.open_hole(geom)
-    cmds += outputs.dumps_before_flow(geom)
-    cmds += flow.flow(geom)
-    files = {system.DATA_FILE: SiloData(geom).text()}
+    cmds += control.monitor(layout)
+    cmds += outputs.dumps_before_settle(layout)
+    cmds += control.settle(layout)
+    cmds += control.open_hole(layout)
+    cmds += outputs.dumps_before_flow(layout)
+    cmds += flow.flow(layout)
+    files = {system.DATA_FILE: SiloData(layout).text()}
     if scene.grains.model == "triangle":
-        files[system.MOLECULE_FILE] = molecule_text(geom)
+        files[system.MOLECULE_FILE] = molecule_text(layout)
     return Deck(scene, tuple(cmds), files)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def write_files(deck: Deck, directory: str | os.PathLike) -> Path:
@@ -87,9 +82,9 @@ def write_files(deck: Deck, directory: str | os.PathLike) -> Path:
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     for name, text in deck.files.items():
-        _atomic_write(d / name, text)
+        atomic_write_text(d / name, text)
     path = d / DECK_FILE
-    _atomic_write(path, deck.text)
+    atomic_write_text(path, deck.text)
     return path
 
 

@@ -14,12 +14,16 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .errors import GeometryError, SummaryError
+from .flow_rules import EXIT_LOGGED_MODES, STEADY_FLOW_MODES
 from .geometry import RunGeometry
+from .jsonfile import atomic_write_text
 
 #: format version of summary.json written by this silo-lmp
 SUMMARY_VERSION = 2
 #: versions this silo-lmp reads
 READABLE_VERSIONS = (1, 2)
+#: the ``extra`` entry a settled pile's summary carries (``runner.settle_once``)
+PILE_KEY = "pile"
 #: the summary's own top-level keys (anything else is an ``extra`` entry)
 KNOWN_KEYS = ("version", "scene", "seeds", "versions", "engine", "np", "variables", "steps", "settled", "atoms",
               "rest_ke_per_grain", "settle_state", "flow", "wall_time_s", "stability", "geometry", "files", "exits",
@@ -96,6 +100,78 @@ class RunSummary:
     settle_state: str | None = None
     flow: FlowState = field(default_factory=FlowState)   #: how the flow ended
 
+    # -- accessors (nobody digs in the scene dict) ------------------------------------------
+    @property
+    def flow_mode(self) -> str | None:
+        """The scene's ``protocol.flow.mode`` (none, recycle, periodic, single; None if the scene has none)."""
+        return ((self.scene.get("protocol") or {}).get("flow") or {}).get("mode")
+
+    @property
+    def flow_steps_asked(self) -> int | None:
+        """The flow steps the scene asked for (``protocol.flow.steps``)."""
+        return ((self.scene.get("protocol") or {}).get("flow") or {}).get("steps")
+
+    @property
+    def is_steady(self) -> bool:
+        """Whether the flow mode has a steady flux (``STEADY_FLOW_MODES``)."""
+        return self.flow_mode in STEADY_FLOW_MODES
+
+    @property
+    def writes_exit_log(self) -> bool:
+        """Whether the flow mode's recycler writes an exit log (``EXIT_LOGGED_MODES``)."""
+        return self.flow_mode in EXIT_LOGGED_MODES
+
+    @property
+    def dt(self) -> float:
+        """Time per step (time units)."""
+        return self.geometry.dt
+
+    @property
+    def hole_opened(self) -> int | None:
+        """Step at which the plug was removed."""
+        return self.steps.hole_opened
+
+    @property
+    def n_grains(self) -> int | None:
+        """The scene's ``grains.n``."""
+        return (self.scene.get("grains") or {}).get("n")
+
+    @property
+    def scene_name(self) -> str | None:
+        """The scene's ``name``."""
+        return self.scene.get("name")
+
+    @property
+    def dump_file_name(self) -> str | None:
+        """The grain dump's file name (``outputs.dump.file``; None: the scene asked for no dump)."""
+        dump = (self.scene.get("outputs") or {}).get("dump")
+        return dump["file"] if isinstance(dump, dict) and dump.get("file") else None
+
+    @property
+    def campaign(self) -> dict:
+        """What a campaign recorded of this run (name, hash, options, attempt; empty if none)."""
+        return self.extra.get("campaign") or {}
+
+    @property
+    def flow_budget(self) -> dict | None:
+        """An error-target run's ``flow_budget`` entry (target_error, stopped, block_steps, transient_steps,
+        blocks, rel_error, ...; ``runner.blocks``), None for a fixed-length run."""
+        return self.extra.get("flow_budget")
+
+    @property
+    def settle_once(self) -> dict | None:
+        """A run opened from a settled pile: ``{pile, pile_hole, pile_settle_steps, pile_wall_time_s}``."""
+        return self.extra.get("settle_once")
+
+    @property
+    def pile(self) -> dict | None:
+        """A settled pile's own entry ``{data, hole}`` (``runner.settle_once``), None for other runs."""
+        return self.extra.get(PILE_KEY)
+
+    def steps_dict(self) -> dict:
+        """The steps as their JSON object."""
+        return asdict(self.steps)
+
     @property
     def flow_steps(self) -> int | None:
         """Steps from the hole opening to the end of the run."""
@@ -166,11 +242,7 @@ class RunSummary:
 
     def write(self, path: str | os.PathLike) -> Path:
         """Write as JSON atomically (temporary file in the same folder, then rename)."""
-        p = Path(path)
-        tmp = p.with_name(f".{p.name}.tmp{os.getpid()}")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
-        os.replace(tmp, p)
-        return p
+        return atomic_write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def read(cls, path: str | os.PathLike) -> "RunSummary":

@@ -13,11 +13,13 @@ import re
 from dataclasses import dataclass
 
 from ..deck.preflight import PERIODIC_MIN_LAYERS
-from ..deck.stability import ELASTIC_RESTITUTION, WEAK_RESTITUTION, Stability
+from ..deck.stability import ELASTIC_RESTITUTION, WEAK_RESTITUTION, StabilityAnalysis
 from ..physics.contact import contact_stiffness, linear_restitution
+from ..run_folder.exit_log import last_exit_step
 from ..run_folder.log_lines import EMPTIED, HOLE_OPENED, JAMMED, SETTLE_CHECK
 from ..run_folder.summary import FlowState
-from ..scene.model import Scene, settled_height
+from ..scene.geometry import settled_height
+from ..scene.model import Scene
 
 #: a pile whose KE per grain stays above this fraction of m_grain g d without decaying boils: every
 #: grain would move at sqrt(0.2 g d), 1.4 d per time unit for the paper's disks -- no pile at all
@@ -34,7 +36,7 @@ class RunContext:
     """What the diagnosis needs to know about the scene (normalised) and its check."""
 
     scene: Scene
-    stability: Stability | None = None
+    stability: StabilityAnalysis | None = None
 
     @property
     def restitution(self) -> float:
@@ -210,15 +212,6 @@ def diagnose(text: str, ctx: RunContext | None = None) -> tuple[str | None, str]
     if m:
         return "lammps_error", f"LAMMPS error: {m.group(0)}"
     return "unknown", "LAMMPS failed without an error message (see log.lammps)"
-
-
-def last_exit_step(exit_log_text: str) -> int | None:
-    """Step of the last exit in an exit log (docs/CONTRACTS.md), None if it has none."""
-    last = None
-    for line in exit_log_text.splitlines():
-        if line and not line.startswith("#"):
-            last = int(line.split()[0])
-    return last
 
 
 def flow_outcome(text: str, dt: float, exit_log_text: str = "") -> FlowState:
