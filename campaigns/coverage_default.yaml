@@ -1,4 +1,4 @@
-# Coverage benchmark, the package's default scene (issue 20, items 2 and 5): 8 independent
+# Coverage benchmark, the package's default scene (issue 20, items 2 and 5): 24 independent
 # replicas of what `silo-lmp run --default` runs (scene.presets.default_scene: the paper's disks,
 # N = 3000, W = 50 d, D = 10 d, granular walls, continuous feed, 6e4 flow steps, dumped every 1e3
 # steps), each its own pile and seed, measured with the default protocol (blocks fitted to the
@@ -17,7 +17,7 @@ scene:
     dump: {every: 1000}
 sweep:
   grid:
-    seed: [101, 102, 103, 104, 105, 106, 107, 108]
+    seed: [101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112, 113, 114, 115, 116, 117, 118, 119, 120, 121, 122, 123, 124]
   name: "seed{seed}"
 run: {ranks: 1, settle_once: false}
 analysis:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..run_folder.flow_rules import AUTO_TRANSIENT_BLOCKS
 from .defaults import SAMPLE_STEPS  # noqa: F401  (default fine-series bin, steps)
 from .errors import OptionError, RunTooShortError
 from .exits import ExitEvents
@@ -163,13 +164,22 @@ class FluxResult:
 def measure_flux(events: ExitEvents, t_start: float, t_end: float, dt: float | None = None,
                  block_steps: int = PAPER_BLOCK_STEPS, n_blocks: int = PAPER_N_BLOCKS, steady="auto",
                  sample_steps: int = SAMPLE_STEPS, method: str = "chodera",
-                 wall_per_time: float | None = None) -> FluxResult:
+                 wall_per_time: float | None = None,
+                 min_transient_blocks: int = AUTO_TRANSIENT_BLOCKS) -> FluxResult:
     """Measure the steady flux of one run from its exit events.
 
     t_start, t_end: time span covered by the events (e.g. hole opening and last
     step); dt: time per step (default: the events', from the exit log or the dump); steady: "auto" (detect), a start time, or None (=
     t_start); at most ``n_blocks`` blocks of ``block_steps`` that fit after the
     start are used (at least ``MIN_BLOCKS``, else ValueError).
+
+    min_transient_blocks: with ``steady="auto"`` the steady part never starts earlier than this
+    many blocks after ``t_start`` (default ``AUTO_TRANSIENT_BLOCKS`` = 2, the transient every flow
+    budget reserves; the paper discards 2e4 steps, two of its blocks). The fine-series detection
+    alone can miss the start-up of the flow: in 3 of 8 replicas of the default scene it chose a
+    start 0-1000 steps after the hole opened, and their first block (104.8 and 102.0 against about
+    110 later) held the start-up (docs/statistics.md). When the run is too short for the floor and
+    ``MIN_BLOCKS`` blocks, the start is moved earlier as for a late detection (``steady_capped``).
     """
     for name, v in (("block_steps", block_steps), ("n_blocks", n_blocks), ("sample_steps", sample_steps)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -202,6 +212,11 @@ def measure_flux(events: ExitEvents, t_start: float, t_end: float, dt: float | N
             raise RunTooShortError(f"{exc}: give the steady start (--steady TIME or none) or shorter "
                                    "--sample-steps") from None
         t_steady = t_start + eq.t0 * width
+        if isinstance(min_transient_blocks, bool) or not isinstance(min_transient_blocks, (int, np.integer)) \
+                or min_transient_blocks < 0:
+            raise OptionError(f"measure_flux: min_transient_blocks must be an integer >= 0, got {min_transient_blocks!r}")
+        floor = t_start + np.ceil(min_transient_blocks * block_time / width - 1e-9) * width
+        t_steady = max(t_steady, floor)
         latest = t_end - MIN_BLOCKS * block_time  # keep room for MIN_BLOCKS blocks if the run allows it
         if t_steady > latest >= t_start:
             t_steady = t_start + np.floor((latest - t_start) / width + 1e-9) * width
