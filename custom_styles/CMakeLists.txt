@@ -27,6 +27,7 @@ set(SILO_STYLES
   pair_gran_wca.cpp
   fix_wca_history.cpp
   fix_silo_recycle.cpp
+  fix_silo_wall_rough.cpp
   recycle_options.cpp
   recycle_placement.cpp
   command_silo_recycle.cpp

@@ -11,6 +11,7 @@
 #include "lammps.h"
 #include "command_silo_recycle.h"
 #include "fix_silo_recycle.h"
+#include "fix_silo_wall_rough.h"
 #include "fix_wca_history.h"
 #include "pair_gran_wca.h"
 
@@ -21,6 +22,10 @@ void *pair_gran_wca_creator(LAMMPS *lmp) { return new PairGranWCA(lmp); }
 void *fix_silo_recycle_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSiloRecycle(lmp, argc, argv);
+}
+void *fix_silo_wall_rough_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSiloWallRough(lmp, argc, argv);
 }
 void *fix_wca_history_creator(LAMMPS *lmp, int argc, char **argv)
 {
@@ -48,6 +53,13 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "silo/recycle";
   plugin.info = "silo-lmp continuous feed: exit log, recycling decisions (Hirshfeld et al. 1997, Sec. III C)";
   plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &fix_silo_recycle_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "silo/wall/rough";
+  plugin.info = "silo-lmp randomly rough side walls: diffusive reflection, never divides by v_x "
+                "(Hirshfeld et al. 1997, Sec. III B)";
+  plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &fix_silo_wall_rough_creator;
   (*reg)(&plugin, lmp);
 
   plugin.style = "fix";

@@ -1,0 +1,231 @@
+/* silo-lmp: fix silo/wall/rough -- the randomly rough side walls of a 2D silo
+   (Hirshfeld, Radzyner & Rapaport, Phys. Rev. E 56, 4404 (1997), Sec. III B:
+   "stochastic boundaries which absorb energy and reflect each grain with a
+   much reduced speed in a random direction").
+   Copyright (C) 2026 the silo-lmp developers.  GPL-2.0-or-later.
+
+   fix ID group silo/wall/rough xlo X xhi X temp T seed S [margin M]
+
+   Every step (post_integrate, where fix wall/reflect acts), an atom of the
+   group whose centre is on or beyond a plane (x <= xlo, x >= xhi) for any
+   reason is put back inside and leaves with a velocity drawn from the
+   diffusive (full-accommodation) rule at temperature T, the rule of LAMMPS's
+   fix wall/reflect/stochastic diffusive with a wall at rest:
+
+     s   = sqrt(k_B T / m)
+     v_n = s sqrt(-2 ln(1 - u1))                  (Rayleigh, directed inward)
+     v_t = s sqrt(-2 ln(1 - u2)) cos(2 pi u3)     (Gaussian, mean 0, variance s^2)
+
+   u1, u2, u3 uniform in [0, 1); the spin is unchanged.  Position: mirrored
+   about the plane, x' = 2 xlo - x (2 xhi - x), and clamped to at least
+   `margin` inside (and, with both walls, at most `margin` before the other
+   one); y is unchanged.  Nothing is divided by the velocity, so a grain at
+   rest on the plane, or one pushed through it by its neighbours while moving
+   inward, is handled like any other (wall/reflect/stochastic moves it back
+   along its velocity by the time (x - wall) / v_x: inf/NaN or a jump for
+   v_x ~ 0).
+
+   Random numbers: the three uniforms of a reflection are the SplitMix64
+   stream (recycle_random.h) started at a hash of (seed, atom id, step,
+   wall), so a reflection's velocity depends on which atom hit which wall
+   when, never on which rank owns the atom: the same reflections on any
+   number of ranks.
+
+   Rigid bodies: the rule acts on single atoms; init() refuses atoms that
+   belong to a rigid fix (the scene layer refuses rough walls for triangles).
+
+   Outputs: scalar = number of reflections; vector = (reflections, kinetic
+   energy the walls added (negative: absorbed), largest depth beyond a plane
+   found), all cumulative since the fix was defined, summed (max) over ranks.
+   Docs: docs/scenes.md, "Walls".                                           */
+
+#include "fix_silo_wall_rough.h"
+
+#include "recycle_random.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "modify.h"
+#include "update.h"
+#include "utils.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+const char *const STYLE = "fix silo/wall/rough";
+const double TWO_PI = 6.28318530717958647692;
+const double DEFAULT_MARGIN = 1.0e-9;
+const char *const WALL_NAME[2] = {"xlo", "xhi"};
+
+// SplitMix64's output function (a bijection of 64-bit words)
+inline std::uint64_t mix64(std::uint64_t z)
+{
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+}    // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixSiloWallRough::FixSiloWallRough(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), temperature(-1.0), margin(DEFAULT_MARGIN), seed(0),
+    nreflect_local(0.0), dke_local(0.0), depth_local(0.0)
+{
+  if (domain->dimension != 2)
+    error->all(FLERR, "{} requires a 2d simulation (dimension 2)", STYLE);
+  if (!atom->tag_enable)
+    error->all(FLERR, "{} needs atom ids (its random numbers are keyed on them)", STYLE);
+
+  has_wall[XLO] = has_wall[XHI] = 0;
+  coord[XLO] = coord[XHI] = 0.0;
+  bool have_seed = false;
+  for (int iarg = 3; iarg < narg; iarg += 2) {
+    const std::string key = arg[iarg];
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "{}: keyword {} needs a value (keywords: xlo X, xhi X, temp T, seed S, margin M)",
+                 STYLE, key);
+    if (key == "xlo" || key == "xhi") {
+      const int w = key == "xlo" ? XLO : XHI;
+      if (has_wall[w]) error->all(FLERR, "{}: wall {} given twice", STYLE, key);
+      has_wall[w] = 1;
+      coord[w] = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    } else if (key == "temp") {
+      temperature = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(temperature > 0.0))
+        error->all(FLERR, "{}: temp must be > 0 (the walls' temperature), got {}", STYLE, arg[iarg + 1]);
+    } else if (key == "seed") {
+      const bigint s = utils::bnumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (s <= 0) error->all(FLERR, "{}: seed must be a positive integer, got {}", STYLE, arg[iarg + 1]);
+      seed = (std::uint64_t) s;
+      have_seed = true;
+    } else if (key == "margin") {
+      margin = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(margin > 0.0))
+        error->all(FLERR, "{}: margin must be > 0 (length), got {}", STYLE, arg[iarg + 1]);
+    } else {
+      error->all(FLERR, "{}: unknown keyword {} (allowed: xlo, xhi, temp, seed, margin)", STYLE, key);
+    }
+  }
+  if (!has_wall[XLO] && !has_wall[XHI]) error->all(FLERR, "{}: needs xlo X and/or xhi X", STYLE);
+  if (temperature < 0.0) error->all(FLERR, "{}: needs temp T (> 0)", STYLE);
+  if (!have_seed) error->all(FLERR, "{}: needs seed S (positive integer)", STYLE);
+  if (domain->xperiodic) error->all(FLERR, "{}: x is periodic (boundary p): no side walls there", STYLE);
+  if (has_wall[XLO] && has_wall[XHI] && !(coord[XHI] - coord[XLO] > 2.0 * margin))
+    error->all(FLERR, "{}: xhi ({}) must exceed xlo ({}) by more than twice the margin ({})", STYLE,
+               coord[XHI], coord[XLO], margin);
+  for (int w = 0; w < 2; w++)
+    if (has_wall[w] && (coord[w] + margin == coord[w] || coord[w] - margin == coord[w]))
+      error->all(FLERR, "{}: margin {} is below the rounding error at {} {}: use a larger margin", STYLE,
+                 margin, WALL_NAME[w], coord[w]);
+
+  scalar_flag = 1;
+  extscalar = 0;
+  vector_flag = 1;
+  size_vector = 3;
+  extvector = 0;
+  global_freq = 1;
+  dynamic_group_allow = 1;
+}
+
+int FixSiloWallRough::setmask() { return POST_INTEGRATE; }
+
+/* ---------------------------------------------------------------------- */
+
+void FixSiloWallRough::init()
+{
+  if (utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "{} does not support run_style respa", STYLE);
+  // the rule moves single atoms: an atom of a rigid body would be put back by the body
+  // (fix rigid/small rebuilds its atoms every step), so refuse any overlap
+  int *mask = atom->mask;
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *f = modify->fix[k];
+    if (!f->rigid_flag) continue;
+    int local = 0, global = 0;
+    for (int i = 0; i < atom->nlocal; i++)
+      if ((mask[i] & groupbit) && (mask[i] & f->groupbit)) local = 1;
+    MPI_Allreduce(&local, &global, 1, MPI_INT, MPI_MAX, world);
+    if (global)
+      error->all(FLERR,
+                 "{} {}: atoms of group {} belong to rigid bodies of fix {} ({}); the rough walls act "
+                 "on single atoms",
+                 STYLE, id, group->names[igroup], f->id, f->style);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSiloWallRough::draw(std::uint64_t tag, std::uint64_t step, int wall, double &vn,
+                            double &vt) const
+{
+  std::uint64_t key = mix64(seed + 0x9e3779b97f4a7c15ULL);
+  key = mix64(key + tag);
+  key = mix64(key + step);
+  key = mix64(key + (std::uint64_t) wall);
+  RecycleRandom rng(key);
+  const double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
+  vn = std::sqrt(-2.0 * std::log(1.0 - u1));
+  vt = std::sqrt(-2.0 * std::log(1.0 - u2)) * std::cos(TWO_PI * u3);
+}
+
+void FixSiloWallRough::post_integrate()
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double *rmass = atom->rmass;
+  double *mass = atom->mass;
+  int *type = atom->type;
+  int *mask = atom->mask;
+  tagint *tag = atom->tag;
+  const std::uint64_t step = (std::uint64_t) update->ntimestep;
+  const double lo_in = has_wall[XLO] ? coord[XLO] + margin : -HUGE_VAL;
+  const double hi_in = has_wall[XHI] ? coord[XHI] - margin : HUGE_VAL;
+
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    int w;
+    if (has_wall[XLO] && x[i][0] <= coord[XLO]) w = XLO;
+    else if (has_wall[XHI] && x[i][0] >= coord[XHI]) w = XHI;
+    else continue;
+    const double sign = w == XLO ? 1.0 : -1.0;    // inward normal
+    const double depth = sign * (coord[w] - x[i][0]);
+    double xn = 2.0 * coord[w] - x[i][0];
+    xn = std::min(std::max(xn, lo_in), hi_in);    // also catches x = -inf/+inf
+
+    const double m = rmass ? rmass[i] : mass[type[i]];
+    const double s = std::sqrt(force->boltz * temperature / (m * force->mvv2e));
+    double vn, vt;
+    draw((std::uint64_t) tag[i], step, w, vn, vt);
+    const double vx = sign * s * vn, vy = s * vt;
+    dke_local += 0.5 * m * force->mvv2e * (vx * vx + vy * vy - v[i][0] * v[i][0] - v[i][1] * v[i][1]);
+    nreflect_local += 1.0;
+    if (depth > depth_local) depth_local = depth;
+    x[i][0] = xn;
+    v[i][0] = vx;
+    v[i][1] = vy;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixSiloWallRough::compute_scalar() { return compute_vector(0); }
+
+double FixSiloWallRough::compute_vector(int n)
+{
+  double local[2] = {nreflect_local, dke_local}, sum[2] = {0.0, 0.0}, depth = 0.0;
+  MPI_Allreduce(local, sum, 2, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&depth_local, &depth, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (n == 0) return sum[0];
+  if (n == 1) return sum[1];
+  return depth;
+}
