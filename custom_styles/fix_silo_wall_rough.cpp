@@ -16,7 +16,8 @@
      v_n = s sqrt(-2 ln(1 - u1))                  (Rayleigh, directed inward)
      v_t = s sqrt(-2 ln(1 - u2)) cos(2 pi u3)     (Gaussian, mean 0, variance s^2)
 
-   u1, u2, u3 uniform in [0, 1); the spin is unchanged.  Position: mirrored
+   u1, u2, u3 uniform in [0, 1); the spin is unchanged.  T = 0 is allowed (the
+   grain stops at the wall; wall/reflect/stochastic stops with an error there).  Position: mirrored
    about the plane, x' = 2 xlo - x (2 xhi - x), and clamped to at least
    `margin` inside (and, with both walls, at most `margin` before the other
    one); y is unchanged.  Nothing is divided by the velocity, so a grain at
@@ -101,8 +102,9 @@ FixSiloWallRough::FixSiloWallRough(LAMMPS *lmp, int narg, char **arg) :
       coord[w] = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     } else if (key == "temp") {
       temperature = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      if (!(temperature > 0.0))
-        error->all(FLERR, "{}: temp must be > 0 (the walls' temperature), got {}", STYLE, arg[iarg + 1]);
+      if (!(temperature >= 0.0))
+        error->all(FLERR, "{}: temp must be >= 0 (the walls' temperature; 0: grains stop at the wall), got {}",
+                   STYLE, arg[iarg + 1]);
     } else if (key == "seed") {
       const bigint s = utils::bnumeric(FLERR, arg[iarg + 1], false, lmp);
       if (s <= 0) error->all(FLERR, "{}: seed must be a positive integer, got {}", STYLE, arg[iarg + 1]);
@@ -117,7 +119,7 @@ FixSiloWallRough::FixSiloWallRough(LAMMPS *lmp, int narg, char **arg) :
     }
   }
   if (!has_wall[XLO] && !has_wall[XHI]) error->all(FLERR, "{}: needs xlo X and/or xhi X", STYLE);
-  if (temperature < 0.0) error->all(FLERR, "{}: needs temp T (> 0)", STYLE);
+  if (temperature < 0.0) error->all(FLERR, "{}: needs temp T (>= 0)", STYLE);
   if (!have_seed) error->all(FLERR, "{}: needs seed S (positive integer)", STYLE);
   if (domain->xperiodic) error->all(FLERR, "{}: x is periodic (boundary p): no side walls there", STYLE);
   if (has_wall[XLO] && has_wall[XHI] && !(coord[XHI] - coord[XLO] > 2.0 * margin))

@@ -31,7 +31,7 @@ class FixSiloWallRough : public Fix {
   enum { XLO = 0, XHI = 1 };
   int has_wall[2];
   double coord[2];       // grain-centre planes
-  double temperature;    // wall temperature T (energy units; k_B = 1 in units lj)
+  double temperature;    // wall temperature T >= 0 (energy units; k_B = 1 in units lj)
   double margin;         // a reflected grain is put at least this far inside the plane
   std::uint64_t seed;
 

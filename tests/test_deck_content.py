@@ -49,7 +49,7 @@ def test_same_scene_same_text_and_seed_changes_the_fill():
 def test_disk_deck_has_nothing_it_does_not_use():
     ls = lines(disk())
     for pat in (r"rigid", r"^molecule", r"property/atom", r"stress/atom", r"^dump", r"^restart",
-                r"viscous", r"wall/reflect", r"molecule/intra", r"^thermo \d"):
+                r"viscous", r"wall/reflect", r"silo/wall", r"molecule/intra", r"^thermo \d"):
         assert not has(ls, pat), pat
     assert has(ls, r"^fix integrate grains nve/sphere disc$")
     assert has(ls, r"^processors \* 1 1$")
@@ -97,9 +97,10 @@ def test_wall_types_render_their_commands():
     el = lines(disk(container=Container(width=15, hole=5, walls=Walls(type="elastic"))))
     assert has(el, r"^fix side_walls grains wall/reflect xlo \S+ xhi \S+ units box$")
     ro = lines(disk(container=Container(width=15, hole=5, walls=Walls(type="rough"))))
-    assert has(ro, r"^fix side_walls grains wall/reflect/stochastic diffusive ")
+    assert has(ro, r"^fix side_walls grains silo/wall/rough xlo \S+ xhi \S+ temp 0\.01 seed \d+$")
+    assert not has(ro, "wall/reflect")
     pe = lines(disk(container=Container(width=15, hole=5, walls=Walls(type="periodic"))))
-    assert has(pe, r"^boundary p f p$") and not has(pe, "wall/reflect")
+    assert has(pe, r"^boundary p f p$") and not has(pe, "wall/reflect") and not has(pe, "silo/wall")
     gr = SiloLayout(disk().normalised())
     assert len(gr.sides) > 0
     assert SiloLayout(disk(container=Container(width=15, hole=5, walls=Walls(type="elastic"))).normalised()).sides == []

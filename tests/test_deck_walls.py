@@ -51,8 +51,9 @@ def test_elastic_wall_is_specular_and_keeps_spin():
 def test_rough_wall_absorbs_energy_in_a_random_direction():
     speeds, dirs = [], []
     for seed in (11, 12, 13, 14, 15, 16):
-        v, _, x, geo = bounce("rough", seed=seed)
+        v, w, x, geo = bounce("rough", seed=seed)
         assert x < geo.reflect_hi and v[0] < 0  # sent back into the container
+        assert w == SPIN  # the rule leaves the spin unchanged (as LAMMPS's wall/reflect/stochastic did)
         speeds.append(math.hypot(*v))
         dirs.append(math.atan2(v[1], v[0]))
     # wall temperature 0.01 -> rms speed ~ 0.1, far below the impact speed |v| = 3.04

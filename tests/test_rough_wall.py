@@ -325,3 +325,51 @@ def test_old_fix_depends_on_the_rank_count(tmp_path):
     a, _ = _run_ranks(tmp_path / "np1", 1, OLD_WALLS)
     b, _ = _run_ranks(tmp_path / "np2", 2, OLD_WALLS)
     assert not np.array_equal(a[:, 1:], b[:, 1:])
+
+
+# ---- options ---------------------------------------------------------------------------------
+
+def _define(make_lammps, args):
+    lmp = make_lammps()
+    lmp.commands_list(["units lj", "dimension 2", "atom_style sphere", "boundary f f p",
+                       "region box block -5 5 -5 5 -0.5 0.5 units box", "create_box 1 box",
+                       "create_atoms 1 single -3.0 0 0 units box", "set type 1 mass 1.0",
+                       "fix nve all nve", f"fix w all silo/wall/rough {args}", "fix 2d all enforce2d"])
+    return lmp
+
+
+def test_zero_temperature_stops_the_grain_at_the_wall(make_lammps):
+    """T = 0 (allowed by the scene: rough_temperature >= 0): the grain is put back inside at rest."""
+    lmp = _define(make_lammps, "xlo -2 xhi 2 temp 0 seed 3")
+    lmp.command("set atom 1 vx -1 vy 0.4")
+    lmp.command("run 1")
+    x = np.array(lmp.numpy.extract_atom("x")[0][:2])
+    v = np.array(lmp.numpy.extract_atom("v")[0][:2])
+    assert -2 < x[0] < 2 and np.array_equal(v, [0.0, 0.0])
+
+
+@pytest.mark.parametrize("args,message", [
+    ("xlo 1 xhi 0 temp 0.01 seed 1", "xhi .* must exceed xlo"),
+    ("xlo -2 xhi 2 temp -0.1 seed 1", "temp must be >= 0"),
+    ("xlo -2 xhi 2 temp 0.01", "needs seed"),
+    ("xlo -2 xhi 2 temp 0.01 seed 0", "seed must be a positive integer"),
+    ("xlo -2 xhi 2 seed 1", "needs temp"),
+    ("temp 0.01 seed 1", "needs xlo X and/or xhi X"),
+    ("xlo -2 ylo 2 temp 0.01 seed 1", "unknown keyword ylo"),
+    ("xlo -2 xhi 2 temp 0.01 seed 1 margin 0", "margin must be > 0"),
+    ("xlo 1e12 xhi 2e12 temp 0.01 seed 1", "below the rounding error"),
+])
+def test_bad_options_name_the_keyword(make_lammps, args, message):
+    with pytest.raises(Exception, match=message):
+        _define(make_lammps, args)
+
+
+def test_refuses_atoms_of_rigid_bodies(make_lammps):
+    lmp = make_lammps()
+    lmp.commands_list(["units lj", "dimension 2", "atom_style sphere", "atom_modify map array", "boundary f f p",
+                       "region box block -5 5 -5 5 -0.5 0.5 units box", "create_box 1 box",
+                       "create_atoms 1 single -1.0 0 0 units box", "create_atoms 1 single -0.5 0 0 units box",
+                       "set type 1 mass 1.0", "fix body all rigid single",
+                       "fix w all silo/wall/rough xlo -2 xhi 2 temp 0.01 seed 1", "fix 2d all enforce2d"])
+    with pytest.raises(Exception, match="belong to rigid bodies of fix body"):
+        lmp.command("run 1")

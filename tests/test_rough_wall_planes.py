@@ -1,11 +1,12 @@
 """Rough side walls never meet a recycled grain one rounding error beyond their plane.
 
-The recycler puts a grain against a side wall at the grain-centre limit x_hi - r with v_x = 0;
-``displace_atoms`` adds (target - old x) to the old x, and a + (b - a) exceeds b by one rounding
-error for about one old position in twelve. LAMMPS's ``wall/reflect/stochastic`` then computes its
-collision time (x - wall) / v_x = inf and writes NaN coordinates: four of seven rough-wall runs of
-Fig. 7 stopped that way (docs/reproduction.md). The deck puts the rough walls' planes
-ROUGH_PLANE_MARGIN outside the limit.
+The recycler puts a grain against a side wall at the grain-centre limit x_hi - r with v_x = 0 and its
+inlet velocity; ``displace_atoms`` adds (target - old x) to the old x, and a + (b - a) exceeds b by one
+rounding error for about one old position in twelve. ``fix silo/wall/rough`` reflects any grain on or
+beyond its plane (a new velocity from the wall's rule), so with planes at the limit such a placement
+would lose the recycler's velocity; LAMMPS's ``wall/reflect/stochastic``, used before, divided by
+v_x = 0 there and wrote NaN coordinates (four of seven rough-wall runs of Fig. 7, docs/reproduction.md).
+The deck puts the rough walls' planes ROUGH_PLANE_MARGIN outside the limit.
 """
 
 import numpy as np

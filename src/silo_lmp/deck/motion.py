@@ -51,11 +51,13 @@ def thermo_temp_dof(n_bodies: int, disks_per_body: int) -> Command:
 
 
 #: rough walls' reflecting planes lie this far (length) outside the grain-centre limits: the
-#: recycler puts a grain against a wall at exactly that limit with v_x = 0, displace_atoms adds
-#: (target - old) to the old x, which can land one rounding error beyond the plane, and LAMMPS's
-#: wall/reflect/stochastic then divides by v_x = 0 (its collision time (x - wall) / v_x) and writes
-#: NaN coordinates (4 of 7 rough-wall runs of Fig. 7 stopped so, docs/reproduction.md). 1e-9 r_c
-#: is far above the rounding error (~1e-15 r_c) and far below anything physical.
+#: recycler puts a grain against a wall at exactly that limit with v_x = 0 and its inlet velocity,
+#: and displace_atoms adds (target - old) to the old x, which can land one rounding error beyond the
+#: limit. fix silo/wall/rough reflects a grain on or beyond its plane (new velocity from the wall's
+#: rule); with the planes at the limits such a placement would count as a wall hit and lose the
+#: recycler's velocity. (LAMMPS's wall/reflect/stochastic, used before, divided by v_x = 0 there and
+#: wrote NaN coordinates.) 1e-9 r_c is far above the rounding error (~1e-15 r_c) and far below
+#: anything physical.
 ROUGH_PLANE_MARGIN = 1.0e-9
 
 
@@ -68,13 +70,16 @@ def side_walls(geom: SiloLayout) -> list[Command]:
         return [Fix("side_walls", "grains", "wall/reflect", ("xlo", lo, "xhi", hi, "units", "box"),
                     comment="elastic side walls: specular reflection, spin unchanged (Sec. III B)")]
     if w.type == "rough":
+        # silo-lmp's own fix (custom_styles/fix_silo_wall_rough.cpp, docs/scenes.md): LAMMPS's
+        # wall/reflect/stochastic divides by v_x and throws or loses grains at the plane (issue 22)
         t = w.rough_temperature
         lo, hi = lo - ROUGH_PLANE_MARGIN, hi + ROUGH_PLANE_MARGIN
-        return [Fix("side_walls", "grains", "wall/reflect/stochastic",
-                    ("diffusive", s.seed + ROUGH_SEED_OFFSET, "xlo", lo, t, 0, 0, 0, "xhi", hi, t, 0, 0, 0,
-                     "units", "box"),
-                    comment="randomly rough side walls: grains leave in a random direction with a much "
-                    f"reduced speed\n(diffusive reflection at temperature {t:g}; Sec. III B)")]
+        return [Fix("side_walls", "grains", "silo/wall/rough",
+                    ("xlo", lo, "xhi", hi, "temp", t, "seed", s.seed + ROUGH_SEED_OFFSET),
+                    comment="randomly rough side walls (Sec. III B): they absorb energy and reflect each grain "
+                    "with a much\nreduced speed in a random direction. A grain on or beyond a plane is mirrored "
+                    "back inside and\nleaves with v_n = s sqrt(-2 ln u1) inward, v_t = s N(0,1), s = sqrt(T/m), "
+                    f"T = {t:g} (u1 uniform;\nspin unchanged)")]
     return []
 
 
