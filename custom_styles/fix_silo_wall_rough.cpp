@@ -17,14 +17,25 @@
      v_t = s sqrt(-2 ln(1 - u2)) cos(2 pi u3)     (Gaussian, mean 0, variance s^2)
 
    u1, u2, u3 uniform in [0, 1); the spin is unchanged.  T = 0 is allowed (the
-   grain stops at the wall; wall/reflect/stochastic stops with an error there).  Position: mirrored
-   about the plane, x' = 2 xlo - x (2 xhi - x), and clamped to at least
-   `margin` inside (and, with both walls, at most `margin` before the other
-   one); y is unchanged.  Nothing is divided by the velocity, so a grain at
-   rest on the plane, or one pushed through it by its neighbours while moving
-   inward, is handled like any other (wall/reflect/stochastic moves it back
-   along its velocity by the time (x - wall) / v_x: inf/NaN or a jump for
-   v_x ~ 0).
+   grain stops at the wall; wall/reflect/stochastic stops with an error there).
+   Position: the grain continues from the plane with its new velocity for the
+   time tau since it crossed,
+
+     tau = d / v_out   if v_out dt > d  (it crossed the plane during this step)
+         = dt          otherwise        (at rest, moving inward, pushed through,
+                                         placed there: any reason)
+     x'  = x_wall + v_n tau   (at least `margin` inside; with both walls at
+                               most `margin` before the other one)
+     y'  = y + (v_t - v_y) tau
+
+   with d >= 0 the depth beyond the plane and v_out the outward normal speed
+   before.  This is wall/reflect/stochastic's placement wherever that one is
+   well defined (it uses tau = d / v_x always: inf/NaN for v_x = 0, a jump of
+   ~1 d for |v_x| ~ 1e-9, a grain left outside for v_x pointing inward); the
+   quotient is only formed when it is below dt.  A mirror x' = 2 x_wall - x
+   was tried first: it puts a fast grain back at its incoming speed although
+   it leaves at ~s, pushing it into its neighbours: a settled pile against
+   the walls stays more agitated (measured: docs/scenes.md, "Walls").
 
    Random numbers: the three uniforms of a reflection are the SplitMix64
    stream (recycle_random.h) started at a hash of (seed, atom id, step,
@@ -192,6 +203,7 @@ void FixSiloWallRough::post_integrate()
   const std::uint64_t step = (std::uint64_t) update->ntimestep;
   const double lo_in = has_wall[XLO] ? coord[XLO] + margin : -HUGE_VAL;
   const double hi_in = has_wall[XHI] ? coord[XHI] - margin : HUGE_VAL;
+  const double dt = update->dt;
 
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
@@ -200,19 +212,28 @@ void FixSiloWallRough::post_integrate()
     else if (has_wall[XHI] && x[i][0] >= coord[XHI]) w = XHI;
     else continue;
     const double sign = w == XLO ? 1.0 : -1.0;    // inward normal
-    const double depth = sign * (coord[w] - x[i][0]);
-    double xn = 2.0 * coord[w] - x[i][0];
-    xn = std::min(std::max(xn, lo_in), hi_in);    // also catches x = -inf/+inf
+    const double depth = sign * (coord[w] - x[i][0]);    // >= 0 (inf for x = -+inf)
+    const double vout = -sign * v[i][0];                 // outward normal speed before
 
     const double m = rmass ? rmass[i] : mass[type[i]];
     const double s = std::sqrt(force->boltz * temperature / (m * force->mvv2e));
     double vn, vt;
     draw((std::uint64_t) tag[i], step, w, vn, vt);
     const double vx = sign * s * vn, vy = s * vt;
+
+    // time since the crossing: depth / vout if the grain crossed the plane during this step
+    // (vout dt > depth, so the quotient is < dt), else dt (found beyond for another reason:
+    // at rest, moving inward, pushed through, placed there); never a division by ~0
+    const double tau = (vout * dt > depth) ? depth / vout : dt;
+    double xn = coord[w] + vx * tau;
+    xn = std::min(std::max(xn, lo_in), hi_in);
+    const double yn = x[i][1] + (vy - v[i][1]) * tau;
+
     dke_local += 0.5 * m * force->mvv2e * (vx * vx + vy * vy - v[i][0] * v[i][0] - v[i][1] * v[i][1]);
     nreflect_local += 1.0;
     if (depth > depth_local) depth_local = depth;
     x[i][0] = xn;
+    x[i][1] = yn;
     v[i][0] = vx;
     v[i][1] = vy;
   }

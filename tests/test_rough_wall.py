@@ -1,14 +1,15 @@
 """fix silo/wall/rough: the paper's randomly rough side walls (Sec. III B), robust at the plane.
 
-The rule (docs/scenes.md, "Walls"): a grain whose centre is on or beyond a plane is mirrored back
-inside (at least ``margin`` inside) and leaves with v_n = s sqrt(-2 ln(1 - u1)) (Rayleigh, inward),
-v_t = s N(0, 1), s = sqrt(k_B T / m): the rule of LAMMPS's ``fix wall/reflect/stochastic
-diffusive`` with a wall at rest, which the decks used before. Checked here:
+The rule (docs/scenes.md, "Walls"): a grain whose centre is on or beyond a plane leaves with
+v_n = s sqrt(-2 ln(1 - u1)) (Rayleigh, inward), v_t = s N(0, 1), s = sqrt(k_B T / m): the rule of
+LAMMPS's ``fix wall/reflect/stochastic diffusive`` with a wall at rest, which the decks used before;
+it is put at plane + v_n,new tau (at least ``margin`` inside), tau = the time since it crossed
+(d / v_out if it crossed during this step, else dt: never a division by v_x ~ 0). Checked here:
 
 * the three failure cases of issue 22 (a grain 2e-9 beyond the plane with v_x = 0, +1e-9, -1e-9),
   on both walls, a grain exactly on the plane and one far beyond: after one step it is inside,
-  finite, and displaced by no more than its own free-flight step plus the mirror (twice its
-  depth); the same cases with the old fix show the failure is real;
+  finite, displaced by no more than its own step, exactly where the rule puts it; the same cases
+  with the old fix show the failure is real;
 * the reflected velocities against the rule's analytic moments and distributions, and against
   LAMMPS's own fix (two-sample test: the rule is kept);
 * the bookkeeping: N constant, the walls' reported energy change is the whole change;
@@ -80,20 +81,51 @@ def _start(side, depth, vx_out):
     return HI + depth, vx_out
 
 
+def _own_step_bound(vx0, vy0, v_new, depth):
+    """How far one step may move a grain: back to the plane (its depth), one step at its old speed
+    (with gravity) and one at its new one, plus the margin."""
+    return depth + (math.hypot(vx0, vy0) + G * DT + math.hypot(*v_new)) * DT + MARGIN
+
+
+def _expected(side, x0, vx0, vy0, v_after):
+    """The rule's position from the start state and the drawn velocity (read after the step: no x
+    force, gravity adds -g dt/2 to v_y after the wall): tau = d / v_out if the grain crossed during
+    the step (v_out dt > d), else dt; x' = plane + v_n,new tau (at least MARGIN inside);
+    y' = y + (v_t,new - v_t,old) tau."""
+    plane, inward = (LO, 1.0) if side == "xlo" else (HI, -1.0)
+    vy_half = vy0 - 0.5 * G * DT
+    x1, y1 = x0 + vx0 * DT, vy_half * DT
+    depth, vout = inward * (plane - x1), -inward * vx0
+    tau = depth / vout if vout * DT > depth else DT
+    vx_new, vy_new = v_after[0], v_after[1] + 0.5 * G * DT
+    x = plane + inward * max(abs(vx_new) * tau, MARGIN)
+    return np.array([x, y1 + (vy_new - vy_half) * tau])
+
+
 @pytest.mark.parametrize("side,depth,vx_out", CASES)
 def test_grain_beyond_the_plane_is_put_back_inside(make_lammps, side, depth, vx_out):
     x0, vx0 = _start(side, depth, vx_out)
     x, v = _one_step(make_lammps, x0, vx0, VY0)
     assert np.isfinite(x).all() and np.isfinite(v).all()
     assert LO < x[0] < HI
-    # its own step: free flight over dt (speed and gravity), plus the mirror: twice its depth
-    # after the drift, plus the margin; y is never touched by the wall
-    own = math.hypot(vx0, VY0) * DT + G * DT**2
-    assert abs(x[0] - x0) <= own + 2 * (depth + own) + MARGIN
-    assert abs(x[1] - 0.0) <= own
     # inward, at most a few wall speeds (a draw beyond 10 s has probability e^-50)
     inward = v[0] if side == "xlo" else -v[0]
     assert 0.0 <= inward < 10 * S and abs(v[1]) < 10 * S + G * DT
+    # displaced by no more than its own step (issue 22: the old fix jumped ~1 d, or to -inf)
+    bound = _own_step_bound(vx0, VY0, v, depth)
+    assert abs(x[0] - x0) <= bound and abs(x[1]) <= bound
+    # and exactly where the rule puts it
+    assert np.allclose(x, _expected(side, x0, vx0, VY0, v), rtol=0, atol=1e-12)
+
+
+def test_a_grain_that_crossed_during_the_step_continues_with_its_new_velocity(make_lammps):
+    """The regular case (where LAMMPS's fix is right too): a grain moving outward at speed 1 that
+    crosses the plane at mid-step is put at plane + v_n,new dt / 2 (the remaining half step at its
+    new velocity)."""
+    x0 = LO + 0.5 * 1.0 * DT
+    x, v = _one_step(make_lammps, x0, -1.0, VY0)
+    assert np.allclose(x, _expected("xlo", x0, -1.0, VY0, v), rtol=0, atol=1e-12)
+    assert math.isclose(x[0] - LO, v[0] * DT / 2, rel_tol=1e-6)
 
 
 @pytest.mark.parametrize("vx_out", [0.0, 1e-9, -1e-9])
@@ -104,16 +136,17 @@ def test_the_old_fix_fails_these_cases(make_lammps, vx_out):
         x, v = _one_step(make_lammps, x0, vx0, VY0, wall="stochastic")
     except Exception:  # lost atom (thrown out of the box): failed as well
         return
-    own = math.hypot(vx0, VY0) * DT + G * DT**2
-    bad = (not np.isfinite(x).all() or not (LO < x[0] < HI) or abs(x[1]) > own
-           or abs(x[0] - x0) > own + 2 * (DEPTH + own) + MARGIN)
+    bound = _own_step_bound(vx0, VY0, v, DEPTH) if np.isfinite(v).all() else 0.0
+    bad = (not np.isfinite(x).all() or not (LO < x[0] < HI) or abs(x[1]) > bound or abs(x[0] - x0) > bound)
     assert bad
 
 
-def test_deep_beyond_both_planes_is_clamped_inside(make_lammps):
-    """A grain beyond xlo by more than the width: the mirror would land beyond xhi, so it is clamped."""
-    x, v = _one_step(make_lammps, LO - (HI - LO) - 1.0, 0.0, 0.0)
-    assert math.isclose(x[0], HI - MARGIN, abs_tol=1e-12) and v[0] > 0.0
+def test_far_beyond_both_planes_is_put_just_inside(make_lammps):
+    """A grain beyond xlo by more than the width (placed there, say): one step of its new velocity
+    inside xlo, not thrown along its old velocity."""
+    x0 = LO - (HI - LO) - 1.0
+    x, v = _one_step(make_lammps, x0, 0.0, 0.0)
+    assert v[0] > 0.0 and math.isclose(x[0], LO + v[0] * DT, rel_tol=1e-9)
 
 
 # ---- the reflected velocities --------------------------------------------------------------
@@ -339,13 +372,15 @@ def _define(make_lammps, args):
 
 
 def test_zero_temperature_stops_the_grain_at_the_wall(make_lammps):
-    """T = 0 (allowed by the scene: rough_temperature >= 0): the grain is put back inside at rest."""
+    """T = 0 (allowed by the scene: rough_temperature >= 0): the grain is put back inside at rest,
+    the margin inside the plane."""
     lmp = _define(make_lammps, "xlo -2 xhi 2 temp 0 seed 3")
     lmp.command("set atom 1 vx -1 vy 0.4")
     lmp.command("run 1")
     x = np.array(lmp.numpy.extract_atom("x")[0][:2])
     v = np.array(lmp.numpy.extract_atom("v")[0][:2])
-    assert -2 < x[0] < 2 and np.array_equal(v, [0.0, 0.0])
+    assert np.array_equal(v, [0.0, 0.0])
+    assert x[0] == pytest.approx(-2 + MARGIN, abs=1e-13)  # the plane + v_n,new tau = the plane: the margin
 
 
 @pytest.mark.parametrize("args,message", [

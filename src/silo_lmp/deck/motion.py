@@ -77,9 +77,9 @@ def side_walls(geom: SiloLayout) -> list[Command]:
         return [Fix("side_walls", "grains", "silo/wall/rough",
                     ("xlo", lo, "xhi", hi, "temp", t, "seed", s.seed + ROUGH_SEED_OFFSET),
                     comment="randomly rough side walls (Sec. III B): they absorb energy and reflect each grain "
-                    "with a much\nreduced speed in a random direction. A grain on or beyond a plane is mirrored "
-                    "back inside and\nleaves with v_n = s sqrt(-2 ln u1) inward, v_t = s N(0,1), s = sqrt(T/m), "
-                    f"T = {t:g} (u1 uniform;\nspin unchanged)")]
+                    "with a much\nreduced speed in a random direction. A grain on or beyond a plane leaves it "
+                    "with v_n = s sqrt(-2 ln u1)\ninward, v_t = s N(0,1), s = sqrt(T/m), T = "
+                    f"{t:g} (u1 uniform; spin unchanged), from the plane\n(docs/scenes.md, Walls)")]
     return []
 
 
