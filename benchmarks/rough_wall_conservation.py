@@ -27,6 +27,8 @@ import sys
 import time
 from pathlib import Path
 
+from silo_lmp.analysis.exits import read_exit_log
+from silo_lmp.analysis.flux import measure_flux
 from silo_lmp.deck import write_deck
 from silo_lmp.lmp import lammps_env
 from silo_lmp.scene import scene_from_dict
@@ -34,6 +36,9 @@ from silo_lmp.scene import scene_from_dict
 HOLE = 10
 SEED = 12345
 THERMO = 1000
+DT = 1e-3
+#: the Fig. 7 campaign's measurement: transient 2e4 flow steps, then (up to) ten blocks of 1e4 steps
+TRANSIENT, BLOCK, N_BLOCKS = 20000, 10000, 10
 OLD_FIX = ("fix side_walls grains wall/reflect/stochastic diffusive {seed} xlo {lo} {t} 0 0 0 "
            "xhi {hi} {t} 0 0 0 units box")
 
@@ -93,6 +98,18 @@ def parse(log: str, fix: str) -> dict:
     return out
 
 
+def flux(folder: Path, rec: dict) -> dict:
+    """The campaign's flux measurement (mean and standard error over the blocks that fit before the run
+    ended) from the run's exit log, so new and old fixes can be compared."""
+    start = rec["hole_opened_step"]
+    if start is None or rec["flow_steps_reached"] < TRANSIENT + 2 * BLOCK:
+        return {}
+    ev = read_exit_log(folder / "exits.log", DT)
+    end = start + rec["flow_steps_reached"]
+    f = measure_flux(ev, start * DT, end * DT, steady=(start + TRANSIENT) * DT, block_steps=BLOCK, n_blocks=N_BLOCKS)
+    return {"flux": f.flux.mean, "flux_sem": f.flux.sem, "flux_blocks": f.flux.n_blocks}
+
+
 def run_one(work: Path, width: float, fix: str, flow_steps: int) -> dict:
     folder = work / f"{fix}_W{width:g}"
     prepare(folder, width, fix, flow_steps)
@@ -104,6 +121,7 @@ def run_one(work: Path, width: float, fix: str, flow_steps: int) -> dict:
            "returncode": p.returncode, "wall_time_s": round(wall, 1), **parse(p.stdout + p.stderr, fix)}
     rec["n_constant"] = (p.returncode == 0 and rec["flow_done_step"] is not None
                          and rec["atom_counts_seen"] == [rec["atoms_at_opening"]])
+    rec.update(flux(folder, rec))
     return rec
 
 
@@ -114,7 +132,15 @@ def main(argv=None) -> int:
     ap.add_argument("--fixes", nargs="+", choices=["new", "old"], default=["new", "old"])
     ap.add_argument("--flow-steps", type=int, default=120000)
     ap.add_argument("--results", type=Path, default=None, help="JSON-lines file the records are appended to")
+    ap.add_argument("--no-run", action="store_true",
+                    help="only add the flux measurement to the --results records from their run folders in --work")
     a = ap.parse_args(argv)
+    if a.no_run:
+        recs = [json.loads(ln) for ln in a.results.read_text().splitlines() if ln.strip()]
+        for r in recs:
+            r.update(flux(a.work / f"{r['fix']}_W{r['W']:g}", r))
+        a.results.write_text("".join(json.dumps(r) + "\n" for r in recs))
+        return 0
     for fix in a.fixes:
         for w in a.widths:
             rec = run_one(a.work, w, fix, a.flow_steps)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from silo_lmp.deck import write_deck
-from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene
+from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene, Walls
 
 BIN = Path(sys.executable).parent
 SHORT_STEPS = 400
@@ -46,6 +46,10 @@ def run(scene, work: Path, np_: int) -> np.ndarray:
 
 SCENES = {
     "disks": Scene(name="mpi_disks", grains=Grains(n=300), container=Container(width=16, hole=5),
+                   protocol=Protocol(flow=Flow(mode="none"))),
+    # rough walls (about 10 reflections in these steps): their random numbers are keyed on atom id, step
+    # and wall, not on the rank (LAMMPS's wall/reflect/stochastic seeds one stream per rank)
+    "rough": Scene(name="mpi_rough", grains=Grains(n=300), container=Container(width=16, hole=5, walls=Walls(type="rough")),
                    protocol=Protocol(flow=Flow(mode="none"))),
     "triangles": Scene(name="mpi_tri", grains=Grains(model="triangle", n=60), container=Container(width=20, hole=8),
                        protocol=Protocol(flow=Flow(mode="none"))),
