@@ -29,6 +29,7 @@ def test_doctor_reports_ok():
     lines, problems = diagnose()
     assert problems == [], problems
     assert any("gran/wca" in line and "registered" in line for line in lines)
+    assert any("silo/wall/rough" in line and "registered" in line for line in lines)
 
 
 def test_new_lammps_has_style():

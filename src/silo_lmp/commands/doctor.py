@@ -9,8 +9,9 @@ from pathlib import Path
 from .._plugin import mpich_libdir, plugin_dir
 from ..lmp import new_lammps
 
-#: styles the plugin must register, as (category, name)
-REQUIRED_STYLES = [("pair", "gran/wca")]
+#: styles the plugin must register, as (category, name); silo/wall/rough is the newest (a plugin built
+#: before it runs every deck but the rough-wall ones)
+REQUIRED_STYLES = [("pair", "gran/wca"), ("fix", "silo/wall/rough")]
 
 
 def diagnose() -> tuple[list[str], list[str]]:
@@ -43,7 +44,7 @@ def diagnose() -> tuple[list[str], list[str]]:
         lines.append(f"LAMMPS:        {lmp.version()} ({'MPI' if lmp.has_mpi_support else 'serial'})")
         for cat, name in REQUIRED_STYLES:
             ok = lmp.has_style(cat, name)
-            lines.append(f"{cat} {name + ':':<11}{'registered' if ok else 'MISSING'}")
+            lines.append(f"{cat + ' ' + name + ':':<21}{'registered' if ok else 'MISSING'}")
             if not ok:
                 problems.append(
                     f"{cat} style {name} is not registered (plugin folder {pdir}; "
