@@ -2,11 +2,11 @@
 LAMMPS's fix wall/reflect/stochastic, which the decks used before.
 
 Usage:  python benchmarks/rough_wall_conservation.py --work DIR [--widths 20 40 60] [--fixes new old]
-            [--flow-steps 120000] [--results FILE]
+            [--flow-steps 120000] [--ranks 1] [--results FILE] [--no-run]
 
 Each run is the Fig. 7 campaign's rough-wall scene (campaigns/fig07_width.yaml: disks, D = 10 d,
 N = 50 W, continuous feed, seed 12345, 1.2e5 flow steps) at width W, written by silo-lmp's deck
-writer and run by plain ``lmp`` on one rank (one run at a time). ``old`` replaces the deck's
+writer and run by plain ``lmp`` on one rank (or ``mpirun -np RANKS lmp``; one run at a time). ``old`` replaces the deck's
 side-wall line by the command the deck writer produced before (wall/reflect/stochastic diffusive,
 same planes, temperature and seed). The deck's ``thermo_modify lost error`` stops a run at the
 first lost grain; the thermo atom count is recorded every 1000 steps. For the new fix the flow
@@ -110,14 +110,21 @@ def flux(folder: Path, rec: dict) -> dict:
     return {"flux": f.flux.mean, "flux_sem": f.flux.sem, "flux_blocks": f.flux.n_blocks}
 
 
-def run_one(work: Path, width: float, fix: str, flow_steps: int) -> dict:
-    folder = work / f"{fix}_W{width:g}"
+def run_folder(work: Path, width: float, fix: str, ranks: int = 1) -> Path:
+    return work / (f"{fix}_W{width:g}" + (f"_np{ranks}" if ranks > 1 else ""))
+
+
+def run_one(work: Path, width: float, fix: str, flow_steps: int, ranks: int = 1) -> dict:
+    folder = run_folder(work, width, fix, ranks)
     prepare(folder, width, fix, flow_steps)
+    cmd = [str(Path(sys.executable).with_name("lmp")), "-in", "in.silo", "-log", "log.lammps"]
+    if ranks > 1:
+        cmd = [str(Path(sys.executable).with_name("mpirun")), "-np", str(ranks), *cmd]
     t0 = time.monotonic()
-    p = subprocess.run([str(Path(sys.executable).with_name("lmp")), "-in", "in.silo", "-log", "log.lammps"],
-                       cwd=folder, capture_output=True, text=True, env=lammps_env())
+    p = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, env=lammps_env())
     wall = time.monotonic() - t0
-    rec = {"W": width, "N": round(50 * width), "D": HOLE, "seed": SEED, "fix": fix, "flow_steps": flow_steps,
+    rec = {"W": width, "N": round(50 * width), "D": HOLE, "seed": SEED, "fix": fix, "ranks": ranks,
+           "flow_steps": flow_steps,
            "returncode": p.returncode, "wall_time_s": round(wall, 1), **parse(p.stdout + p.stderr, fix)}
     rec["n_constant"] = (p.returncode == 0 and rec["flow_done_step"] is not None
                          and rec["atom_counts_seen"] == [rec["atoms_at_opening"]])
@@ -131,6 +138,7 @@ def main(argv=None) -> int:
     ap.add_argument("--widths", type=float, nargs="+", default=[20, 40, 60])
     ap.add_argument("--fixes", nargs="+", choices=["new", "old"], default=["new", "old"])
     ap.add_argument("--flow-steps", type=int, default=120000)
+    ap.add_argument("--ranks", type=int, default=1, help="MPI ranks per run (2: run under lmpslot -n 2)")
     ap.add_argument("--results", type=Path, default=None, help="JSON-lines file the records are appended to")
     ap.add_argument("--no-run", action="store_true",
                     help="only add the flux measurement to the --results records from their run folders in --work")
@@ -138,12 +146,12 @@ def main(argv=None) -> int:
     if a.no_run:
         recs = [json.loads(ln) for ln in a.results.read_text().splitlines() if ln.strip()]
         for r in recs:
-            r.update(flux(a.work / f"{r['fix']}_W{r['W']:g}", r))
+            r.update(flux(run_folder(a.work, r["W"], r["fix"], r.get("ranks", 1)), r))
         a.results.write_text("".join(json.dumps(r) + "\n" for r in recs))
         return 0
     for fix in a.fixes:
         for w in a.widths:
-            rec = run_one(a.work, w, fix, a.flow_steps)
+            rec = run_one(a.work, w, fix, a.flow_steps, a.ranks)
             print(json.dumps(rec), flush=True)
             if a.results:
                 with a.results.open("a") as fh:
