@@ -160,13 +160,14 @@ def test_error_curve_white_noise_and_block_average():
     np.testing.assert_allclose(c.wall_time, c.run_time * 2.0)
     # ~ sigma / sqrt(n) at every length: each point is its own estimate now (no longer one g for all
     # lengths), whose noise is ~20 % at n ~ 100, so the check is on the mean over 40 seeds (3 sd of
-    # that mean: 0.1) at lengths >= 100
+    # that mean: 0.1) at lengths >= 100, about 1.05: blocking's conservative plateau reading (the
+    # largest SE down to 16 blocks) is biased up by a few percent for white noise
     ratios = []
     for seed in range(40):
         y = np.random.default_rng(100 + seed).normal(3.0, 2.0, 4000)
         cy = error_vs_length(y, sample_time=0.5)
         ratios.append((cy.sem * np.sqrt(cy.length) / 2.0)[cy.length >= 100])
-    np.testing.assert_allclose(np.mean(ratios, axis=0), 1.0, atol=0.1)
+    np.testing.assert_allclose(np.mean(ratios, axis=0), 1.05, atol=0.1)
     b = block_average(x, 10)
     np.testing.assert_allclose(b.block_values, x.reshape(10, -1).mean(axis=1))
     with pytest.raises(ValueError):

@@ -124,6 +124,11 @@ BLOCKING_CONFIDENCE = 0.99
 #: coarsest blocking level used: at least this many blocks (a lag-1 autocorrelation from fewer
 #: is not approximately normal, and the chi2 test needs it)
 MIN_BLOCKS_TESTED = 8
+#: the blocking error is the largest SE over the plateau level and every coarser level that still
+#: has at least this many blocks (the SE of a level from n blocks is itself uncertain by
+#: 1/sqrt(2(n - 1)), 18 % at 16): a curve that still rises past the detected plateau has not
+#: reached it (docs/statistics.md, "Reading the plateau")
+MIN_PLATEAU_BLOCKS = 16
 
 
 def _blocking(x: np.ndarray):
@@ -152,7 +157,10 @@ def _blocking(x: np.ndarray):
     ok = np.flatnonzero(m < chi2.ppf(BLOCKING_CONFIDENCE, dof))
     if ok.size:
         j = int(ok[0])
-        return levels[j][1], j, levels[j][0]
+        # the plateau's value, or a coarser level's with enough blocks if the curve still rises there
+        k = max(range(j, len(levels)), key=lambda i: levels[i][1] if levels[i][0] >= MIN_PLATEAU_BLOCKS or i == j
+                else -1.0)
+        return levels[k][1], j, levels[k][0]
     # no level passes: the largest SE over the levels, a lower bound
     j = int(np.argmax([se for _, se, _ in levels]))
     return levels[j][1], None, levels[j][0]
@@ -184,10 +192,17 @@ def series_error(series, sample_time: float | None = None,
     e_b, level, nblk = _blocking(x) if n >= MIN_BLOCKS_TESTED else (naive, None, n)
     tau = _autocorr_time(x)
     e_a = math.sqrt(max(tau, 0.0)) * naive
-    error, method = (e_b, "blocking") if e_b >= e_a else (e_a, "autocorrelation")
+    # Sokal's window (M >= c tau) is written for positive correlations: with tau < 1 it stops after
+    # a lag or two and leaves out the rest of an anticorrelated tail, which overstates the error
+    # (2x for the exits of the default scene, docs/statistics.md); blocking alone holds there
+    use_autocorr = tau >= 1.0
+    error, method = (e_a, "autocorrelation") if use_autocorr and e_a > e_b else (e_b, "blocking")
     g = (error / naive) ** 2
     n_eff = n / g if g > 0 else float(n)
     notes = []
+    if not use_autocorr:
+        notes.append(f"anticorrelated series (tau = {tau:.3g} < 1): the error is blocking's; the windowed "
+                     "autocorrelation estimate does not apply")
     if level is None:
         notes.append("no blocking plateau (Jonsson's test rejects every level): the series is short for its "
                      "correlation time, the blocking error is a lower bound")
