@@ -1,0 +1,53 @@
+"""reproduction/refit_tables.py re-fits the committed per-run tables (issue 20): the committed
+docs/reproduction/refits.json must be what the package's fits give on those tables now, and the
+comparison must see a change (a test that cannot fail is a defect)."""
+
+from __future__ import annotations
+
+import copy
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def refit():
+    spec = importlib.util.spec_from_file_location("refit_tables", REPO / "reproduction" / "refit_tables.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def fresh(refit):
+    return refit.compute()
+
+
+def test_committed_refits_are_reproduced(refit, fresh):
+    committed = json.loads(refit.OUT.read_text())
+    assert refit.differences(committed, fresh) == []
+
+
+def test_the_check_sees_a_changed_number(refit, fresh):
+    committed = copy.deepcopy(json.loads(refit.OUT.read_text()))
+    committed["fig02_04"]["flux_3_2"]["uncertainty"]["k"]["headline"] *= 1.001
+    diff = refit.differences(committed, fresh)
+    assert len(diff) == 1 and "fig02_04.flux_3_2.uncertainty.k.headline" in diff[0]
+
+
+def test_the_headline_numbers_the_docs_state(fresh):
+    """The numbers docs/reproduction.md and README quote (issue 20 phase 1 found them on these tables)."""
+    f = fresh["fig02_04"]["flux_3_2"]
+    k = f["uncertainty"]["k"]
+    assert f["params"]["k"] == pytest.approx(2.187, abs=5e-4)
+    assert k["method_of_headline"] == "range" and k["headline"] == pytest.approx(0.048, abs=5e-4)
+    assert k["formal"] == pytest.approx(0.015, abs=5e-4) and f["p_value"] < 1e-5
+    assert fresh["fig02_04"]["free_exponent_sigma_above_3_2"]["headline"] == pytest.approx(3.0, abs=0.05)
+    t = fresh["fig05_06"]["N7800_ten_blocks"]["flux_3_2"]
+    assert t["params"]["k"] == pytest.approx(0.78, abs=5e-3)
+    assert t["uncertainty"]["k"]["headline"] == pytest.approx(0.17, abs=5e-3)
+    assert t["chi2_dof"] == pytest.approx(4.7, abs=0.05)
