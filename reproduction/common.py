@@ -42,8 +42,10 @@ def not_done(folder) -> list[str]:
     return [r.name for r in read_index(folder).runs if r.status != "done"]
 
 
-def parse_args(doc: str, campaign: str, default_runs: str, extra=None) -> argparse.Namespace:
-    """The scripts' common options; ``extra(parser)`` adds a script's own."""
+def parse_args(doc: str, campaign: str, default_runs: str, extra=None, argv=None,
+               from_table: bool = False) -> argparse.Namespace:
+    """The scripts' common options; ``extra(parser)`` adds a script's own; ``from_table``: the script can
+    re-fit from its committed table (option --from-table); argv: None = sys.argv."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     if extra is not None:
         extra(ap)
@@ -51,7 +53,13 @@ def parse_args(doc: str, campaign: str, default_runs: str, extra=None) -> argpar
     ap.add_argument("--workers", type=int, default=1, help="runs at a time (default 1)")
     ap.add_argument("--no-run", action="store_true", help="only draw from the finished runs in --runs")
     ap.add_argument("--out", default=str(DOCS), help="where the figure and its data go (default docs/reproduction)")
-    a = ap.parse_args()
+    if from_table:
+        ap.add_argument("--from-table", action="store_true",
+                        help="no runs: re-fit and redraw from the committed per-run table in docs/reproduction/ "
+                             "(the run folders are not committed); implies --no-run")
+    a = ap.parse_args(argv)
+    a.from_table = bool(getattr(a, "from_table", False))
+    a.no_run = a.no_run or a.from_table
     a.campaign = ROOT / "campaigns" / campaign
     return a
 
@@ -74,10 +82,16 @@ def run(args) -> float | None:
 
 def runs_table(runs) -> list[dict]:
     """Rows of DIR/analysis/runs.csv (numbers as floats where they parse), plus each run's status."""
-    rows = []
     from silo_lmp.run_folder.campaign import CampaignFolder
 
-    with open(CampaignFolder(runs).runs_table, newline="") as f:
+    return table_rows(CampaignFolder(runs).runs_table)
+
+
+def table_rows(path) -> list[dict]:
+    """Rows of a CSV table (numbers as floats where they parse): a campaign's runs.csv or a committed
+    per-run table of docs/reproduction/ (``--from-table``)."""
+    rows = []
+    with open(path, newline="") as f:
         for r in csv.DictReader(f):
             out = {}
             for k, v in r.items():

@@ -1,6 +1,6 @@
 """Figs. 5-6 of Hirshfeld, Radzyner & Rapaport (1997): triangular grains, flux and exit v_y against D/d.
 
-    python reproduction/fig05_triangles.py [--runs DIR] [--paper-runs DIR2] [--no-run]
+    python reproduction/fig05_triangles.py [--runs DIR] [--paper-runs DIR2] [--no-run | --from-table]
 
 Runs campaigns/fig05_triangles_paper.yaml (the paper's N = 7800 and protocol: ten blocks; folder DIR2)
 and campaigns/fig05_triangles.yaml (the reduced-head checks N = 1000-3000 and the N = 7800 four-block
@@ -11,7 +11,9 @@ least-squares fit"), the same law with the paper's k = 0.71, and exit v_y = A (D
 the flux's k (Fig. 6); d = 2.85 r_c (the circumscribed circle), D the clear gap between the base
 disks, on the ten-block N = 7800 runs when they are there (else on the largest N of DIR). The other
 N check the head; the four-block N = 7800 runs check the protocol (same pile, shorter flow). Writes docs/reproduction/fig05_06_triangles.png,
-fig05_triangles.csv and .json.
+fig05_triangles.csv and .json. ``--from-table`` re-fits and redraws from the committed
+fig05_triangles.csv instead (no runs; the csv is not rewritten, the wall times are kept from the
+committed json). Fit errors: the headline (``FitResult.errors``) with every error in "uncertainty".
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import campaign_wall, parse_args, run, runs_table  # noqa: E402
+from common import DOCS, campaign_wall, parse_args, run, runs_table, table_rows  # noqa: E402
 
 from silo_lmp.analysis import fit_beverloo, fit_exit_velocity, fit_fixed_k  # noqa: E402
 from silo_lmp.analysis.outputs import save_figure, write_csv, write_json  # noqa: E402
@@ -54,18 +56,30 @@ def _label(r) -> str:
 
 
 def _fit_dict(f):
+    """A fit's numbers: params, headline errors, every error with its method, chi2/dof, p, warnings."""
     return {"params": f.params, "errors": f.errors, "chi2": f.chi2, "dof": f.dof,
-            "chi2_per_dof": f.chi2 / f.dof if f.dof > 0 else None}
+            "chi2_per_dof": f.chi2 / f.dof if f.dof > 0 else None,
+            "uncertainty": {k: u.to_dict() for k, u in f.uncertainty.items()},
+            "p_value": f.p_value if math.isfinite(f.p_value) else None, "warnings": list(f.warnings)}
 
 
-def main():
-    args = parse_args(__doc__, "fig05_triangles.yaml", "runs/fig05_triangles", extra=_paper_option)
-    wall = run(args)
-    paper = argparse.Namespace(**{**vars(args), "runs": args.paper_runs, "campaign": PAPER_CAMPAIGN})
-    wall_paper = run(paper)
-    rows = _finished(runs_table(args.runs))
-    paper_rows = _finished(runs_table(args.paper_runs)) if (Path(args.paper_runs) / "analysis" / "runs.csv").is_file() \
-        else []
+TABLE = "fig05_triangles.csv"
+
+
+def main(argv=None):
+    args = parse_args(__doc__, "fig05_triangles.yaml", "runs/fig05_triangles", extra=_paper_option, argv=argv,
+                      from_table=True)
+    if args.from_table:   # the committed table holds both campaigns' finished runs
+        committed = json.loads((DOCS / "fig05_triangles.json").read_text())
+        rows, paper_rows = _finished(table_rows(DOCS / TABLE)), []
+        wall, wall_paper = committed.get("driver_wall_s"), committed.get("driver_wall_paper_s")
+    else:
+        wall = run(args)
+        paper = argparse.Namespace(**{**vars(args), "runs": args.paper_runs, "campaign": PAPER_CAMPAIGN})
+        wall_paper = run(paper)
+        rows = _finished(runs_table(args.runs))
+        paper_rows = _finished(runs_table(args.paper_runs)) if (Path(args.paper_runs) / "analysis" / "runs.csv").is_file() \
+            else []
     rows = rows + paper_rows
     by_n: dict = {}
     for r in rows:
@@ -120,7 +134,8 @@ def main():
                         label="D/d < 5 (not fitted)")
         sign = 1.0 if fit is w else -1.0
         ax.plot(Dc / d, sign * fit.predict(Dc), "C1-",
-                label=(f"C (D - k d)^3/2, k = {w.params['k']:.2f} +- {w.errors['k']:.2f}" if fit is w
+                label=(f"C (D - k d)^3/2, k = {w.params['k']:.2f} +- {w.errors['k']:.2f} "
+                       f"({w.uncertainty['k'].method_of_headline}; chi2/dof {w.chi2_dof:.1f})" if fit is w
                        else f"A (D - k d)^1/2, same k"))
         pfit = pk if fit is w else fit_exit_velocity(D, vy, ve, PAPER_K, d, MIN_RATIO)
         Dp = np.linspace(max(D.min(), PAPER_K * d), D.max(), 200)
@@ -142,11 +157,15 @@ def main():
             "abs_vx_sem", "settle_steps", "flow_steps", "wall_time_s")
     tab = {k: [r.get(k) for r in rows] for k in cols}
     tab["D_over_d"] = [r["hole"] / d for r in rows]
-    write_csv(out / "fig05_triangles.csv", tab)
+    if not args.from_table:
+        write_csv(out / TABLE, tab)
     res = {"d": d, "min_ratio": MIN_RATIO, "fits": fits, "head_check": check, "k_centre_definition":
            w.params["k"] + 2 ** (1 / 6) / d,
-           "main_set": n_base, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
-    if paper_rows:
+           "main_set": n_base, "wall": committed["wall"] if args.from_table else campaign_wall(args.runs),
+           "driver_wall_s": wall}
+    if args.from_table:
+        res.update({k: committed[k] for k in ("wall_paper", "driver_wall_paper_s") if k in committed})
+    elif paper_rows:
         res.update(wall_paper=campaign_wall(args.paper_runs), driver_wall_paper_s=wall_paper)
     write_json(out / "fig05_triangles.json", res)
     for r in rows:

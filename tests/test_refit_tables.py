@@ -51,3 +51,25 @@ def test_the_headline_numbers_the_docs_state(fresh):
     assert t["params"]["k"] == pytest.approx(0.78, abs=5e-3)
     assert t["uncertainty"]["k"]["headline"] == pytest.approx(0.17, abs=5e-3)
     assert t["chi2_dof"] == pytest.approx(4.7, abs=0.05)
+
+
+def test_fig05_from_table_reproduces_the_committed_fits(tmp_path):
+    """reproduction/fig05_triangles.py --from-table re-fits the committed table: the committed
+    fig05_triangles.json (made that way) is reproduced, headline errors and methods included."""
+    spec = importlib.util.spec_from_file_location("fig05_triangles", REPO / "reproduction" / "fig05_triangles.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.main(["--from-table", "--out", str(tmp_path)])
+    fresh = json.loads((tmp_path / "fig05_triangles.json").read_text())
+    committed = json.loads((REPO / "docs" / "reproduction" / "fig05_triangles.json").read_text())
+    assert not (tmp_path / "fig05_triangles.csv").exists()       # the input table is not rewritten
+    assert (tmp_path / "fig05_06_triangles.png").is_file()
+    for name in ("flux_weighted", "flux_paper_k", "vy_same_k"):
+        f, c = fresh["fits"][name], committed["fits"][name]
+        for k in c["params"]:
+            assert f["params"][k] == pytest.approx(c["params"][k], rel=1e-9)
+        for k in c["errors"]:
+            assert f["errors"][k] == pytest.approx(c["errors"][k], rel=1e-9)
+            assert f["uncertainty"][k]["method_of_headline"] == c["uncertainty"][k]["method_of_headline"]
+    assert fresh["fits"]["flux_weighted"]["uncertainty"]["k"]["method_of_headline"] == "scaled"
+    assert fresh["head_check"] == committed["head_check"]
