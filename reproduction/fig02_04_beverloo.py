@@ -7,7 +7,11 @@ Runs (or resumes) the campaign ``campaigns/fig2_beverloo.yaml`` (N = 3000 disks,
 set analysis fits the 3/2 law over D/d >= 6 (Fig. 2), the exit v_y with the same k (Fig. 3) and a
 line for |v_x| (Fig. 4). This script only copies the campaign's figures and tables into
 docs/reproduction/ (fig02_flux.png, fig03_exit_vy.png, fig04_exit_vx.png, fig02_04_runs.csv,
-fig02_04_fits.json) and prints the fitted numbers. Units: lengths in d = r_c, flux in grains per
+fig02_04_fits.json) and prints the fitted numbers. It also measures every finished run again with
+the package's time-series estimator (``reports.run_measure.measure_run``: ``FluxResult.flux_error``,
+``vy_error``, ``abs_vx_error``, blocking / autocorrelation, whichever is larger, with the effective
+number of samples; docs/statistics.md) and writes them per hole to fig02_04_run_errors.csv, next to
+the block standard errors of the campaign's table; ``reproduction/refit_tables.py`` fits with them. Units: lengths in d = r_c, flux in grains per
 time unit r_c sqrt(m/epsilon), velocities in r_c per time unit.
 """
 
@@ -23,9 +27,42 @@ REPO = Path(__file__).resolve().parents[1]
 CAMPAIGN = REPO / "campaigns" / "fig2_beverloo.yaml"
 OUT = REPO / "docs" / "reproduction"
 #: campaign analysis file -> report file
+ERRORS_TABLE = "fig02_04_run_errors.csv"
 COPIES = {"beverloo_flux.png": "fig02_flux.png", "beverloo_exit_vy.png": "fig03_exit_vy.png",
           "beverloo_exit_vx.png": "fig04_exit_vx.png", "beverloo_runs.csv": "fig02_04_runs.csv",
           "beverloo.json": "fig02_04_fits.json"}
+
+
+def write_run_errors(runs: Path, measure, path: Path) -> None:
+    """Per hole: flux, exit v_y and |v_x| with the block standard error and the package's series error
+    (its method, effective samples, reliability flag); holes in the campaign's order."""
+    import csv
+    import numbers
+
+    from silo_lmp.reports.set_report import measure_done_runs
+    from silo_lmp.run_folder.campaign import CampaignFolder
+
+    rows = []
+    for m in measure_done_runs(CampaignFolder(runs).read_index(), measure):
+        fr = m.flux
+        if fr is None:
+            continue
+        row = {"run": m.name, "hole": m.values.get("container.hole", m.geometry.hole_hi - m.geometry.hole_lo),
+               "d": m.geometry.grain_diameter, "flux": fr.flux.mean, "flux_block_sem": fr.flux.sem}
+        for q, err, block in (("flux", fr.flux_error, None), ("vy", fr.vy_error, fr.vy.sem),
+                              ("abs_vx", fr.abs_vx_error, fr.abs_vx.sem)):
+            if q != "flux":
+                row[q] = fr.mean_vy if q == "vy" else fr.mean_abs_vx
+                row[f"{q}_block_sem"] = block
+            row.update({f"{q}_error": err.error, f"{q}_error_method": err.method, f"{q}_n_eff": err.n_eff,
+                        f"{q}_reliable": err.reliable})
+        rows.append(row)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(float(v)) if isinstance(v, numbers.Real) and not isinstance(v, bool) else v)
+                        for k, v in r.items()})
 
 
 def main(argv=None) -> int:
@@ -36,7 +73,8 @@ def main(argv=None) -> int:
     from silo_lmp.campaign import load_campaign
     from silo_lmp.campaign.driver import run_campaign
 
-    res = run_campaign(load_campaign(CAMPAIGN), a.runs, workers=a.workers)
+    spec = load_campaign(CAMPAIGN)
+    res = run_campaign(spec, a.runs, workers=a.workers)
     if not res.ok:
         print("fig02_04: some runs failed; see", a.runs / "index.json", file=sys.stderr)
         return 1
@@ -44,6 +82,7 @@ def main(argv=None) -> int:
     OUT.mkdir(parents=True, exist_ok=True)
     for name, target in COPIES.items():
         shutil.copyfile(src / name, OUT / target)
+    write_run_errors(a.runs, spec.measure, OUT / ERRORS_TABLE)
     fits = json.loads((src / "beverloo.json").read_text())
     f = fits["flux_fit"]
     print(f"Fig. 2: k = {f['params']['k']:.3f} +- {f['errors']['k']:.3f}, C = {f['params']['C']:.3f} +- "

@@ -97,16 +97,12 @@ def beverloo_set(D, y, e, d, min_ratio, source, vy=None, vy_e=None, free=True, n
     return out
 
 
-def fig02_04() -> dict:
+def _fig02_fits(D, d, y, e, vy, vye, vx, vxe, src: str, note: str) -> dict:
+    """Figs. 2-4 fits of one table: 3/2 law, free exponent, same-k v_y, |v_x| line, the lower-cut scan."""
     from silo_lmp.analysis.beverloo import fit_beverloo, fit_linear
 
-    src = "docs/reproduction/fig02_04_runs.csv"
-    r = _rows(DOCS / "reproduction" / "fig02_04_runs.csv")
-    D, d = _col(r, "hole"), float(r[0]["d"])
-    y, e = _col(r, "flux"), _col(r, "flux_sem")
-    out = beverloo_set(D, y, e, d, 6, src, _col(r, "vy"), _col(r, "vy_sem"), note="D/d >= 6, weighted by block SEMs")
-    out["abs_vx_line"] = record(fit_linear(D, _col(r, "abs_vx"), _col(r, "abs_vx_sem"), d=d, min_ratio=6), src,
-                                "D/d >= 6")
+    out = beverloo_set(D, y, e, d, 6, src, vy, vye, note=f"D/d >= 6, {note}")
+    out["abs_vx_line"] = record(fit_linear(D, vx, vxe, d=d, min_ratio=6), src, "D/d >= 6")
     scan = []
     for cut in FIG2_LOWER_CUTS:
         f = fit_beverloo(D, y, e, d=d, min_ratio=cut, n_bootstrap=0)
@@ -121,6 +117,35 @@ def fig02_04() -> dict:
     fb = out["flux_free_exponent"]
     b, bu = fb["params"]["beta"], fb["uncertainty"]["beta"]
     out["free_exponent_sigma_above_3_2"] = {"headline": (b - 1.5) / bu["headline"], "formal": (b - 1.5) / bu["formal"]}
+    return out
+
+
+def fig02_04() -> dict:
+    src = "docs/reproduction/fig02_04_runs.csv"
+    r = _rows(DOCS / "reproduction" / "fig02_04_runs.csv")
+    return _fig02_fits(_col(r, "hole"), float(r[0]["d"]), _col(r, "flux"), _col(r, "flux_sem"), _col(r, "vy"),
+                       _col(r, "vy_sem"), _col(r, "abs_vx"), _col(r, "abs_vx_sem"), src, "weighted by block SEMs")
+
+
+def fig02_04_series_errors() -> dict | None:
+    """The same fits weighted by the package's series errors of the rerun campaign
+    (fig02_04_run_errors.csv, written by reproduction/fig02_04_beverloo.py), if that table is there;
+    plus the ratio series error / block SEM and the rerun's flux against the committed table's."""
+    path = DOCS / "reproduction" / "fig02_04_run_errors.csv"
+    if not path.is_file():
+        return None
+    src = "docs/reproduction/fig02_04_run_errors.csv"
+    r = sorted(_rows(path), key=lambda x: float(x["hole"]))
+    D = _col(r, "hole")
+    out = _fig02_fits(D, float(r[0]["d"]), _col(r, "flux"), _col(r, "flux_error"), _col(r, "vy"), _col(r, "vy_error"),
+                      _col(r, "abs_vx"), _col(r, "abs_vx_error"), src, "weighted by the series errors")
+    ratio = {q: (_col(r, f"{q}_error") / _col(r, f"{q}_block_sem")).tolist() for q in ("flux", "vy", "abs_vx")}
+    out["error_over_block_sem"] = {q: {"median": float(np.median(v)), "min": float(min(v)), "max": float(max(v))}
+                                   for q, v in ratio.items()}
+    out["unreliable"] = [x["run"] for x in r if "False" in (x["flux_reliable"], x["vy_reliable"], x["abs_vx_reliable"])]
+    old = {float(x["hole"]): float(x["flux"]) for x in _rows(DOCS / "reproduction" / "fig02_04_runs.csv")}
+    out["flux_minus_committed_max_abs"] = float(max(abs(float(x["flux"]) - old[float(x["hole"])]) for x in r
+                                                    if float(x["hole"]) in old))
     return out
 
 
@@ -267,7 +292,8 @@ def validation() -> dict:
 def compute() -> dict:
     return {"what": "re-fits of the committed per-run tables (reproduction/refit_tables.py); per-run errors are "
                     "the tables' block standard errors (1.1-1.2 x small at small size: docs/statistics.md)",
-            "fig02_04": fig02_04(), "fig03_open_point": fig03_open_point(), "fig05_06": fig05_06(),
+            "fig02_04": fig02_04(), "fig02_04_series_errors": fig02_04_series_errors(),
+            "fig03_open_point": fig03_open_point(), "fig05_06": fig05_06(),
             "fig08": fig08(), "fig16_17": fig16_17(), "friction": friction(), "validation": validation()}
 
 
