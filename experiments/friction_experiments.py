@@ -8,7 +8,8 @@
 Each runs its committed campaign (campaigns/friction_<name>.yaml; resumable: rerunning skips the
 finished runs; ``--workers`` Dask workers, default 1), then its analysis, and writes the small
 results table ``docs/friction/<name>.json`` and the figures ``docs/friction/<name>*.png``
-(``--figures DIR`` elsewhere; ``--analyze-only`` re-analyzes finished runs). Run it under ``nice``
+(``--figures DIR`` elsewhere; ``--analyze-only`` re-analyzes finished runs; ``janssen --from-table``
+re-fits the profiles of the committed janssen.json and redraws its figures, no runs needed). Run it under ``nice``
 on a shared machine. Units: the disks' reduced units (r_c = d = 1, m = 1, epsilon = 1, g = 10).
 """
 
@@ -129,6 +130,22 @@ def janssen(index: dict, figures: Path) -> dict:
     result = {"experiment": "janssen", "dy": JANSSEN_DY, "h_min": JANSSEN_H_MIN, "rows": rows}
     _janssen_figures(rows, figures, jprofile)
     return result
+
+
+def janssen_from_table(figures: Path) -> dict:
+    """Re-fit every profile of the committed ``figures/janssen.json`` (its averaged p(h) and errors, the same
+    depth range) with ``fit_janssen`` (headline errors: docs/statistics.md) and redraw the figures; the
+    per-seed and wall-force numbers are kept (they need the run folders)."""
+    from silo_lmp.analysis.janssen import fit_janssen, janssen as jprofile
+
+    res = json.loads((figures / "janssen.json").read_text())
+    for row in res["rows"]:
+        pr = row["profile"]
+        fit = fit_janssen(pr["depth"], pr["p"], sigma=pr["sem"], h_min=res["h_min"], h_max=row["fit"]["h_max"])
+        row.update(fit=fit.to_dict(), lambda_over_W=fit.lam / row["W"], K_top=fit.slope / row["rho_g"])
+    res.pop("campaign", None)
+    _janssen_figures(res["rows"], figures, jprofile)
+    return res
 
 
 def _janssen_figures(rows, figures: Path, jprofile) -> None:
@@ -350,14 +367,23 @@ EXPERIMENTS = {"janssen": janssen, "clogging": clogging, "clogging_control": clo
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("experiment", choices=sorted(EXPERIMENTS))
-    ap.add_argument("--out", type=Path, required=True, help="campaign folder (outside the repository)")
+    ap.add_argument("--out", type=Path, help="campaign folder (outside the repository; required unless --from-table)")
     ap.add_argument("--figures", type=Path, default=FIGURES, help="where the table and figures go")
     ap.add_argument("--workers", type=int, default=1, help="Dask workers (default 1: one run at a time)")
     ap.add_argument("--analyze-only", action="store_true", help="analyze the finished runs only")
+    ap.add_argument("--from-table", action="store_true",
+                    help="janssen only: re-fit the committed janssen.json in --figures and redraw (no runs)")
     a = ap.parse_args(argv)
-    index = campaign(a.experiment, a.out.resolve(), a.workers, a.analyze_only)
-    a.figures.mkdir(parents=True, exist_ok=True)
-    result = EXPERIMENTS[a.experiment](index, a.figures)
+    if a.from_table and a.experiment != "janssen":
+        ap.error(f"--from-table: only for janssen, not {a.experiment}")
+    if a.out is None and not a.from_table:
+        ap.error("--out is required (the campaign folder), unless janssen --from-table")
+    if a.from_table:
+        result = janssen_from_table(a.figures)
+    else:
+        index = campaign(a.experiment, a.out.resolve(), a.workers, a.analyze_only)
+        a.figures.mkdir(parents=True, exist_ok=True)
+        result = EXPERIMENTS[a.experiment](index, a.figures)
     result["campaign"] = f"campaigns/friction_{a.experiment}.yaml"
     _write_json(a.figures / f"{a.experiment}.json", result)
     print(json.dumps(result, indent=1, default=float)[:4000])

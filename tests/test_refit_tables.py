@@ -73,3 +73,25 @@ def test_fig05_from_table_reproduces_the_committed_fits(tmp_path):
             assert f["uncertainty"][k]["method_of_headline"] == c["uncertainty"][k]["method_of_headline"]
     assert fresh["fits"]["flux_weighted"]["uncertainty"]["k"]["method_of_headline"] == "scaled"
     assert fresh["head_check"] == committed["head_check"]
+
+
+def test_janssen_from_table_reproduces_the_committed_fits(tmp_path):
+    """experiments/friction_experiments.py janssen --from-table re-fits the committed janssen.json's
+    profiles: its fits (made that way) are reproduced, and the figures are drawn."""
+    import shutil
+
+    spec = importlib.util.spec_from_file_location("friction_experiments",
+                                                  REPO / "experiments" / "friction_experiments.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    committed = json.loads((REPO / "docs" / "friction" / "janssen.json").read_text())
+    shutil.copyfile(REPO / "docs" / "friction" / "janssen.json", tmp_path / "janssen.json")
+    assert mod.main(["janssen", "--from-table", "--figures", str(tmp_path)]) == 0
+    fresh = json.loads((tmp_path / "janssen.json").read_text())
+    assert (tmp_path / "janssen_fits.png").is_file()
+    for f, c in zip(fresh["rows"], committed["rows"]):
+        for k in ("lam", "lam_err", "p_inf", "p_inf_err", "slope_err", "chi2_dof"):
+            assert f["fit"][k] == pytest.approx(c["fit"][k], rel=1e-9)
+        assert f["fit"]["uncertainty"]["lam"]["method_of_headline"] == c["fit"]["uncertainty"]["lam"]["method_of_headline"]
+    w10 = next(r for r in fresh["rows"] if r["W"] == 10 and r["friction_kt"])
+    assert w10["fit"]["lam_err"] > 3 * w10["fit"]["uncertainty"]["lam"]["formal"]   # the jackknife, not the formal
