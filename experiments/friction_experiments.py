@@ -9,7 +9,8 @@ Each runs its committed campaign (campaigns/friction_<name>.yaml; resumable: rer
 finished runs; ``--workers`` Dask workers, default 1), then its analysis, and writes the small
 results table ``docs/friction/<name>.json`` and the figures ``docs/friction/<name>*.png``
 (``--figures DIR`` elsewhere; ``--analyze-only`` re-analyzes finished runs; ``janssen --from-table``
-re-fits the profiles of the committed janssen.json and redraws its figures, no runs needed). Run it under ``nice``
+re-fits the profiles of the committed janssen.json and redraws its figures, no runs needed; the same
+for clogging's mean-size fit and flux's Beverloo fits). Run it under ``nice``
 on a shared machine. Units: the disks' reduced units (r_c = d = 1, m = 1, epsilon = 1, g = 10).
 """
 
@@ -242,23 +243,36 @@ def clogging(index: dict, figures: Path, figure: str | None = "clogging.png") ->
                      "ended": run.summary.flow.state})
         dists[s.container.hole] = ccdf(sizes) if sizes.size else (np.array([]), np.array([]))
     rows.sort(key=lambda r: r["D"])
-    # mean avalanche size against D: ln <s> = a + b D^2 (the form of Janda et al. 2008), weighted
-    fit = None
-    pts = [r for r in rows if r["avalanches"] >= 2 and r["mean_size_err"] and r["mean_size_err"] > 0]
-    if len(pts) >= 3:
-        D = np.array([r["D"] for r in pts])
-        y = np.log([r["mean_size"] for r in pts])
-        ey = np.array([r["mean_size_err"] / r["mean_size"] for r in pts])
-        A = np.vstack([np.ones_like(D), D ** 2]).T / ey[:, None]
-        coef, *_ = np.linalg.lstsq(A, y / ey, rcond=None)
-        cov = np.linalg.inv(A.T @ A)
-        chi2 = float(np.sum(((y - (coef[0] + coef[1] * D ** 2)) / ey) ** 2))
-        fit = {"form": "ln<s> = a + b D^2", "a": float(coef[0]), "b": float(coef[1]),
-               "a_err": float(math.sqrt(cov[0, 0])), "b_err": float(math.sqrt(cov[1, 1])),
-               "chi2_dof": chi2 / max(1, len(pts) - 2), "holes": D.tolist()}
+    fit = mean_size_fit(rows)
     if figure:
         _clogging_figures(rows, dists, fit, figures / figure)
     return {"experiment": "clogging", "jam_times": list(JAM_TIMES), "rows": rows, "mean_size_fit": fit}
+
+
+def _fit_record(f, **extra) -> dict:
+    """A FitResult's numbers: params, headline errors, every error with its method, chi2/dof, p, warnings."""
+    return {"params": f.params, "errors": f.errors, "chi2": f.chi2, "dof": f.dof, "chi2_dof": f.chi2_dof,
+            "p_value": f.p_value if math.isfinite(f.p_value) else None, "warnings": list(f.warnings),
+            "uncertainty": {k: u.to_dict() for k, u in f.uncertainty.items()}, **extra}
+
+
+def mean_size_fit(rows) -> dict | None:
+    """ln <s> = a + b D^2 (the form of Janda et al. 2008) over the holes with >= 2 avalanches, weighted by
+    the error of ln <s> (err(<s>) / <s>), with ``analysis.beverloo.fit_linear`` on x = D^2 (headline
+    errors); and, to see whether the data decide the form, the plain exponential ln <s> = a + b D."""
+    from silo_lmp.analysis.beverloo import fit_linear
+
+    pts = [r for r in rows if r["avalanches"] >= 2 and r["mean_size_err"] and r["mean_size_err"] > 0]
+    if len(pts) < 3:
+        return None
+    D = np.array([r["D"] for r in pts])
+    y = np.log([r["mean_size"] for r in pts])
+    ey = np.array([r["mean_size_err"] / r["mean_size"] for r in pts])
+    f2 = fit_linear(D**2, y, ey, d=1.0, min_ratio=0)
+    f1 = fit_linear(D, y, ey, d=1.0, min_ratio=0)
+    return {"form": "ln<s> = a + b D^2", "a": f2.params["a"], "b": f2.params["b"], "a_err": f2.errors["a"],
+            "b_err": f2.errors["b"], "chi2_dof": f2.chi2_dof, "holes": D.tolist(), "fit": _fit_record(f2),
+            "plain_exponential": _fit_record(f1, form="ln<s> = a + b D")}
 
 
 def _clogging_figures(rows, dists, fit, path: Path) -> None:
@@ -304,8 +318,6 @@ def _clogging_figures(rows, dists, fit, path: Path) -> None:
 
 # ---------------------------------------------------------------------------------------- flux
 def flux(index: dict, figures: Path) -> dict:
-    from silo_lmp.analysis.beverloo import fit_beverloo
-
     groups = defaultdict(list)
     for r, run in done(index):
         res = r.result or {}
@@ -320,16 +332,44 @@ def flux(index: dict, figures: Path) -> dict:
         D = np.array([p["D"] for p in good])
         y = np.array([p["flux"] for p in good])
         e = np.array([p["flux_sem"] for p in good])
-        row = {"friction_kt": kt, "points": pts}
-        for key, expo in (("fixed_3_2", 1.5), ("free_exponent", None)):
-            try:
-                f = fit_beverloo(D, y, e, d=1.0, min_ratio=BEVERLOO_MIN_RATIO, exponent=expo, n_bootstrap=0)
-                row[key] = {"params": f.params, "errors": f.errors, "chi2": f.chi2, "dof": f.dof}
-            except ValueError as exc:
-                row[key] = {"error": str(exc)}
-        out.append(row)
+        out.append({"friction_kt": kt, "points": pts, **_flux_fits(D, y, e)})
     _flux_figure(out, figures)
     return {"experiment": "flux", "min_ratio": BEVERLOO_MIN_RATIO, "rows": out}
+
+
+def _flux_fits(D, y, e) -> dict:
+    """The 3/2 law and the free exponent over D/d >= BEVERLOO_MIN_RATIO, weighted, headline errors."""
+    from silo_lmp.analysis.beverloo import fit_beverloo
+
+    out = {}
+    for key, expo in (("fixed_3_2", 1.5), ("free_exponent", None)):
+        try:
+            out[key] = _fit_record(fit_beverloo(D, y, e, d=1.0, min_ratio=BEVERLOO_MIN_RATIO, exponent=expo,
+                                                n_bootstrap=0))
+        except ValueError as exc:
+            out[key] = {"error": str(exc)}
+    return out
+
+
+def from_table(experiment: str, figures: Path) -> dict:
+    """Re-fit the committed ``figures/<experiment>.json`` (no run folders): janssen re-fits every averaged
+    profile (``fit_janssen``) and redraws its figures; clogging re-fits the mean size against D (its
+    figure needs the runs' size distributions and is kept: the fitted curve does not change); flux re-fits
+    the 3/2 law and the free exponent and redraws flux.png. Headline errors (docs/statistics.md)."""
+    if experiment == "janssen":
+        return janssen_from_table(figures)
+    res = json.loads((figures / f"{experiment}.json").read_text())
+    res.pop("campaign", None)
+    if experiment == "clogging":
+        res["mean_size_fit"] = mean_size_fit(res["rows"])
+    elif experiment == "flux":
+        for row in res["rows"]:
+            good = [p for p in row["points"] if p["state"] == "flowing" and p["flux"] and p["flux_sem"]]
+            row.update(_flux_fits(*(np.array([p[k] for p in good]) for k in ("D", "flux", "flux_sem"))))
+        _flux_figure(res["rows"], figures)
+    else:
+        raise ValueError(f"--from-table: not for {experiment} (janssen, clogging, flux)")
+    return res
 
 
 def _flux_figure(rows, figures: Path) -> None:
@@ -372,14 +412,14 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="Dask workers (default 1: one run at a time)")
     ap.add_argument("--analyze-only", action="store_true", help="analyze the finished runs only")
     ap.add_argument("--from-table", action="store_true",
-                    help="janssen only: re-fit the committed janssen.json in --figures and redraw (no runs)")
+                    help="janssen, clogging, flux: re-fit the committed <experiment>.json in --figures (no runs)")
     a = ap.parse_args(argv)
-    if a.from_table and a.experiment != "janssen":
-        ap.error(f"--from-table: only for janssen, not {a.experiment}")
+    if a.from_table and a.experiment not in ("janssen", "clogging", "flux"):
+        ap.error(f"--from-table: only for janssen, clogging, flux, not {a.experiment}")
     if a.out is None and not a.from_table:
-        ap.error("--out is required (the campaign folder), unless janssen --from-table")
+        ap.error("--out is required (the campaign folder), unless --from-table")
     if a.from_table:
-        result = janssen_from_table(a.figures)
+        result = from_table(a.experiment, a.figures)
     else:
         index = campaign(a.experiment, a.out.resolve(), a.workers, a.analyze_only)
         a.figures.mkdir(parents=True, exist_ok=True)

@@ -3,14 +3,15 @@
     python reproduction/refit_tables.py [--check]
 
 The campaigns' run folders are not committed; their per-run tables are (docs/reproduction/*.csv,
-docs/friction/*.json, docs/validation/*/runs.csv). This script re-fits those tables with the
+docs/validation/*/runs.csv; the friction tables are re-fitted by ``experiments/friction_experiments.py
+<experiment> --from-table``, Figs. 5-6 by ``reproduction/fig05_triangles.py --from-table``, which also
+redraw their figures). This script re-fits those tables with the
 package's fit functions (``silo_lmp.analysis.beverloo``, ``.head``, ``.janssen``), whose
 ``FitResult.uncertainty`` gives per parameter the formal error, the error scaled by
 sqrt(chi2/dof), the jackknife over the fitted points (holes, heads, depths), for the Beverloo
 family the spread over fit ranges, and the headline (the largest) with its method; plus chi2/dof,
 the p-value and the warnings. It writes ``docs/reproduction/refits.json`` (one record per fit),
-the numbers the verdicts of docs/reproduction.md, docs/friction.md, docs/validation.md and the
-README are stated on. ``--check`` recomputes and compares with the committed file instead of
+the numbers the verdicts of docs/reproduction.md, docs/validation.md and the README are stated on. ``--check`` recomputes and compares with the committed file instead of
 writing it (exit status 1 on a difference; tests/test_refit_tables.py does the same).
 
 **The per-run errors in these tables are the old block standard errors** (standard error over the
@@ -240,40 +241,6 @@ def fig16_17() -> dict:
     return out
 
 
-def friction() -> dict:
-    from silo_lmp.analysis.beverloo import fit_beverloo, fit_linear
-    from silo_lmp.analysis.janssen import fit_janssen
-
-    out = {"janssen": [], "flux": []}
-    jj = json.loads((DOCS / "friction" / "janssen.json").read_text())
-    for row in jj["rows"]:
-        pr = row["profile"]
-        f = fit_janssen(pr["depth"], pr["p"], sigma=pr["sem"], h_min=jj["h_min"], h_max=row["fit"]["h_max"])
-        rec = janssen_record(f, "docs/friction/janssen.json",
-                             "errors of p: SEM over the seeds, floored at 5 % of the mean (the campaign's)")
-        rec.update({"W": row["W"], "friction_kt": row["friction_kt"], "seeds": row["seeds"],
-                    "lambda_per_seed": row["lambda_per_seed"]})
-        out["janssen"].append(rec)
-    cj = json.loads((DOCS / "friction" / "clogging.json").read_text())
-    pts = [r for r in cj["rows"] if r["avalanches"] >= 2 and r["mean_size_err"] and r["mean_size_err"] > 0]
-    D = np.array([r["D"] for r in pts])
-    ln_s = np.log([r["mean_size"] for r in pts])
-    e = np.array([r["mean_size_err"] / r["mean_size"] for r in pts])
-    src = "docs/friction/clogging.json"
-    out["clogging_exp_D2"] = record(fit_linear(D**2, ln_s, e, d=1.0, min_ratio=0), src,
-                                    "ln<s> = a + b D^2 (x = D^2), error of ln<s> = err(<s>)/<s>")
-    out["clogging_exp_D"] = record(fit_linear(D, ln_s, e, d=1.0, min_ratio=0), src,
-                                   "plain exponential ln<s> = a + b D, same errors")
-    fj = json.loads((DOCS / "friction" / "flux.json").read_text())
-    for row in fj["rows"]:
-        P = [p for p in row["points"] if p["state"] == "flowing"]
-        Dp, y, ey = (np.array([p[k] for p in P]) for k in ("D", "flux", "flux_sem"))
-        s = beverloo_set(Dp, y, ey, 1.0, fj["min_ratio"], "docs/friction/flux.json", note="D/d >= 6, block SEMs")
-        s["friction_kt"] = row["friction_kt"]
-        out["flux"].append(s)
-    return out
-
-
 def validation() -> dict:
     out = {}
     for key, path in (("A_W50sigma", "docs/validation/runs.csv"), ("B_W50d", "docs/validation/W50d/runs.csv"),
@@ -294,7 +261,7 @@ def compute() -> dict:
                     "the tables' block standard errors (1.1-1.2 x small at small size: docs/statistics.md)",
             "fig02_04": fig02_04(), "fig02_04_series_errors": fig02_04_series_errors(),
             "fig03_open_point": fig03_open_point(), "fig05_06": fig05_06(),
-            "fig08": fig08(), "fig16_17": fig16_17(), "friction": friction(), "validation": validation()}
+            "fig08": fig08(), "fig16_17": fig16_17(), "validation": validation()}
 
 
 def _diff(a, b, path="") -> list[str]:

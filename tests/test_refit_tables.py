@@ -75,19 +75,36 @@ def test_fig05_from_table_reproduces_the_committed_fits(tmp_path):
     assert fresh["head_check"] == committed["head_check"]
 
 
-def test_janssen_from_table_reproduces_the_committed_fits(tmp_path):
-    """experiments/friction_experiments.py janssen --from-table re-fits the committed janssen.json's
-    profiles: its fits (made that way) are reproduced, and the figures are drawn."""
-    import shutil
-
+@pytest.fixture(scope="module")
+def friction_mod():
     spec = importlib.util.spec_from_file_location("friction_experiments",
                                                   REPO / "experiments" / "friction_experiments.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    committed = json.loads((REPO / "docs" / "friction" / "janssen.json").read_text())
-    shutil.copyfile(REPO / "docs" / "friction" / "janssen.json", tmp_path / "janssen.json")
-    assert mod.main(["janssen", "--from-table", "--figures", str(tmp_path)]) == 0
-    fresh = json.loads((tmp_path / "janssen.json").read_text())
+    return mod
+
+
+def _friction_from_table(mod, experiment, tmp_path):
+    import shutil
+
+    shutil.copyfile(REPO / "docs" / "friction" / f"{experiment}.json", tmp_path / f"{experiment}.json")
+    assert mod.main([experiment, "--from-table", "--figures", str(tmp_path)]) == 0
+    committed = json.loads((REPO / "docs" / "friction" / f"{experiment}.json").read_text())
+    return json.loads((tmp_path / f"{experiment}.json").read_text()), committed
+
+
+def _same_fit(f, c):
+    for k in c["params"]:
+        assert f["params"][k] == pytest.approx(c["params"][k], rel=1e-9)
+    for k in c["errors"]:
+        assert f["errors"][k] == pytest.approx(c["errors"][k], rel=1e-9)
+        assert f["uncertainty"][k]["method_of_headline"] == c["uncertainty"][k]["method_of_headline"]
+
+
+def test_janssen_from_table_reproduces_the_committed_fits(friction_mod, tmp_path):
+    """experiments/friction_experiments.py janssen --from-table re-fits the committed janssen.json's
+    profiles: its fits (made that way) are reproduced, and the figures are drawn."""
+    fresh, committed = _friction_from_table(friction_mod, "janssen", tmp_path)
     assert (tmp_path / "janssen_fits.png").is_file()
     for f, c in zip(fresh["rows"], committed["rows"]):
         for k in ("lam", "lam_err", "p_inf", "p_inf_err", "slope_err", "chi2_dof"):
@@ -95,3 +112,18 @@ def test_janssen_from_table_reproduces_the_committed_fits(tmp_path):
         assert f["fit"]["uncertainty"]["lam"]["method_of_headline"] == c["fit"]["uncertainty"]["lam"]["method_of_headline"]
     w10 = next(r for r in fresh["rows"] if r["W"] == 10 and r["friction_kt"])
     assert w10["fit"]["lam_err"] > 3 * w10["fit"]["uncertainty"]["lam"]["formal"]   # the jackknife, not the formal
+
+
+def test_clogging_and_flux_from_table_reproduce_the_committed_fits(friction_mod, tmp_path):
+    fresh, committed = _friction_from_table(friction_mod, "clogging", tmp_path)
+    f, c = fresh["mean_size_fit"], committed["mean_size_fit"]
+    _same_fit(f["fit"], c["fit"])
+    _same_fit(f["plain_exponential"], c["plain_exponential"])
+    assert f["b_err"] == pytest.approx(f["fit"]["errors"]["b"]) and f["b"] == pytest.approx(0.835, abs=5e-4)
+    # the plain exponential describes the five holes as well as exp(b D^2) (docs/friction.md)
+    assert f["plain_exponential"]["p_value"] > 0.5 and f["fit"]["p_value"] > 0.5
+    fresh, committed = _friction_from_table(friction_mod, "flux", tmp_path)
+    assert (tmp_path / "flux.png").is_file()
+    for fr, cr in zip(fresh["rows"], committed["rows"]):
+        _same_fit(fr["fixed_3_2"], cr["fixed_3_2"])
+        _same_fit(fr["free_exponent"], cr["free_exponent"])
