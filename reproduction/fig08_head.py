@@ -1,6 +1,6 @@
 """Fig. 8 of Hirshfeld, Radzyner & Rapaport (1997): exit v_y against the head, grains and a liquid.
 
-    python reproduction/fig08_head.py [--runs DIR] [--no-run]
+    python reproduction/fig08_head.py [--runs DIR] [--no-run | --from-table]
 
 Runs campaigns/fig08_head.yaml through silo_lmp.campaign (resumable, one run at a time by default):
 W = 50 d, D = 10 d, N varied, the paper's circular grains and a simple liquid (same WCA disks,
@@ -9,7 +9,9 @@ surface above the base (mean over the flow dump's frames; the settled-height est
 is listed too). Draws -v_y against H with the fit v = (c1 H + c2)^(1/2) to the liquid (and, for
 comparison, to the grains) over the runs at the campaign's base time step (runs at another dt, the
 liquid's time-step check, are drawn apart and not fitted) and writes
-docs/reproduction/fig08_head.png/.csv/.json.
+docs/reproduction/fig08_head.png/.csv/.json. ``--from-table`` re-fits and redraws from the committed
+fig08_head.csv (heads included; no runs; the csv is not rewritten, gravity, failures and wall times
+are kept from the committed json). Fit errors: the headline with every error and its method.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import campaign_wall, not_done, parse_args, run, runs_table, summary_of  # noqa: E402
+from common import DOCS, campaign_wall, not_done, parse_args, run, runs_table, summary_of, table_rows  # noqa: E402
 
 from silo_lmp.analysis import fit_liquid_velocity  # noqa: E402
 from silo_lmp.analysis.head import run_head  # noqa: E402
@@ -52,18 +54,36 @@ def heads(folder, transient: int) -> tuple[float, float, float, float]:
     return mean, std, settled_height(s), s.dt
 
 
-def main():
-    args = parse_args(__doc__, "fig08_head.yaml", "runs/fig08_head")
-    wall = run(args)
-    rows = [r for r in runs_table(args.runs) if isinstance(r.get("vy"), float) and not math.isnan(r["vy"])]
+def _fit_dict(f, grav: float, dt: float) -> dict:
+    """The head law's numbers: c1, c2 with the headline errors, every error with its method, chi2, p."""
+    return {"c1": f.params["c1"], "c1_err": f.errors["c1"], "c2": f.params["c2"], "c2_err": f.errors["c2"],
+            "chi2": f.chi2, "dof": f.dof, "c1_over_2g": f.params["c1"] / (2 * grav), "dt": dt,
+            "chi2_dof": f.chi2_dof, "p_value": f.p_value if math.isfinite(f.p_value) else None,
+            "warnings": list(f.warnings), "uncertainty": {k: u.to_dict() for k, u in f.uncertainty.items()}}
+
+
+TABLE = "fig08_head.csv"
+
+
+def main(argv=None):
+    args = parse_args(__doc__, "fig08_head.yaml", "runs/fig08_head", argv=argv, from_table=True)
     from silo_lmp.campaign import load_campaign
 
     spec = load_campaign(args.campaign)
-    transient = spec.measure.transient_steps
-    for r in rows:
-        r["H"], r["H_std"], r["H_settled"], r["dt"] = heads(Path(args.runs) / "runs" / r["run"], transient)
-    g = rows[0]
-    grav = summary_of(CampaignFolder(args.runs).run_dir(g["run"])).geometry.gravity
+    if args.from_table:
+        committed = json.loads((DOCS / "fig08_head.json").read_text())
+        wall = committed.get("driver_wall_s")
+        rows = [r for r in table_rows(DOCS / TABLE) if isinstance(r.get("vy"), float) and not math.isnan(r["vy"])]
+        g = {**rows[0], "width": spec.scene.container.width, "hole": spec.scene.container.hole}
+        grav = committed["gravity"]
+    else:
+        wall = run(args)
+        rows = [r for r in runs_table(args.runs) if isinstance(r.get("vy"), float) and not math.isnan(r["vy"])]
+        transient = spec.measure.transient_steps
+        for r in rows:
+            r["H"], r["H_std"], r["H_settled"], r["dt"] = heads(Path(args.runs) / "runs" / r["run"], transient)
+        g = rows[0]
+        grav = summary_of(CampaignFolder(args.runs).run_dir(g["run"])).geometry.gravity
     ax = get_axes(figsize=(6.0, 4.5))
     fits = {}
     Hc = np.linspace(0, 1.05 * max(r["H"] for r in rows), 200)
@@ -80,10 +100,10 @@ def main():
                     label=f"{label}, dt = {base_dt:g}")
         if len(sel) >= 2:
             f = fit_liquid_velocity(H, v, e)
-            fits[mat] = {"c1": f.params["c1"], "c1_err": f.errors["c1"], "c2": f.params["c2"], "c2_err": f.errors["c2"],
-                         "chi2": f.chi2, "dof": f.dof, "c1_over_2g": f.params["c1"] / (2 * grav), "dt": base_dt}
+            fits[mat] = _fit_dict(f, grav, base_dt)
             ax.plot(Hc, f.predict(Hc), ":" if mat == "granular" else "-", color=c, lw=1,
-                    label=f"fit ({mat}): v = (c1 H + c2)^1/2, c1 = {f.params['c1']:.3g}, c2 = {f.params['c2']:.3g}")
+                    label=f"fit ({mat}): v = (c1 H + c2)^1/2, c1 = {f.params['c1']:.3g} +- {f.errors['c1']:.2g} "
+                          f"({f.uncertainty['c1'].method_of_headline}), chi2/dof {f.chi2_dof:.0f}")
     for j, dt in enumerate(sorted({r["dt"] for r in rows} - {base_dt}, reverse=True)):
         # the same liquid at a smaller step: fitted on its own when it has a series of heads
         sel = sorted((r for r in rows if r["dt"] == dt), key=lambda r: r["H"])
@@ -97,11 +117,10 @@ def main():
                     label=f"the same liquid at dt = {dt:g} (N = {ns}" + ("" if fitted else "; not fitted") + ")")
         if fitted:
             f = fit_liquid_velocity(H, v, e)
-            fits[f"liquid_dt{dt:g}"] = {"c1": f.params["c1"], "c1_err": f.errors["c1"], "c2": f.params["c2"],
-                                        "c2_err": f.errors["c2"], "chi2": f.chi2, "dof": f.dof,
-                                        "c1_over_2g": f.params["c1"] / (2 * grav), "dt": dt}
+            fits[f"liquid_dt{dt:g}"] = _fit_dict(f, grav, dt)
             ax.plot(Hc, f.predict(Hc), "-.", color=c, lw=1,
-                    label=f"fit (liquid, dt = {dt:g}): c1 = {f.params['c1']:.3g}, c2 = {f.params['c2']:.3g}")
+                    label=f"fit (liquid, dt = {dt:g}): c1 = {f.params['c1']:.3g} +- {f.errors['c1']:.2g} "
+                          f"({f.uncertainty['c1'].method_of_headline}), chi2/dof {f.chi2_dof:.0f}")
     ax.plot(Hc, np.sqrt(2 * grav * Hc), "--", color="0.6", lw=0.8, label="Torricelli (2 g H)^1/2")
     ax.set_xlabel("head H: height of the flowing surface above the base (d)")
     ax.set_ylabel("exit velocity -v_y (d per unit time)")
@@ -112,9 +131,13 @@ def main():
     save_figure(ax.figure, out / "fig08_head")
     cols = ("run", "material", "n", "dt", "H", "H_std", "H_settled", "vy", "vy_sem", "flux", "flux_sem", "abs_vx",
             "n_blocks", "wall_time_s")
-    write_csv(out / "fig08_head.csv", {k: [r.get(k) for r in rows] for k in cols})
-    failed = not_done(args.runs)
-    res = {"fits": fits, "gravity": grav, "failed": failed, "wall": campaign_wall(args.runs), "driver_wall_s": wall}
+    if args.from_table:
+        res = {"fits": fits, "gravity": grav, "failed": committed["failed"], "wall": committed["wall"],
+               "driver_wall_s": wall}
+    else:
+        write_csv(out / TABLE, {k: [r.get(k) for r in rows] for k in cols})
+        res = {"fits": fits, "gravity": grav, "failed": not_done(args.runs), "wall": campaign_wall(args.runs),
+               "driver_wall_s": wall}
     write_json(out / "fig08_head.json", res)
     for r in sorted(rows, key=lambda r: (r["material"], r["n"])):
         print(f"{r['run']}: H = {r['H']:.1f} +- {r['H_std']:.1f} (settled {r['H_settled']:.1f}), "

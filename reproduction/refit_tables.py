@@ -4,8 +4,9 @@
 
 The campaigns' run folders are not committed; their per-run tables are (docs/reproduction/*.csv,
 docs/validation/*/runs.csv; the friction tables are re-fitted by ``experiments/friction_experiments.py
-<experiment> --from-table``, Figs. 5-6 by ``reproduction/fig05_triangles.py --from-table``, which also
-redraw their figures). This script re-fits those tables with the
+<experiment> --from-table``, Figs. 5-6 and 8 by ``reproduction/fig05_triangles.py --from-table`` and
+``reproduction/fig08_head.py --from-table``, which also redraw their figures; the Figs. 5-6 records
+here add the head-check sets and the distance of k from the paper's). This script re-fits those tables with the
 package's fit functions (``silo_lmp.analysis.beverloo``, ``.head``, ``.janssen``), whose
 ``FitResult.uncertainty`` gives per parameter the formal error, the error scaled by
 sqrt(chi2/dof), the jackknife over the fitted points (holes, heads, depths), for the Beverloo
@@ -186,23 +187,6 @@ def fig05_06() -> dict:
     return out
 
 
-def fig08() -> dict:
-    from silo_lmp.analysis.head import fit_liquid_velocity
-
-    src = "docs/reproduction/fig08_head.csv"
-    rows = _rows(DOCS / "reproduction" / "fig08_head.csv")
-    sets = {"granular": lambda x: x["material"] == "granular",
-            "liquid_dt1e-3": lambda x: x["material"] == "liquid" and float(x["dt"]) == 1e-3,
-            "liquid_dt5e-4": lambda x: x["material"] in ("liquid", "liquid_dt_check", "liquid_half_dt")
-            and float(x["dt"]) == 5e-4}
-    out = {}
-    for key, sel in sets.items():
-        r = sorted((x for x in rows if sel(x)), key=lambda x: float(x["H"]))
-        out[key] = record(fit_liquid_velocity(_col(r, "H"), -_col(r, "vy"), _col(r, "vy_sem")), src,
-                          "|v| = (c1 H + c2)^(1/2), weighted by block SEMs; runs " + ", ".join(x["run"] for x in r))
-    return out
-
-
 def fig16_17() -> dict:
     """The single-pass collapse (Fig. 16): the early mean scaled flux of each hole (from the committed
     fig16_single_pass.json) with its counting error, and chi2/dof of one common value across holes, for
@@ -261,7 +245,7 @@ def compute() -> dict:
                     "the tables' block standard errors (1.1-1.2 x small at small size: docs/statistics.md)",
             "fig02_04": fig02_04(), "fig02_04_series_errors": fig02_04_series_errors(),
             "fig03_open_point": fig03_open_point(), "fig05_06": fig05_06(),
-            "fig08": fig08(), "fig16_17": fig16_17(), "validation": validation()}
+            "fig16_17": fig16_17(), "validation": validation()}
 
 
 def _diff(a, b, path="") -> list[str]:

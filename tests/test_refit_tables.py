@@ -75,6 +75,24 @@ def test_fig05_from_table_reproduces_the_committed_fits(tmp_path):
     assert fresh["head_check"] == committed["head_check"]
 
 
+def test_fig08_from_table_reproduces_the_committed_fits(tmp_path):
+    """reproduction/fig08_head.py --from-table: the committed fig08_head.json's head-law fits."""
+    spec = importlib.util.spec_from_file_location("fig08_head", REPO / "reproduction" / "fig08_head.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.main(["--from-table", "--out", str(tmp_path)])
+    fresh = json.loads((tmp_path / "fig08_head.json").read_text())
+    committed = json.loads((REPO / "docs" / "reproduction" / "fig08_head.json").read_text())
+    assert not (tmp_path / "fig08_head.csv").exists() and (tmp_path / "fig08_head.png").is_file()
+    assert fresh["fits"].keys() == committed["fits"].keys() == {"granular", "liquid", "liquid_dt0.0005"}
+    for k, c in committed["fits"].items():
+        for q in ("c1", "c1_err", "c2", "c2_err", "chi2"):
+            assert fresh["fits"][k][q] == pytest.approx(c[q], rel=1e-9)
+    # the converged liquid's c1 is far below Torricelli's 2 g even on the headline error (docs/reproduction.md)
+    f = fresh["fits"]["liquid_dt0.0005"]
+    assert (2 * fresh["gravity"] - f["c1"]) / f["c1_err"] > 8
+
+
 @pytest.fixture(scope="module")
 def friction_mod():
     spec = importlib.util.spec_from_file_location("friction_experiments",
