@@ -1,6 +1,6 @@
 """Figs. 2-4 of the paper: flux, exit v_y and exit |v_x| against hole size, circular grains.
 
-    python reproduction/fig02_04_beverloo.py [--runs DIR] [--workers N]
+    python reproduction/fig02_04_beverloo.py [--runs DIR] [--workers N] [--no-run]
 
 Runs (or resumes) the campaign ``campaigns/fig2_beverloo.yaml`` (N = 3000 disks, W = 50 d, D/d =
 2..18, settle once, transient 2e4 steps + ten blocks of 1e4 steps) with ``silo_lmp.campaign``; its
@@ -69,15 +69,26 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=Path, default=REPO / "runs" / "fig2_beverloo", help="campaign folder (not committed)")
     ap.add_argument("--workers", type=int, default=None, help="local Dask workers (default: every core)")
+    ap.add_argument("--no-run", action="store_true",
+                    help="do not run or resume: copy and measure a finished campaign (starts no LAMMPS)")
     a = ap.parse_args(argv)
     from silo_lmp.campaign import load_campaign
     from silo_lmp.campaign.driver import run_campaign
 
     spec = load_campaign(CAMPAIGN)
-    res = run_campaign(spec, a.runs, workers=a.workers)
-    if not res.ok:
-        print("fig02_04: some runs failed; see", a.runs / "index.json", file=sys.stderr)
-        return 1
+    if a.no_run:
+        from silo_lmp.run_folder.campaign import CampaignFolder
+
+        c = CampaignFolder(a.runs).read_index().counts
+        counts = {"pending": c.pending, "queued": c.queued, "running": c.running, "done": c.done, "failed": c.failed}
+        if c.done == 0 or c.done != sum(counts.values()):
+            print(f"fig02_04: --no-run needs a finished campaign in {a.runs}; its runs: {counts}", file=sys.stderr)
+            return 2
+    else:
+        res = run_campaign(spec, a.runs, workers=a.workers)
+        if not res.ok:
+            print("fig02_04: some runs failed; see", a.runs / "index.json", file=sys.stderr)
+            return 1
     src = a.runs / "analysis" / "beverloo"
     OUT.mkdir(parents=True, exist_ok=True)
     for name, target in COPIES.items():
