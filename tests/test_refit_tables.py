@@ -49,10 +49,11 @@ def test_the_headline_numbers_the_docs_state(fresh):
     assert fresh["fig02_04"]["free_exponent_sigma_above_3_2"]["headline"] == pytest.approx(3.0, abs=0.05)
     s = fresh["fig02_04_series_errors"]          # the rerun's per-run series errors (fig02_04_run_errors.csv)
     assert s is not None and s["flux_minus_committed_max_abs"] == 0.0   # the same trajectories as the table
-    assert s["flux_3_2"]["params"]["k"] == pytest.approx(2.153, abs=5e-4)
-    assert s["flux_3_2"]["uncertainty"]["k"]["headline"] == pytest.approx(0.061, abs=5e-4)
-    assert s["free_exponent_sigma_above_3_2"]["headline"] == pytest.approx(3.8, abs=0.05)
-    assert 1.2 < s["error_over_block_sem"]["flux"]["median"] < 1.4 and s["unreliable"] == []
+    assert s["flux_3_2"]["params"]["k"] == pytest.approx(2.194, abs=5e-4)
+    assert s["flux_3_2"]["uncertainty"]["k"]["method_of_headline"] == "range"
+    assert s["flux_3_2"]["uncertainty"]["k"]["headline"] == pytest.approx(0.052, abs=5e-4)
+    assert s["free_exponent_sigma_above_3_2"]["headline"] == pytest.approx(3.05, abs=0.05)
+    assert 0.9 < s["error_over_block_sem"]["flux"]["median"] < 1.1 and s["unreliable"] == []
     t = fresh["fig05_06"]["N7800_ten_blocks"]["flux_3_2"]
     assert t["params"]["k"] == pytest.approx(0.78, abs=5e-3)
     assert t["uncertainty"]["k"]["headline"] == pytest.approx(0.17, abs=5e-3)
