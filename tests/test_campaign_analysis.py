@@ -57,11 +57,12 @@ def test_flux_against_width_and_head_at_constant_head(tmp_path):
         assert row[0] == pytest.approx(est, rel=1e-12)
         assert row[1] == pytest.approx(s.geometry.hole / s.geometry.grain_diameter)
     assert h[0, 0] == pytest.approx(h[1, 0], rel=1e-12)
-    # the flux drawn is each run's measured flux (the same numbers as the index's results)
+    # the flux drawn is each run's measured flux and its error (series_error's flux_err, not the paper's
+    # block SEM: issue 20), the same numbers as the index's results
     flux = {}
     for r in index.runs:
         m = measure_run(r.name, r.folder, spec.measure)
-        flux[m.geometry.width] = (m.key.flux, m.key.flux_sem)
+        flux[m.geometry.width] = (m.key.flux, m.key.flux_err)
     for row in res["flux_vs_head"]["rows"] + res["flux_vs_width"]["rows"]:
         assert (row[2], row[3]) in flux.values() and row[2] > 0 and row[3] > 0
     assert sorted(r[2] for r in res["flux_vs_width"]["rows"]) == sorted(f for f, _ in flux.values())

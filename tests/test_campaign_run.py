@@ -170,14 +170,16 @@ def test_settle_once_and_failures_fail_alone_with_their_message(tmp_path):
         assert (fb["stopped"] == "target" and fb["rel_error"] <= 0.15) or fb["flow_steps"] == 12000
         assert x.result.n_blocks == fb["blocks"]
         # the flow budget's error is measure_flux's headline flux_error over the same blocks (one estimator,
-        # issue 20); the index's rel_error is still the paper's block SEM until the measurement reads
-        # flux_error (issue 20, phase 2: then compare x.result.rel_error with fb["rel_error"] again)
+        # issue 20), and the index records that same error (rel_error = flux_err / flux)
         dt, op = s.scene["dt"], fb["hole_opened_step"]
         fr = measure_flux(read_exit_log(Path(x.folder) / "exits.log", dt), op * dt, s.steps.final * dt, dt,
                           block_steps=1000, n_blocks=fb["blocks"], steady=(op + fb["transient_steps"]) * dt)
         assert fr.flux.n_blocks == fb["blocks"]
         assert fr.flux_error.rel_error == pytest.approx(fb["rel_error"], rel=1e-9)
         assert fr.flux_error.n_eff == pytest.approx(fb["n_eff"], rel=1e-9)
+        assert x.result.rel_error == pytest.approx(fb["rel_error"], rel=1e-9)
+        assert x.result.flux_n_eff == pytest.approx(fb["n_eff"], rel=1e-9)
+        assert x.result.flux_err == pytest.approx(fr.flux_error.error, rel=1e-9)
         assert x.result.budget_stopped == fb["stopped"]
     for h in ("3.5", "4.5"):
         assert r[f"D{h}_g0.99_v1"].status == "failed"

@@ -82,6 +82,9 @@ def test_error_curve_draws_sem_against_run_time_with_the_inverse_root_reference(
     x, y = ref.get_xdata(), ref.get_ydata()
     np.testing.assert_allclose(y * np.sqrt(x), y[-1] * np.sqrt(x[-1]), rtol=1e-12)   # slope -1/2
     assert ax.get_xscale() == ax.get_yscale() == "log" and ax.get_xlabel() == "simulated time"
+    # the label shows the whole series' effective samples and g: those of the run's flux_error
+    assert _labels(ax)[0] == f"n_eff = {r.flux_error.n_eff:.0f}, g = {r.flux_error.g:.2f}"
+    assert data.get_ydata()[-1] == r.flux_error.error
     with pytest.raises(ValueError, match="wall time"):
         r.error.plot(x="wall_time")
 
@@ -101,6 +104,11 @@ def test_beverloo_plots_draw_fitted_and_excluded_runs_and_the_fit():
     np.testing.assert_allclose(curve.get_ydata(), f.predict(curve.get_xdata()))
     labels = _labels(ax)
     assert labels[0].startswith("C (D - k d)^1.5") and labels[1].startswith("free exponent 1.5")
+    # the label shows k with its headline error, the headline's method and the fit's chi2/dof
+    u = f.uncertainty["k"]
+    assert labels[0].endswith(f"k={f.params['k']:.3g}±{u.headline:.2g} ({u.method_of_headline}), "
+                              f"χ²/dof={f.chi2_dof:.2g}")
+    assert f.errors["k"] == u.headline
     assert labels[2:] == ["runs (fitted)", "runs (excluded)"]
     ax = plotting.plot_flux_vs_hole(D, y, e, f, scale_by_d=True)
     assert ax.get_xlabel() == "D / d"

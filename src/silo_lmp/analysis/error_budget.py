@@ -47,7 +47,9 @@ def run_budget(m) -> dict | None:
     out = {"run": m.name, "hole": m.geometry.hole, "flux": mean, "std_fine": std, "g": g, "n_eff": fe.n_eff,
            "reliable": fe.reliable,
            "sample_steps": sample_steps, "flow_steps": key.get("flow_steps"), "wall_time_s": m.summary.wall_time_s,
-           "wall_per_step": wps, "rel_error_blocks": key.get("rel_error"),
+           "wall_per_step": wps, "rel_error_blocks": (key.get("flux_sem") / key.get("flux")
+                                                                 if key.get("flux_sem") is not None and key.get("flux")
+                                                                 else None),
            "rel_error_fine": fe.rel_error if mean > 0 else None}
     for t in TARGETS:
         tag = f"{round(t * 100)}pct"

@@ -118,12 +118,19 @@ def _eta(index: CampaignIndex, plan: Plan, workers: int) -> float | None:
     return eta_seconds(done, todo, workers)
 
 
+#: what the index keeps of each Beverloo fit of the set analysis (``reports.set_report.fit_summary``)
+BEVERLOO_INDEX_KEYS = ("names", "params", "errors", "uncertainty", "dof", "chi2_dof", "p_value", "warnings", "error",
+                       "replicas")
+
+
 def compact_analysis(result: dict) -> dict:
     """What the index keeps of the set analysis: where it is, the fits, the set's error budget."""
     out = {"folder": result.get("folder")}
     if "beverloo" in result:
-        out["beverloo"] = {k: {kk: v.get(kk) for kk in ("params", "errors", "error") if kk in v}
+        out["beverloo"] = {k: {kk: v.get(kk) for kk in BEVERLOO_INDEX_KEYS if kk in v}
                            for k, v in result["beverloo"].items()}
+    if "replicas" in result:
+        out["replicas"] = result["replicas"]
     if "settle_once" in result:
         out["settle_once_saved_s"] = result["settle_once"]["estimated_saved_s"]
     eb = result.get("error_budget") or {}

@@ -22,6 +22,15 @@ def _points(ax, D, y, err, fit):
                     color="C0", label="runs (excluded)")
 
 
+def _k_label(fit) -> str:
+    """``k=v±e (method), chi2/dof=x``: the headline error of k, its method and the fit's misfit."""
+    u = (fit.uncertainty or {}).get("k")
+    text = f"k={fit.params['k']:.3g}±{fit.errors['k']:.2g}" + (f" ({u.method_of_headline})" if u is not None else "")
+    if np.isfinite(fit.chi2_dof):
+        text += f", χ²/dof={fit.chi2_dof:.2g}"
+    return text
+
+
 def plot_flux_vs_hole(D, flux, err=None, fit=None, free_fit=None, ax=None, scale_by_d: bool = False):
     """Flux against D (or D/d) with the 3/2 fit (and the free-exponent fit, dashed)."""
     ax = get_axes(ax)
@@ -30,8 +39,7 @@ def plot_flux_vs_hole(D, flux, err=None, fit=None, free_fit=None, ax=None, scale
     if fit is not None:
         Dc = _curve(D, fit)
         p = fit.params
-        ax.plot(Dc / s, fit.predict(Dc), "C1-",
-                label=f"C (D - k d)^{p['beta']:g}: C={p['C']:.3g}, k={p['k']:.3g}±{fit.errors['k']:.2g}")
+        ax.plot(Dc / s, fit.predict(Dc), "C1-", label=f"C (D - k d)^{p['beta']:g}: C={p['C']:.3g}, " + _k_label(fit))
     if free_fit is not None:
         Dc = _curve(D, free_fit)
         ax.plot(Dc / s, free_fit.predict(Dc), "C2--", label=f"free exponent {free_fit.params['beta']:.2f}")

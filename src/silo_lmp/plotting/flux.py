@@ -23,12 +23,18 @@ def plot_flux_series(series, result=None, ax=None, label=None):
 
 
 def plot_error_curve(curve, ax=None, x: str = "run_time", label=None):
-    """Standard error of the mean flux against run length (``x="run_time"``) or wall time (``"wall_time"``), log-log."""
+    """Standard error of the mean flux (``series_error`` of the first n samples) against run length
+    (``x="run_time"``) or wall time (``"wall_time"``), log-log; the label gives the whole series'
+    effective samples and statistical inefficiency g (its last point is the run's flux_error)."""
     ax = get_axes(ax)
     xs = curve.run_time if x == "run_time" else curve.wall_time
     if xs is None:
         raise ValueError("plot_error_curve: this curve has no wall time (run summary lacked it)")
-    ax.loglog(xs, curve.sem, "o-", label=label or f"g = {curve.g:.2f}")
+    if label is None:
+        label = f"g = {curve.g:.2f}"
+        if curve.n_eff is not None:
+            label = f"n_eff = {curve.n_eff[-1]:.0f}, " + label
+    ax.loglog(xs, curve.sem, "o-", label=label)
     ref = curve.sem[-1] * np.sqrt(xs[-1] / xs)
     ax.loglog(xs, ref, "k:", lw=1, label=r"$\propto t^{-1/2}$")
     ax.set_xlabel("simulated time" if x == "run_time" else "wall time (s)")

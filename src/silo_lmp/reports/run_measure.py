@@ -6,6 +6,11 @@ with ``sample_steps``, ``n_blocks``, ``block_steps``, ``transient_steps``): bloc
 ``block_steps`` after ``transient_steps`` (or, for an error-target run, the run's own blocks
 and transient, every block it ran). Units: flux in grains per unit time, velocities in
 length / time, steps, seconds.
+
+The errors recorded (``RunResult``) are the honest ones of ``analysis.statistics.series_error``
+(``flux_err`` with its method, effective samples and reliability; ``vy_err``, ``abs_vx_err``;
+``rel_error`` = flux_err / flux); ``flux_sem``, ``vy_sem``, ``abs_vx_sem`` keep the paper's block
+standard errors (sd over the blocks / sqrt(n_blocks)) for comparison with its numbers.
 """
 
 from __future__ import annotations
@@ -79,10 +84,16 @@ def measure_run(name: str, folder, measure) -> Measured:
         key["flux_error"] = str(exc)
         return Measured(name, rf.path, s, None, RunResult.new(**key), block, transient)
     mean, sem = fr.flux.mean, fr.flux.sem
-    key.update(flux=mean, flux_sem=sem, rel_error=sem / mean if mean > 0 and math.isfinite(sem) else None,
-               n_blocks=fr.flux.n_blocks, block_steps=block, n_exits=fr.n_exits, vy=fr.mean_vy, vy_sem=fr.vy.sem,
-               abs_vx=fr.mean_abs_vx, abs_vx_sem=fr.abs_vx.sem, steady_step=round(fr.t_steady / dt),
-               statistical_inefficiency=fr.error.g if fr.error is not None else None)
+    fe, ve, xe = fr.flux_error, fr.vy_error, fr.abs_vx_error
+    err = fe.error if fe is not None else math.nan
+    key.update(flux=mean, flux_err=err, flux_err_method=fe.method if fe is not None else None,
+               flux_n_eff=fe.n_eff if fe is not None else None, flux_reliable=fe.reliable if fe is not None else None,
+               rel_error=err / mean if mean > 0 and math.isfinite(err) else None,
+               vy=fr.mean_vy, vy_err=ve.error if ve is not None else None,
+               abs_vx=fr.mean_abs_vx, abs_vx_err=xe.error if xe is not None else None,
+               flux_sem=sem, vy_sem=fr.vy.sem, abs_vx_sem=fr.abs_vx.sem,
+               n_blocks=fr.flux.n_blocks, block_steps=block, n_exits=fr.n_exits, steady_step=round(fr.t_steady / dt),
+               statistical_inefficiency=fe.g if fe is not None else None)
     if budget:
         key["target_error"] = budget["target_error"]
         key["budget_stopped"] = budget["stopped"]

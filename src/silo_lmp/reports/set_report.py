@@ -44,18 +44,28 @@ from .error_budget import error_budget
 from .run_measure import Measured, measure_run
 
 
+def _e(se) -> float:
+    return se.error if se is not None else math.nan
+
+
 def run_table(reports) -> dict:
-    """Columns hole D, d, flux and its standard error, mean exit vy and |vx| with errors, one row per run
-    (objects with ``.flux`` and ``.geometry``; runs whose flux could not be measured are left out)."""
+    """Columns hole D, d, flux and its error, mean exit vy and |vx| with errors, one row per run (objects
+    with ``.flux`` and ``.geometry``; runs whose flux could not be measured are left out). The errors
+    (``flux_err``, ``vy_err``, ``abs_vx_err``: the fits' weights) are ``series_error``'s headline
+    errors, with ``flux_n_eff`` and ``flux_reliable``; ``flux_sem``, ``vy_sem``, ``abs_vx_sem`` the
+    paper's block standard errors (for comparison). Exit velocities: the means over every exit."""
     rows = []
     for r in reports:
         f = r.flux
         if f is None:
             continue
         g = r.geometry
-        rows.append((g.hole, g.grain_diameter, f.flux.mean, f.flux.sem, f.vy.mean, f.vy.sem,
-                     f.abs_vx.mean, f.abs_vx.sem))
-    names = ("hole", "d", "flux", "flux_sem", "vy", "vy_sem", "abs_vx", "abs_vx_sem")
+        fe = f.flux_error
+        rows.append((g.hole, g.grain_diameter, f.flux.mean, _e(fe), fe.n_eff if fe is not None else math.nan,
+                     float(fe.reliable) if fe is not None else math.nan, f.mean_vy, _e(f.vy_error), f.mean_abs_vx,
+                     _e(f.abs_vx_error), f.flux.sem, f.vy.sem, f.abs_vx.sem))
+    names = ("hole", "d", "flux", "flux_err", "flux_n_eff", "flux_reliable", "vy", "vy_err", "abs_vx", "abs_vx_err",
+             "flux_sem", "vy_sem", "abs_vx_sem")
     a = np.array(rows, dtype=float).reshape(-1, len(names))
     return {n: a[:, i] for i, n in enumerate(names)}
 
@@ -98,7 +108,7 @@ def beverloo_over_runs(reports, out_dir, min_ratio: float = MIN_RATIO, n_bootstr
         raise ValueError(f"Beverloo fit: runs have different grain diameters {sorted(set(t['d']))}")
     write_csv(out / "beverloo_runs.csv", t)
     res: dict = {"d": d, "min_ratio": min_ratio}
-    fe = _err(t["flux_sem"], t["flux"])
+    fe = _err(t["flux_err"], t["flux"])
     res["weighted"] = fe is not None
     fit = fit_beverloo(t["hole"], t["flux"], fe, d, min_ratio, n_bootstrap=n_bootstrap, seed=seed)
     res["flux_fit"] = fit.to_dict()
@@ -108,11 +118,11 @@ def beverloo_over_runs(reports, out_dir, min_ratio: float = MIN_RATIO, n_bootstr
         res["free_exponent_fit"] = free.to_dict()
     except (ValueError, RuntimeError) as exc:
         res["free_exponent_fit"] = {"error": str(exc)}
-    vfit = fit_exit_velocity(t["hole"], t["vy"], _err(t["vy_sem"], t["vy"]), fit.params["k"], d, min_ratio)
+    vfit = fit_exit_velocity(t["hole"], t["vy"], _err(t["vy_err"], t["vy"]), fit.params["k"], d, min_ratio)
     res["vy_fit"] = vfit.to_dict()
     xfit = None
     try:
-        xfit = fit_linear(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"], t["abs_vx"]), d, min_ratio)
+        xfit = fit_linear(t["hole"], t["abs_vx"], _err(t["abs_vx_err"], t["abs_vx"]), d, min_ratio)
         res["abs_vx_fit"] = xfit.to_dict()
     except ValueError as exc:
         res["abs_vx_fit"] = {"error": str(exc)}
@@ -122,9 +132,9 @@ def beverloo_over_runs(reports, out_dir, min_ratio: float = MIN_RATIO, n_bootstr
         res["figures"] = []
         ax = plot_flux_vs_hole(t["hole"], t["flux"], fe, fit, free)
         res["figures"] += save_figure(ax.figure, out / "beverloo_flux", formats)
-        ax = plot_exit_vy(t["hole"], t["vy"], _err(t["vy_sem"], t["vy"]), vfit)
+        ax = plot_exit_vy(t["hole"], t["vy"], _err(t["vy_err"], t["vy"]), vfit)
         res["figures"] += save_figure(ax.figure, out / "beverloo_exit_vy", formats)
-        ax = plot_exit_vx(t["hole"], t["abs_vx"], _err(t["abs_vx_sem"], t["abs_vx"]), xfit)
+        ax = plot_exit_vx(t["hole"], t["abs_vx"], _err(t["abs_vx_err"], t["abs_vx"]), xfit)
         res["figures"] += save_figure(ax.figure, out / "beverloo_exit_vx", formats)
         res["figures"] = [p.name for p in res["figures"]]   # relative to out_dir
     write_json(out / "beverloo.json", res)
@@ -222,6 +232,12 @@ def _label_groups(groups: dict, measured) -> dict:
     return out
 
 
+#: runs.csv's result columns (``RunResult`` keys): the honest errors first, then the paper's block SEMs
+RUN_COLUMNS = ("flux", "flux_err", "flux_err_method", "flux_n_eff", "flux_reliable", "rel_error", "vy", "vy_err",
+               "abs_vx", "abs_vx_err", "flux_sem", "vy_sem", "abs_vx_sem", "n_blocks", "statistical_inefficiency",
+               "settle_steps", "flow_steps")
+
+
 def _runs_table(measured, out: Path) -> None:
     keys = []
     for m in measured:
@@ -234,8 +250,7 @@ def _runs_table(measured, out: Path) -> None:
     for k in ("hole", "width", "grain_diameter"):
         cols[k] = [getattr(m.geometry, k) for m in measured]
     cols["n"] = [m.summary.n_grains for m in measured]
-    for k in ("flux", "flux_sem", "rel_error", "n_blocks", "vy", "vy_sem", "abs_vx", "abs_vx_sem",
-              "statistical_inefficiency", "settle_steps", "flow_steps"):
+    for k in RUN_COLUMNS:
         cols[k] = [m.key.get(k) for m in measured]
     cols["wall_time_s"] = [m.summary.wall_time_s for m in measured]
     write_csv(out / RUNS_TABLE, {k: np.array([np.nan if v is None else v for v in vals], dtype=object)
@@ -243,13 +258,13 @@ def _runs_table(measured, out: Path) -> None:
 
 
 def _against(measured, xfun, xlabel: str, name: str, out: Path, figures: bool) -> dict:
-    """Flux against x (one curve per hole): table and figure."""
-    rows = [(xfun(m), m.geometry.hole / m.geometry.grain_diameter, m.key.flux, m.key.flux_sem)
+    """Flux against x (one curve per hole): table and figure; rows (x, D/d, flux, flux_err)."""
+    rows = [(xfun(m), m.geometry.hole / m.geometry.grain_diameter, m.key.flux, m.key.flux_err)
             for m in measured if m.flux is not None]
     if not rows:
         return {"error": "no run with a steady flux"}
     a = np.array(rows, float)
-    write_csv(out / f"{name}.csv", {"x": a[:, 0], "hole_over_d": a[:, 1], "flux": a[:, 2], "flux_sem": a[:, 3]})
+    write_csv(out / f"{name}.csv", {"x": a[:, 0], "hole_over_d": a[:, 1], "flux": a[:, 2], "flux_err": a[:, 3]})
     groups = {}
     for h in sorted(set(a[:, 1])):
         sel = a[:, 1] == h
@@ -299,6 +314,17 @@ def measure_done_runs(index: CampaignIndex, measure) -> list[Measured]:
     return measured
 
 
+#: what a set summary keeps of a fit (``FitResult.to_dict()``): the headline errors and their parts
+FIT_SUMMARY_KEYS = ("names", "params", "errors", "formal_errors", "uncertainty", "chi2", "dof", "chi2_dof", "p_value",
+                    "warnings")
+
+
+def fit_summary(fit: FitResult) -> dict:
+    """A fit for summary.json and index.json: ``FIT_SUMMARY_KEYS`` of ``fit.to_dict()``."""
+    d = fit.to_dict()
+    return {k: d[k] for k in FIT_SUMMARY_KEYS}
+
+
 def _beverloo_fits(measured, beverloo, out: Path, figures: bool) -> dict:
     """One Beverloo fit per group of runs that differ only in hole and seed."""
     groups: dict = {}
@@ -312,9 +338,10 @@ def _beverloo_fits(measured, beverloo, out: Path, figures: bool) -> dict:
         try:
             r = beverloo_over_runs(members, sub, beverloo.min_ratio, beverloo.bootstrap,
                                    figures=figures)
-            fits[labels[k] or "all"] = {"folder": str(sub), "params": dict(r.flux_fit.params),
-                                        "errors": dict(r.flux_fit.errors), "dof": r.flux_fit.dof,
+            fits[labels[k] or "all"] = {"folder": str(sub), **fit_summary(r.flux_fit),
                                         "runs": [m.name for m in members]}
+            if r.free_exponent_fit is not None:
+                fits[labels[k] or "all"]["free_exponent_fit"] = fit_summary(r.free_exponent_fit)
         except (ValueError, RuntimeError) as exc:
             fits[labels[k] or "all"] = {"error": str(exc), "runs": [m.name for m in members]}
     return fits

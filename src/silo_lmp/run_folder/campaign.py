@@ -139,8 +139,16 @@ def _record(cls):
 @_record
 class RunResult(_Record):
     """Key results of one finished run (``reports.run_measure.measure_run``): steps, wall time per
-    step, the flux (grains / time) with its standard error and blocks, exit velocities, or
-    ``flux_error`` when the run has no measurable steady flux."""
+    step, the flux (grains / time), exit velocities, or ``flux_error`` (a message) when the run has
+    no measurable steady flux.
+
+    Errors (docs/statistics.md): ``flux_err`` is the flux's standard error from
+    ``analysis.statistics.series_error`` (``flux_err_method``: "blocking" or "autocorrelation";
+    ``flux_n_eff``: effective samples; ``flux_reliable``: false below 10 effective samples or
+    without a blocking plateau); ``rel_error`` = flux_err / flux; ``vy_err``, ``abs_vx_err``: the
+    same estimator on the per-exit series; ``statistical_inefficiency``: its g. ``flux_sem``,
+    ``vy_sem``, ``abs_vx_sem``: the paper's block standard errors over ``n_blocks`` blocks
+    (kept for comparison with the paper; not the error to quote)."""
 
     settle_steps: int | None = None
     flow_steps: int | None = None
@@ -149,14 +157,20 @@ class RunResult(_Record):
     pile_settle_steps: int | None = None
     n_exits: int | None = None
     flux: float | None = None
-    flux_sem: float | None = None
+    flux_err: float | None = None
+    flux_err_method: str | None = None
+    flux_n_eff: float | None = None
+    flux_reliable: bool | None = None
     rel_error: float | None = None
+    vy: float | None = None
+    vy_err: float | None = None
+    abs_vx: float | None = None
+    abs_vx_err: float | None = None
+    flux_sem: float | None = None
+    vy_sem: float | None = None
+    abs_vx_sem: float | None = None
     n_blocks: int | None = None
     block_steps: int | None = None
-    vy: float | None = None
-    vy_sem: float | None = None
-    abs_vx: float | None = None
-    abs_vx_sem: float | None = None
     steady_step: int | None = None
     statistical_inefficiency: float | None = None
     target_error: float | None = None
