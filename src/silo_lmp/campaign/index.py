@@ -9,6 +9,7 @@ summary) the same as when it was computed.
 
 from __future__ import annotations
 
+from ..reports.set_lines import analysis_lines, unreliable_note
 from ..run_folder.campaign import CampaignIndex
 
 
@@ -27,18 +28,21 @@ def status_table(index: CampaignIndex) -> str:
         for k in r.values or {}:
             if k not in keys:
                 keys.append(k)
-    head = ["run"] + keys + ["status", "wall s", "flux", "sem", "rel err", "blocks", "note"]
+    head = ["run"] + keys + ["status", "wall s", "flux", "err", "rel err", "method", "n_eff", "note"]
     rows = []
     for r in index.runs:
         v = r.values or {}
         res = r.result
-        flux, sem, rel, nb = (res.flux, res.flux_sem, res.rel_error, res.n_blocks) if res else (None,) * 4
+        flux, err, rel, method, n_eff = ((res.flux, res.flux_err, res.rel_error, res.flux_err_method, res.flux_n_eff)
+                                         if res else (None,) * 5)
         note = r.error or ("reused" if r.reused else "")
+        if res is not None and res.flux_reliable is False:
+            note = unreliable_note(n_eff) + " " + note
         if r.status == "failed":
             note = f"{note} [{r.folder}]"
         rows.append([r.name] + [_fmt(v.get(k)) for k in keys] + [
-            r.status, _fmt(r.wall_time_s, ".1f"), _fmt(flux), _fmt(sem, ".2g"),
-            _fmt(rel, ".2%") if rel is not None else "-", _fmt(nb), note])
+            r.status, _fmt(r.wall_time_s, ".1f"), _fmt(flux), _fmt(err, ".2g"),
+            _fmt(rel, ".2%") if rel is not None else "-", _fmt(method), _fmt(n_eff, ".0f"), note.strip()])
     widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
     lines = ["  ".join(str(x).ljust(w) for x, w in zip(row, widths)).rstrip() for row in [head] + rows]
     c = index.count()
@@ -53,4 +57,5 @@ def status_table(index: CampaignIndex) -> str:
     for p in index.piles or ():
         if p.status == "failed":
             lines.append(f"pile {p.name} failed: {p.error} [{p.folder}]")
+    lines += analysis_lines(index.analysis or {})
     return "\n".join(lines)

@@ -210,9 +210,8 @@ def _analyze_all(args, out: Path, jobs) -> int:
             with StagedFolder(out) as tmp:
                 res = beverloo_over_runs(reports, tmp, args.min_ratio, args.bootstrap, formats=formats,
                                          figures=not args.no_figures)
-            p, e = res.flux_fit.params, res.flux_fit.errors
-            print(f"Beverloo (D/d >= {args.min_ratio:g}): C = {p['C']:.4g} +- {e['C']:.2g}, "
-                  f"k = {p['k']:.4g} +- {e['k']:.2g}")
+            for line in beverloo_lines(res, args.min_ratio):
+                print(line)
         except ValueError as exc:
             print(f"Beverloo fit skipped: {exc}")
     if unmeasured:
@@ -228,13 +227,29 @@ def _report_line(name: str, r: RunReport) -> str:
                                                    else f"exits (log) = {r.exit_log.n_total}")
     if r.exit_log is not None and r.exit_log.dump_minus_log_in_span is not None:
         line += f", dump - log = {r.exit_log.dump_minus_log_in_span:+d}"
+    from ..analysis.lines import series_text
+
     f = r.flux
     if f is not None:
-        line += (f", flux = {f.flux.mean:.4g} +- {f.flux.sem:.2g} (sem, {f.flux.n_blocks} blocks, from "
-                 f"{r.flux_source}), vy = {f.mean_vy:.4g}, |vx| = {f.mean_abs_vx:.4g}")
+        fe = f.flux_error.to_dict() if f.flux_error is not None else {"error": f.flux.sem, "method": "block sem"}
+        line += f", flux = {series_text(f.flux.mean, fe)} from {r.flux_source}"
+        line += f", vy = {f.mean_vy:.4g}" + (f" +- {f.vy_error.error:.2g}" if f.vy_error is not None else "")
+        line += f", |vx| = {f.mean_abs_vx:.4g}" + (f" +- {f.abs_vx_error.error:.2g}" if f.abs_vx_error is not None
+                                                   else "")
     else:
         line += f", flux: {r.flux_error or 'n/a'}"
     return line
+
+
+def beverloo_lines(res, min_ratio: float) -> list[str]:
+    """The printed lines of a set's Beverloo fits (``BeverlooReport``): the 3/2 fit and the free
+    exponent, each ``analysis.lines.fit_lines`` (headline errors, chi2/dof, p, parts, warning)."""
+    from ..analysis.lines import fit_lines
+
+    lines = fit_lines(f"Beverloo (D/d >= {min_ratio:g})", res.flux_fit.to_dict(), ("C", "k"))
+    if res.free_exponent_fit is not None:
+        lines += fit_lines("  free exponent", res.free_exponent_fit.to_dict(), ("k", "beta"), indent="    ")
+    return lines
 
 
 def _dump_events(run_out: Path):

@@ -66,14 +66,7 @@ def _run(args) -> int:
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
-    print(status_table(res.index))
-    bev = (res.analysis or {}).get("beverloo") or {}
-    for label, f in bev.items():
-        if "params" in f:
-            p, e = f["params"], f["errors"]
-            print(f"Beverloo {label}: C = {p['C']:.4g} +- {e['C']:.2g}, k = {p['k']:.4g} +- {e['k']:.2g}")
-        else:
-            print(f"Beverloo {label}: {f.get('error')}")
+    print(status_table(res.index))   # with the set analysis's lines (Beverloo fits, replicas: reports.set_lines)
     saved = (res.analysis or {}).get("settle_once")
     if saved:
         print(f"settle once: {saved['piles']} pile(s); saved about {saved['estimated_saved_s']:.0f} s of settling "

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..analysis.lines import series_text
 from ..run_folder import RunSummary
 from ..run_folder import files as F
 
@@ -19,7 +20,8 @@ FILE_ORDER = (F.SUMMARY_FILE, F.LOG_FILE, F.EXIT_LOG, F.DUMP_FILE, F.WALL_FORCES
 
 
 def analysis_flux(analysis_json: str | Path) -> dict | None:
-    """The flux an analysis measured: {"mean", "sem", "n_blocks", "source"} (grains per unit time),
+    """The flux an analysis measured: {"mean", "error" (``SeriesError.to_dict()`` of its headline
+    error), "sem", "n_blocks" (the paper's block SEM), "source"} (grains per unit time),
     {"error": text} when it could not, None when the file does not exist."""
     path = Path(analysis_json)
     if not path.is_file():
@@ -29,7 +31,8 @@ def analysis_flux(analysis_json: str | Path) -> dict | None:
     fl = a.get(f"flux_{source}", {}) if source else {}
     if "flux" in fl:
         f = fl["flux"]
-        return {"mean": f["mean"], "sem": f["sem"], "n_blocks": f["n_blocks"], "source": source}
+        return {"mean": f["mean"], "flux_error": fl.get("flux_error"), "sem": f["sem"], "n_blocks": f["n_blocks"],
+                "source": source}
     return {"error": fl.get("error", "no flux in the analysis")}
 
 
@@ -64,8 +67,15 @@ def recap(summary: RunSummary, out: str | Path, flux: dict | None = None, next_c
         if "error" in flux:
             lines.append(f"  flux      not measured: {flux['error']}")
         else:
-            lines.append(f"  flux      {flux['mean']:.4g} +- {flux['sem']:.2g} grains per unit time "
-                         f"(sem of {flux['n_blocks']} blocks, from the {SOURCES.get(flux['source'], flux['source'])})")
+            src = SOURCES.get(flux["source"], flux["source"])
+            if flux.get("flux_error"):
+                lines.append(f"  flux      {series_text(flux['mean'], flux['flux_error'])} grains per unit time, "
+                             f"from the {src}")
+                lines.append(f"            (the paper's block error: +- {flux['sem']:.2g}, sem of {flux['n_blocks']} "
+                             "blocks)")
+            else:
+                lines.append(f"  flux      {flux['mean']:.4g} +- {flux['sem']:.2g} grains per unit time "
+                             f"(sem of {flux['n_blocks']} blocks, from the {src})")
     lines.append(f"  files     {out}/: {_files(out, s)}")
     if s.warnings:
         lines.append(f"  warnings  {len(s.warnings)}:")
