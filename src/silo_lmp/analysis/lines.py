@@ -57,7 +57,10 @@ def fit_params_text(fit: dict, names=None) -> str:
 def fit_quality_text(fit: dict) -> str:
     """``chi2/dof = x, p = y`` (p "n/a" for an unweighted fit)."""
     p = fit.get("p_value")
-    ptext = _g(p, ".2g") if p is not None and math.isfinite(p) else "n/a (unweighted)"
+    if p is not None and math.isfinite(p):
+        ptext = _g(p, ".2g")
+    else:
+        ptext = "n/a (no dof)" if not fit.get("dof") else "n/a (unweighted)"
     return f"chi2/dof = {_g(fit.get('chi2_dof'), '.3g')} ({fit.get('dof')} dof), p = {ptext}"
 
 

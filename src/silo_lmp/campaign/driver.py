@@ -233,7 +233,8 @@ def analyze_campaign(spec: CampaignSpec, out, index: CampaignIndex) -> dict:
     from ..scene.geometry import settled_height
 
     return analyze_set(spec.analysis, spec.measure, out, index,
-                       head_estimate=lambda summary: settled_height(scene_from_dict(summary.scene)))
+                       head_estimate=lambda summary: settled_height(scene_from_dict(summary.scene)),
+                       replicas=spec.replicas)
 
 
 def _submit(spec, out, plan, todo, index: CampaignIndex, client) -> dict:

@@ -21,7 +21,7 @@ from ..scene.schema import to_dict
 from .derived import evaluate
 from .errors import CampaignError
 from .naming import check_unique, run_name
-from .spec import CampaignSpec, RunPolicy
+from .spec import REPLICA_KEY, REPLICA_SEED_STRIDE, CampaignSpec, RunPolicy
 from .sweeps import expand, is_free_variable
 
 #: characters of the sha256 hex digest kept in hashes (64 bits: no collision in any campaign)
@@ -131,24 +131,69 @@ def _values(spec: CampaignSpec, point: dict) -> tuple[dict, dict]:
     return values, changes
 
 
+def _replicate(spec: CampaignSpec, staged: list) -> list:
+    """With ``replicas``: every staged run (name, values, changes, point) repeated ``count`` times,
+    replica outermost (replica 0 of every point first: a partial campaign has whole replica sets);
+    replica r gets values["replica"] = r, seed = the run's seed + REPLICA_SEED_STRIDE * r and the name
+    suffix ``_r<r>`` (unless sweep.name uses {replica})."""
+    rep = spec.replicas
+    if rep is None:
+        return staged
+    out = []
+    own_suffix = spec.sweep.name is None or "{" + REPLICA_KEY not in spec.sweep.name
+    for r in range(rep.count):
+        for n, v, c, p in staged:
+            values = {**v, REPLICA_KEY: r}
+            base_seed = c.get("seed", spec.scene.seed)
+            changes = {**c, "seed": rep.seed(base_seed, r)}
+            name = (n + rep.suffix(r) if own_suffix else
+                    run_name(values, [], spec.sweep.name, spec.scene.name, spec.source))
+            out.append((name, values, changes, {**p, REPLICA_KEY: r}))
+    return out
+
+
+def _pile_group(spec: CampaignSpec, values: dict, scene: Scene) -> str:
+    """The key of the pile a run opens from: its scene without hole and flow (``pile_key_dict``); with
+    ``replicas.pile: shared``, with the seed of replica 0 (one pile for the replicas of a point)."""
+    d = pile_key_dict(scene)
+    rep = spec.replicas
+    if rep is not None and rep.pile == "shared":
+        r = values.get(REPLICA_KEY, 0)
+        d["seed"] = int(d["seed"]) - REPLICA_SEED_STRIDE * r
+    return canonical_hash(d)
+
+
 def build_plan(spec: CampaignSpec) -> Plan:
-    """Every run of ``spec`` (and the piles to settle when ``run.settle_once``), in sweep order."""
+    """Every run of ``spec`` (and the piles to settle when ``run.settle_once``), in sweep order
+    (with ``replicas``: the whole sweep once per replica, ``_replicate``)."""
     points = expand(spec.sweep)
     swept = list(spec.sweep.grid) + list(spec.sweep.zip)
     staged = []
     for p in points:
         values, changes = _values(spec, p)
         staged.append((run_name(values, swept, spec.sweep.name, spec.scene.name, spec.source), values, changes, p))
-    check_unique([s[0] for s in staged], points, spec.sweep.name, spec.source)
+    staged = _replicate(spec, staged)
+    check_unique([s[0] for s in staged], [s[3] for s in staged], spec.sweep.name, spec.source)
     named = [(n, v, _replace(spec.scene, {**c, "name": n}, p, spec.source)) for n, v, c, p in staged]
+    if spec.replicas is not None:
+        seen: dict = {}
+        for n, _, scene in named:
+            key = canonical_hash({k: v for k, v in to_dict(scene).items() if k != "name"})
+            if key in seen:
+                raise CampaignError("replicas.count", spec.replicas.count,
+                                    f"runs {seen[key]} and {n} get the same scene (seed {scene.seed}): the replica "
+                                    f"seeds (seed + {REPLICA_SEED_STRIDE} r) meet a swept seed; space the swept seeds "
+                                    f"at least {REPLICA_SEED_STRIDE * spec.replicas.count} apart", spec.source)
+            seen[key] = n
     piles: dict = {}
     pile_of: dict = {}
     if spec.run.settle_once:
         groups: dict = {}
-        for n, _, scene in named:
-            groups.setdefault(canonical_hash(pile_key_dict(scene)), []).append((n, scene))
+        for n, v, scene in named:
+            groups.setdefault(_pile_group(spec, v, scene), []).append((n, scene, v))
         for key, members in groups.items():
-            widest = max(members, key=lambda m: m[1].container.hole)[1]
+            first = [m for m in members if m[2].get(REPLICA_KEY, 0) == min(x[2].get(REPLICA_KEY, 0) for x in members)]
+            widest = max(first, key=lambda m: m[1].container.hole)[1]
             pname = f"pile-{key[:8]}"
             ps = pile_scene(widest, widest.container.hole, name=pname)
             pile = PilePlan(pname, ps, canonical_hash({"scene": to_dict(ps), "ranks": spec.run.ranks,

@@ -15,6 +15,7 @@ Format (docs/campaigns.md)::
     analysis: {beverloo: {min_ratio: 6}, flux_vs_width: false, flux_vs_head: false,
                single_pass: {bin_time: 1.0}, error_budget: true}
     cluster: {kind: slurm, queue: debug, walltime: "01:00:00", memory: 2GB, jobs: 2}
+    replicas: {count: 8, pile: own}  # every planned run repeated 8 times, seeds s + 1000 r (docs/campaigns.md)
 
 Sweep keys are dotted scene keys; a key without a dot that is not a top-level scene key is a
 free variable (it names runs and can be used by derived keys). Units: steps for every
@@ -41,7 +42,13 @@ from ..scene.schema import from_dict, to_dict
 from .errors import CampaignError
 
 CLUSTER_KINDS = ("slurm", "pbs", "sge", "lsf")
-TOP_KEYS = ("name", "scene", "sweep", "run", "measure", "analysis", "cluster")
+TOP_KEYS = ("name", "scene", "sweep", "run", "measure", "analysis", "cluster", "replicas")
+#: replicas.pile: each replica settles its own pile, or all replicas of a point open from one pile
+REPLICA_PILES = ("own", "shared")
+#: replica r of a run with seed s has seed s + REPLICA_SEED_STRIDE * r (replica 0 keeps the run's seed)
+REPLICA_SEED_STRIDE = 1000
+#: the free variable that holds a run's replica index in its values (and the run names' suffix)
+REPLICA_KEY = "replica"
 SWEEP_KEYS = ("grid", "zip", "derived", "name")
 
 
@@ -104,6 +111,27 @@ class Analysis:
 
 
 @dataclass(frozen=True)
+class Replicas:
+    """Independent replicas of every planned run (docs/campaigns.md, "Replicas"): each run is
+    repeated ``count`` times, replica r (0 .. count-1) with seed = the run's seed +
+    ``REPLICA_SEED_STRIDE`` * r (distinct, reproducible, independent of the sweep's order) and the
+    run name's suffix ``_r<r>``; ``pile``: ``own`` (each replica settles its own pile; with
+    run.settle_once, one pile per replica) or ``shared`` (run.settle_once: the replicas of a point
+    open from one pile settled with replica 0's seed, and share its quenched state)."""
+
+    count: int = 2
+    pile: str = field(default="own", metadata={"choices": REPLICA_PILES})
+
+    def seed(self, base_seed: int, r: int) -> int:
+        """The seed of replica ``r`` of a run whose seed is ``base_seed``."""
+        return int(base_seed) + REPLICA_SEED_STRIDE * int(r)
+
+    def suffix(self, r: int) -> str:
+        """The run-name suffix of replica ``r`` (zero-padded to the width of count - 1)."""
+        return f"_r{r:0{len(str(self.count - 1))}d}"
+
+
+@dataclass(frozen=True)
 class Cluster:
     """A batch cluster through dask-jobqueue: one job per Dask worker (one thread), each
     job with ``cores`` cores (None: the ranks per run) and ``memory``; ``jobs`` workers
@@ -153,6 +181,7 @@ class CampaignSpec:
     cluster: Cluster | None = None
     source: str | None = None
     scene_file: str | None = None
+    replicas: Replicas | None = None
 
     def __post_init__(self) -> None:
         """Validate a campaign built in Python (or by ``dataclasses.replace``) exactly like a
@@ -172,6 +201,10 @@ class CampaignSpec:
             _typed(cls, to_dict(getattr(self, attr)), attr, src)
         if self.cluster is not None:
             _typed(Cluster, to_dict(self.cluster), "cluster", src)
+        if self.replicas is not None:
+            if not isinstance(self.replicas, Replicas):
+                raise CampaignError("replicas", self.replicas, "a Replicas (silo_lmp.campaign.spec) or None", src)
+            _check_replicas(to_dict(self.replicas), self.run, self.sweep, src)
         _check_run(self.run, self.scene, self.sweep, src)
         _check_sections(self.measure, self.analysis, self.cluster, src)
 
@@ -180,7 +213,8 @@ class CampaignSpec:
         return {"name": self.name, "scene": to_dict(self.scene), "sweep": self.sweep.to_dict(),
                 "run": to_dict(self.run), "measure": to_dict(self.measure), "analysis": to_dict(self.analysis),
                 "cluster": to_dict(self.cluster) if self.cluster is not None else None,
-                "source": self.source, "scene_file": self.scene_file}
+                "source": self.source, "scene_file": self.scene_file,
+                **({"replicas": to_dict(self.replicas)} if self.replicas is not None else {})}
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None)
@@ -254,6 +288,28 @@ def _check_sweep(data, source) -> Sweep:
     if name is not None and (not isinstance(name, str) or not name.strip()):
         raise CampaignError("sweep.name", name, "a run-name format such as \"D{container.hole:g}\"", source)
     return Sweep(parts["grid"], parts["zip"], parts["derived"], name)
+
+
+def _check_replicas(data, run: RunPolicy, sweep: Sweep, source) -> Replicas:
+    """The ``replicas:`` section, validated (errors name replicas.count / replicas.pile)."""
+    if not isinstance(data, dict):
+        raise CampaignError("replicas", data, "a mapping {count: N, pile: own|shared}", source)
+    if "count" not in data:
+        raise CampaignError("replicas.count", None, "the number of replicas of every run, an integer >= 2", source)
+    c = data["count"]
+    if isinstance(c, bool) or not isinstance(c, int) or c < 2:
+        raise CampaignError("replicas.count", c, "an integer >= 2 (the number of independent replicas of every run)",
+                            source)
+    rep = _typed(Replicas, data, "replicas", source)
+    if rep.pile == "shared" and not run.settle_once:
+        raise CampaignError("replicas.pile", rep.pile, "a shared pile needs run.settle_once: true (without it every "
+                            "run settles its own pile: use pile: own)", source)
+    for part in ("grid", "zip", "derived"):
+        if REPLICA_KEY in getattr(sweep, part):
+            raise CampaignError(f"sweep.{part}.{REPLICA_KEY}", getattr(sweep, part)[REPLICA_KEY],
+                                f"'{REPLICA_KEY}' is the replica index set by replicas.count: rename this sweep key",
+                                source)
+    return rep
 
 
 def _check_run(run: RunPolicy, scene: Scene, sweep: Sweep, source) -> None:
@@ -355,7 +411,8 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
     cluster = None
     if data.get("cluster") is not None:
         cluster = _typed(Cluster, data["cluster"], "cluster", source)
-    return CampaignSpec(name, scene, sweep, run, measure, analysis, cluster, source, scene_file)  # validates
+    replicas = _check_replicas(data["replicas"], run, sweep, source) if data.get("replicas") is not None else None
+    return CampaignSpec(name, scene, sweep, run, measure, analysis, cluster, source, scene_file, replicas)  # validates
 
 
 def load_campaign(path: str | os.PathLike) -> CampaignSpec:

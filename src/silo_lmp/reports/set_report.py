@@ -18,6 +18,10 @@ there is one, else from the dump), or a campaign's ``run_measure.Measured`` runs
   ``scene.model.settled_height``, N grain hull areas at packing 0.8 over W, ~50 % high for soft
   disks); ``head_source`` says which), one curve per hole;
 * single-pass curves (``single_pass``): ``single_pass_over_runs``;
+* with replicas (runs whose values carry ``replica``): ``replicas.csv`` and ``replicas`` (``replica_table``:
+  per group, replica mean, sd, sd of the mean, mean per-run error, their ratio, chi2, p and a verdict), and
+  per Beverloo group the fit of the replica means and the spread of k over replica sets
+  (``beverloo_over_replicas``);
 * the error budget (``error_budget``: ``analysis.error_budget``, written by ``reports.error_budget``);
 * with settle once: the estimated wall time it saved (``settle_once_saving``).
 
@@ -250,6 +254,7 @@ def _runs_table(measured, out: Path) -> None:
     for k in ("hole", "width", "grain_diameter"):
         cols[k] = [getattr(m.geometry, k) for m in measured]
     cols["n"] = [m.summary.n_grains for m in measured]
+    cols["seed"] = [m.summary.scene.get("seed") for m in measured]
     for k in RUN_COLUMNS:
         cols[k] = [m.key.get(k) for m in measured]
     cols["wall_time_s"] = [m.summary.wall_time_s for m in measured]
@@ -326,7 +331,8 @@ def fit_summary(fit: FitResult) -> dict:
 
 
 def _beverloo_fits(measured, beverloo, out: Path, figures: bool) -> dict:
-    """One Beverloo fit per group of runs that differ only in hole and seed."""
+    """One Beverloo fit per group of runs that differ only in hole and seed (and replica; with
+    replicas also ``beverloo_over_replicas``)."""
     groups: dict = {}
     for m in measured:
         if m.flux is not None:
@@ -342,9 +348,165 @@ def _beverloo_fits(measured, beverloo, out: Path, figures: bool) -> dict:
                                         "runs": [m.name for m in members]}
             if r.free_exponent_fit is not None:
                 fits[labels[k] or "all"]["free_exponent_fit"] = fit_summary(r.free_exponent_fit)
+            if any(REPLICA_KEY in m.values for m in members):
+                fits[labels[k] or "all"]["replicas"] = beverloo_over_replicas(members, beverloo.min_ratio)
         except (ValueError, RuntimeError) as exc:
             fits[labels[k] or "all"] = {"error": str(exc), "runs": [m.name for m in members]}
     return fits
+
+
+#: the replica key of a run's values (``campaign.spec.REPLICA_KEY``; reports does not import campaign)
+REPLICA_KEY = "replica"
+#: the per-run errors hold when the ratio replica sd / mean per-run error is within these bounds
+RATIO_HOLDS = (0.8, 1.25)
+#: the replica table's quantities: (name, value key, error key) of ``RunResult``
+REPLICA_QUANTITIES = (("flux", "flux", "flux_err"), ("vy", "vy", "vy_err"), ("abs_vx", "abs_vx", "abs_vx_err"))
+
+
+def _replica_groups(measured) -> dict:
+    """Runs with a replica index, grouped by every value but the replica index (label -> runs)."""
+    import json
+
+    groups: dict = {}
+    for m in measured:
+        if REPLICA_KEY not in m.values:
+            continue
+        rest = {k: v for k, v in m.values.items() if k != REPLICA_KEY}
+        groups.setdefault(json.dumps(rest, sort_keys=True, default=str), (rest, []))[1].append(m)
+    out = {}
+    for rest, members in groups.values():
+        label = "_".join(f"{k.split('.')[-1]}{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool)
+                         else f"{k.split('.')[-1]}{v}" for k, v in rest.items()) or "all"
+        out[label] = members
+    return out
+
+
+#: a ratio outside RATIO_HOLDS is significant when it is more than this many of its own uncertainties away
+#: from the bound, or when the replicas' chi2 has p below P_REPLICA (too small errors) or above 1 - P_REPLICA
+RATIO_SIGMAS = 2.0
+P_REPLICA = 0.01
+
+
+def replica_verdict(ratio: float, unc: float, n: int, p: float = math.nan) -> str:
+    """In words: do the per-run errors hold against the replica sd? They hold when the ratio sd /
+    mean per-run error is within ``RATIO_HOLDS``; outside it, the verdict is firm when the ratio is
+    more than ``RATIO_SIGMAS`` of its own uncertainty (ratio / sqrt(2(n-1))) from the bound or the
+    replicas' chi2 p-value is below ``P_REPLICA`` (above 1 - P_REPLICA for too large errors), else
+    "consistent within the ratio's own uncertainty"."""
+    lo, hi = RATIO_HOLDS
+    if not math.isfinite(ratio):
+        return "no verdict: the per-run errors are missing"
+    if lo <= ratio <= hi:
+        return f"the per-run errors hold: replica sd / mean per-run error = {ratio:.2f}, within {lo:g}-{hi:g}"
+    if ratio > hi and (ratio - hi > RATIO_SIGMAS * unc or (math.isfinite(p) and p < P_REPLICA)):
+        return (f"the per-run errors are TOO SMALL: the replicas scatter {ratio:.2f} +- {unc:.2f} times the mean "
+                f"per-run error (chi2 p = {p:.2g}); quote the replica sd")
+    if ratio < lo and (lo - ratio > RATIO_SIGMAS * unc or (math.isfinite(p) and p > 1 - P_REPLICA)):
+        return (f"the per-run errors are too large (conservative): the replicas scatter only {ratio:.2f} +- "
+                f"{unc:.2f} times the mean per-run error")
+    return (f"the per-run errors are consistent with the replica sd within the ratio's own uncertainty "
+            f"({ratio:.2f} +- {unc:.2f} from {n} replicas), though outside {lo:g}-{hi:g}: more replicas would tell")
+
+
+def replica_row(group: str, quantity: str, x, e) -> dict:
+    """Replica statistics of values ``x`` with per-run errors ``e``: mean, sd (ddof 1), sd of the mean,
+    mean per-run error, ratio sd / mean error and its uncertainty ratio / sqrt(2(n-1)), chi2 of the
+    replicas about their mean with the per-run errors (n - 1 dof) and its p-value, the verdict."""
+    from scipy.stats import chi2 as chi2_dist
+
+    x, e = np.asarray(x, float), np.asarray(e, float)
+    n = int(x.size)
+    row = {"group": group, "quantity": quantity, "n": n, "mean": float(x.mean()) if n else math.nan}
+    if n < 2:
+        row["verdict"] = "fewer than 2 replicas: no spread"
+        return row
+    sd = float(x.std(ddof=1))
+    mean_err = float(e.mean())
+    ratio = sd / mean_err if mean_err > 0 else math.nan
+    unc = ratio / math.sqrt(2 * (n - 1)) if math.isfinite(ratio) else math.nan
+    ok = np.all(np.isfinite(e) & (e > 0))
+    chi2 = float(np.sum(((x - x.mean()) / e) ** 2)) if ok else math.nan
+    p = float(chi2_dist.sf(chi2, n - 1)) if ok else math.nan
+    row.update(sd=sd, sd_of_mean=sd / math.sqrt(n), mean_err=mean_err, ratio=ratio, ratio_uncertainty=unc, chi2=chi2,
+               dof=n - 1, p_value=p, verdict=replica_verdict(ratio, unc, n, p))
+    return row
+
+
+#: replicas.csv's columns
+REPLICA_COLUMNS = ("group", "quantity", "n", "mean", "sd", "sd_of_mean", "mean_err", "ratio", "ratio_uncertainty",
+                   "chi2", "dof", "p_value", "verdict")
+
+
+def replica_table(measured, out: Path, pile: str = "own") -> dict:
+    """The replica analysis (docs/statistics.md, section 5): per group of runs that differ only in the
+    replica index, ``replica_row`` of the flux, exit v_y and |v_x| (per-run errors: ``flux_err``,
+    ``vy_err``, ``abs_vx_err``); written to ``replicas.csv``; ``pile``: own or shared (stated)."""
+    rows = []
+    for label, members in _replica_groups(measured).items():
+        ok = [m for m in members if m.flux is not None]
+        for q, vk, ek in REPLICA_QUANTITIES:
+            rows.append({**replica_row(label, q, [m.key.get(vk) for m in ok], [m.key.get(ek) for m in ok]),
+                         "runs": [m.name for m in ok]})
+    write_csv(out / "replicas.csv", {c: np.array([r.get(c, math.nan) for r in rows], dtype=object)
+                                     for c in REPLICA_COLUMNS})
+    note = ("each replica settled its own pile: the replicas are independent realisations" if pile == "own" else
+            "the replicas of a point opened from one shared pile: they share its quenched state, so their spread "
+            "leaves out the between-pile part")
+    return {"table": "replicas.csv", "pile": pile, "note": note, "ratio_holds": list(RATIO_HOLDS),
+            "groups": [r for r in rows if r["quantity"] == "flux"], "rows": rows}
+
+
+def beverloo_over_replicas(members, min_ratio: float) -> dict:
+    """Beverloo over replicas: the fit of the replica means per hole (error: the sd of the mean, or the
+    mean per-run error / sqrt(n) when larger) and one fit per replica index (replica set), whose sd of
+    k is the replica check of the fit's error of k."""
+    by_hole: dict = {}
+    for m in members:
+        by_hole.setdefault(m.geometry.hole, []).append(m)
+    d = members[0].geometry.grain_diameter
+    holes, means, errs, ns = [], [], [], []
+    for h, ms in sorted(by_hole.items()):
+        x = np.array([m.key.flux for m in ms], float)
+        e = np.array([m.key.flux_err for m in ms], float)
+        n = x.size
+        sdm = x.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
+        per = float(np.mean(e)) / math.sqrt(n)
+        holes.append(h)
+        means.append(float(x.mean()))
+        errs.append(max(sdm, per) if math.isfinite(sdm) else per)
+        ns.append(n)
+    out: dict = {"n_replicas": int(min(ns)), "holes": holes, "mean_flux": means, "mean_flux_err": errs,
+                 "error_rule": "max(sd of the replicas / sqrt(n), mean per-run error / sqrt(n))"}
+    try:
+        out["mean_fit"] = fit_summary(fit_beverloo(holes, means, _err(errs, means), d, min_ratio, n_bootstrap=0))
+    except (ValueError, RuntimeError) as exc:
+        out["mean_fit"] = {"error": str(exc)}
+    sets: dict = {}
+    for m in members:
+        sets.setdefault(m.values.get(REPLICA_KEY), []).append(m)
+    ks = []
+    for r, ms in sorted(sets.items()):
+        if len({m.geometry.hole for m in ms}) < 2:
+            continue
+        t = run_table(ms)
+        try:
+            f = fit_beverloo(t["hole"], t["flux"], _err(t["flux_err"], t["flux"]), d, min_ratio, n_bootstrap=0)
+        except (ValueError, RuntimeError):
+            continue
+        ks.append({"replica": r, "k": f.params["k"], "C": f.params["C"], "k_err": f.errors["k"],
+                   "k_formal": f.formal_errors["k"]})
+    out["per_replica"] = ks
+    out["n_sets"] = len(ks)
+    if len(ks) >= 2:
+        k = np.array([x["k"] for x in ks])
+        out["k_mean"] = float(k.mean())
+        out["k_sd"] = float(k.std(ddof=1))
+        out["k_sd_of_mean"] = out["k_sd"] / math.sqrt(len(ks))
+        out["k_sd_over_formal"] = out["k_sd"] / float(np.mean([x["k_formal"] for x in ks]))
+        out["k_sd_over_headline"] = out["k_sd"] / float(np.mean([x["k_err"] for x in ks]))
+    else:
+        out["k_sd"] = None
+    return out
 
 
 def _flux_vs_head(measured, transient_steps, head_estimate, out: Path, figures: bool) -> dict:
@@ -372,10 +534,12 @@ def _single_pass(measured, bin_time: float, out: Path, figures: bool) -> dict:
     return {"folder": str(out / "single_pass"), "runs": [r[4] for r in runs]}
 
 
-def analyze_set(analysis, measure, folder, index: CampaignIndex, head_estimate=None) -> dict:
+def analyze_set(analysis, measure, folder, index: CampaignIndex, head_estimate=None, replicas=None) -> dict:
     """The set analysis (``analysis``: a campaign's analysis section; ``measure``: its measure section)
     of the finished runs of ``index`` into ``folder``/analysis; returns the summary (also written as
-    analysis/summary.json). ``head_estimate(summary)``: the head of a run without a flow dump."""
+    analysis/summary.json). ``head_estimate(summary)``: the head of a run without a flow dump;
+    ``replicas``: the campaign's replicas section (``.pile``), or None: then the replica table
+    (``replica_table``, replicas.csv, summary ``replicas``) is made only if runs carry a replica index."""
     out = CampaignFolder(folder).analysis_dir
     out.mkdir(parents=True, exist_ok=True)
     a = analysis
@@ -387,6 +551,8 @@ def analyze_set(analysis, measure, folder, index: CampaignIndex, head_estimate=N
         return res
     _runs_table(measured, out)
     pile_wall = sum(p.wall_time_s or 0.0 for p in index.piles or ())
+    if replicas is not None or any(REPLICA_KEY in m.values for m in measured):
+        res["replicas"] = replica_table(measured, out, getattr(replicas, "pile", "own"))
     if a.beverloo is not None:
         res["beverloo"] = _beverloo_fits(measured, a.beverloo, out, a.figures)
     if a.flux_vs_width:
