@@ -64,7 +64,12 @@ def test_beverloo_over_run_folders(tmp_path, capsys):
     # wall time from summary.json: 12 s for 6000 steps
     a = json.loads((out / "D10" / "analysis.json").read_text())
     assert a["wall_time_per_step"] == pytest.approx(12.0 / 6000)
-    assert "Beverloo" in capsys.readouterr().out
+    # the printed fit lines are beverloo.json's fit (headline errors with their method, chi2/dof, p)
+    from silo_lmp.analysis.lines import fit_lines
+
+    printed = capsys.readouterr().out
+    for line in fit_lines("Beverloo (D/d >= 3)", res["flux_fit"], ("C", "k")):
+        assert line in printed, (line, printed)
 
 
 def test_single_pass_curves(tmp_path):
