@@ -6,10 +6,9 @@ Printers: ``analysis.lines`` (the one home of the error and fit text), ``silo-lm
 ``campaign status`` and the end of ``silo-lmp campaign`` (``campaign.index.status_table`` with
 ``reports.set_lines``)."""
 
+import dataclasses
 import json
 import math
-import shutil
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -20,12 +19,12 @@ from silo_lmp.analysis.lines import fit_lines, fit_text, fit_warning, series_tex
 from silo_lmp.campaign.index import status_table
 from silo_lmp.commands.analyze import _report_line, beverloo_lines
 from silo_lmp.reports.set_report import fit_summary
-from silo_lmp.run_folder import RunFolder
+from silo_lmp.run_folder import RunFolder, RunGeometry
 from silo_lmp.run_folder.campaign import CampaignIndex, RunEntry, RunResult
 from silo_lmp.runner.recap import analysis_flux, recap
+from support.runs import fake_summary, write_fake_run
 
 DT = 1e-3
-CORPUS = Path(__file__).parent / "corpus" / "run_folders" / "summary_future_version"
 
 
 def _events(seed=0, rate=20.0, t1=30.0):
@@ -51,13 +50,11 @@ def test_series_text_shows_the_records_error_method_and_n_eff_and_flags_unreliab
     se = series_error(x)
     assert se.reliable
     assert series_text(se.mean, se.to_dict()) == f"{se.mean:.4g} +- {se.error:.2g} ({se.method}, n_eff = {se.n_eff:.0f})"
-    short = series_error(5 + np.cumsum(rng.standard_normal(40)))   # a random walk: few effective samples
-    assert not short.reliable
-    text = series_text(short.mean, short.to_dict())
-    assert text.startswith(f"{short.mean:.4g} +- {short.error:.2g} ({short.method}, n_eff = {short.n_eff:.0f}) "
-                           "UNRELIABLE (")
-    if short.n_eff < 10:
-        assert text.endswith("UNRELIABLE (n_eff < 10)")
+    few = dataclasses.replace(se, n_eff=6.0, reliable=False)       # flagged: fewer than 10 effective samples
+    assert series_text(few.mean, few.to_dict()) == (f"{se.mean:.4g} +- {se.error:.2g} ({se.method}, n_eff = 6) "
+                                                    "UNRELIABLE (n_eff < 10)")
+    flat = dataclasses.replace(se, reliable=False, notes=("no blocking plateau",))
+    assert series_text(flat.mean, flat.to_dict()).endswith("UNRELIABLE (no blocking plateau)")
 
 
 def test_fit_lines_show_headline_method_chi2_p_the_parts_and_a_warning_on_misfit():
@@ -102,7 +99,10 @@ def test_analyze_lines_show_the_flux_error_of_the_record():
 def test_run_recap_shows_the_analysis_flux_error(tmp_path):
     fr = measure_flux(_events(), 0.0, 30.0, DT, block_steps=2500)
     run = tmp_path / "run"
-    shutil.copytree(CORPUS, run)
+    run.mkdir()
+    geo = RunGeometry(grain_model="disk", grain_diameter=1.0, base_y=0.0, hole_lo=23.0, hole_hi=27.0, x_lo=0.0,
+                      x_hi=50.0, gravity=10.0, dt=DT, disk_diameter=1.0, moment_of_inertia=0.125)
+    write_fake_run(run, fake_summary(geo, final=30000, wall_time_s=12.0))
     a = run / "analysis.json"
     a.write_text(json.dumps({"flux_source": "log", "flux_log": fr.to_dict()}))
     flux = analysis_flux(a)

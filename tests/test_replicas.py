@@ -47,9 +47,9 @@ def test_replicas_get_distinct_derived_seeds_suffixed_names_and_replica_values()
     seeds_a = {(r.values["seed"], r.values["replica"]): r.scene.seed for r in a.runs}
     seeds_b = {(r.values["seed"], r.values["replica"]): r.scene.seed for r in b.runs}
     assert seeds_a == seeds_b == {(1, 0): 1, (2, 0): 2, (1, 1): 1001, (2, 1): 1002}
-    # count >= 10: the suffix is zero-padded; {replica} in sweep.name replaces the suffix
-    names = [r.name for r in build_plan(spec(replicas={"count": 10})).runs]
-    assert names[0] == "silo_r00" and names[-1] == "silo_r09" and len(set(names)) == 10
+    # count > 10: the suffix is zero-padded to the width of count - 1; {replica} in sweep.name replaces it
+    names = [r.name for r in build_plan(spec(replicas={"count": 11})).runs]
+    assert names[0] == "silo_r00" and names[-1] == "silo_r10" and len(set(names)) == 11
     names = [r.name for r in build_plan(spec(sweep={"name": "rep{replica}"}, replicas={"count": 2})).runs]
     assert names == ["rep0", "rep1"]
 

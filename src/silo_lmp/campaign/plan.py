@@ -171,7 +171,8 @@ def build_plan(spec: CampaignSpec) -> Plan:
     staged = []
     for p in points:
         values, changes = _values(spec, p)
-        staged.append((run_name(values, swept, spec.sweep.name, spec.scene.name, spec.source), values, changes, p))
+        named_by = {**values, REPLICA_KEY: 0} if spec.replicas is not None else values   # {replica} in sweep.name
+        staged.append((run_name(named_by, swept, spec.sweep.name, spec.scene.name, spec.source), values, changes, p))
     staged = _replicate(spec, staged)
     check_unique([s[0] for s in staged], [s[3] for s in staged], spec.sweep.name, spec.source)
     named = [(n, v, _replace(spec.scene, {**c, "name": n}, p, spec.source)) for n, v, c, p in staged]
