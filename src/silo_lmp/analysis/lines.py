@@ -21,6 +21,7 @@ from .statistics import MIN_EFFECTIVE_SAMPLES
 
 
 def _g(v, spec: str) -> str:
+    """``format(v, spec)``; "nan" for None (a NaN written to JSON) and non-finite values."""
     return "nan" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
 
 

@@ -5,7 +5,7 @@ the Beverloo fits (``analysis.lines.fit_lines``) and the replica table (``report
 
 from __future__ import annotations
 
-from ..analysis.lines import fit_lines, unreliable_text
+from ..analysis.lines import _g, fit_lines, unreliable_text
 
 
 def unreliable_note(n_eff) -> str:
@@ -27,10 +27,10 @@ def analysis_lines(analysis: dict) -> list[str]:
                 lines += fit_lines(f"  over replica means ({rep['n_replicas']} replicas)", rep["mean_fit"],
                                    [n for n in ("C", "k") if n in rep["mean_fit"]["params"]], indent="    ")
             if rep and rep.get("k_sd") is not None:
-                lines.append(f"  k over {rep['n_sets']} replica sets: sd {rep['k_sd']:.2g} (sd of the mean "
-                             f"{rep['k_sd_of_mean']:.2g}) against the fit's headline error {f['errors']['k']:.2g} "
-                             f"({f['uncertainty']['k']['method_of_headline']}) and formal "
-                             f"{f['uncertainty']['k']['formal']:.2g}")
+                lines.append(f"  k over {rep['n_sets']} replica sets: sd {_g(rep['k_sd'], '.2g')} (sd of the mean "
+                             f"{_g(rep['k_sd_of_mean'], '.2g')}) against the fit's headline error "
+                             f"{_g(f['errors']['k'], '.2g')} ({f['uncertainty']['k']['method_of_headline']}) and "
+                             f"formal {_g(f['uncertainty']['k']['formal'], '.2g')}")
         else:
             lines.append(f"Beverloo {label}: {f.get('error')}")
     lines += replica_lines(analysis.get("replicas"))
@@ -47,9 +47,9 @@ def replica_lines(rep: dict | None) -> list[str]:
         if g.get("n", 0) < 2:
             lines.append(f"  {g['group']}: {g.get('n', 0)} finished replica(s): no spread")
             continue
-        lines.append(f"  {g['group']}: flux mean {g['mean']:.4g}, sd {g['sd']:.2g} (sd of the mean "
-                     f"{g['sd_of_mean']:.2g}), mean per-run error {g['mean_err']:.2g}, ratio sd/err "
-                     f"{g['ratio']:.2f} +- {g['ratio_uncertainty']:.2f}, chi2 = {g['chi2']:.3g} ({g['n'] - 1} dof), "
-                     f"p = {g['p_value']:.2g} ({g['n']} replicas)")
+        lines.append(f"  {g['group']}: flux mean {_g(g['mean'], '.4g')}, sd {_g(g['sd'], '.2g')} (sd of the mean "
+                     f"{_g(g['sd_of_mean'], '.2g')}), mean per-run error {_g(g['mean_err'], '.2g')}, ratio sd/err "
+                     f"{_g(g['ratio'], '.2f')} +- {_g(g['ratio_uncertainty'], '.2f')}, chi2 = {_g(g['chi2'], '.3g')} "
+                     f"({g['n'] - 1} dof), p = {_g(g['p_value'], '.2g')} ({g['n']} replicas)")
         lines.append(f"    {g['verdict']}")
     return lines
