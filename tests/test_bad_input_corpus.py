@@ -199,6 +199,8 @@ SCENES = {
     "bad_indent.yaml": ["not valid YAML", "line 3"],
     "tab_indent.yaml": ["not valid YAML", "'\\t'"],
     "unclosed_brace.yaml": ["not valid YAML"],
+    "recursive_alias.yaml": ["recursive YAML alias", "line 2", "write the values out"],
+    "recursive_alias_top.yaml": ["recursive YAML alias", "line 1"],
     "binary.yaml": ["binary file"],
     "utf16.yaml": ["UTF-16", "save it as UTF-8"],
     "latin1.yaml": ["not UTF-8"],

@@ -32,6 +32,29 @@ class SceneLoader(yaml.SafeLoader):
 SceneLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789."))
 
 
+def _recursive_alias(root) -> int | None:
+    """Line of the first anchor used inside the value it names (``a: &x [*x]``), or None: such a
+    document has no finite data (and every walk over it would recurse forever)."""
+    done: set = set()
+
+    def walk(node, ancestors: set) -> int | None:
+        if not isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) or id(node) in done:
+            return None
+        if id(node) in ancestors:
+            return node.start_mark.line + 1
+        ancestors.add(id(node))
+        children = [c for kv in node.value for c in kv] if isinstance(node, yaml.MappingNode) else node.value
+        for child in children:
+            found = walk(child, ancestors)
+            if found:
+                return found
+        ancestors.discard(id(node))
+        done.add(id(node))
+        return None
+
+    return walk(root, set())
+
+
 def _duplicate_keys(node, path: str = "") -> tuple[str, int, int] | None:
     """(dotted key, first line, repeated line) of the first key given twice in a mapping, or None."""
     if isinstance(node, yaml.MappingNode):
@@ -64,6 +87,11 @@ def parse_scene_yaml(text: str, source: str = "scene"):
         node = loader.get_single_node()
         if node is None:
             return None
+        loop = _recursive_alias(node)
+        if loop:
+            raise SceneError("scene", source, f"not valid as a scene: a recursive YAML alias (the anchor on line "
+                             f"{loop} is used inside the value it names, as in `a: &x [*x]`): it has no finite "
+                             "value; write the values out instead of the alias")
         dup = _duplicate_keys(node)
         if dup:
             key, first, again = dup

@@ -1,0 +1,3 @@
+name: alias
+grains: &g {n: 200, model: [*g]}
+container: {width: 20, hole: 8}
