@@ -23,6 +23,25 @@ FUNCTIONS = {"round": round, "int": int, "float": float, "min": min, "max": max,
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
            ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod, ast.Pow: operator.pow}
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+#: bounds that keep every evaluation instant: no value (and no intermediate) beyond MAX_MAGNITUDE
+#: (scene values are far smaller: at most 2**31 - 1 steps or grains), at most MAX_LENGTH characters
+#: and MAX_NODES syntax nodes (no loops exist in the language; these bound its work)
+MAX_MAGNITUDE = 1e15
+MAX_LENGTH = 500
+MAX_NODES = 200
+
+
+def _checked_pow(a, b):
+    """``a ** b`` if the result stays within MAX_MAGNITUDE (judged from logarithms first, so that
+    ``10 ** 10 ** 10`` is refused at once instead of computing a 10-billion-digit integer)."""
+    if a not in (0, 1, -1) and abs(b) > 0 and abs(a) > 0:
+        size = abs(b) * math.log10(abs(a))
+        if b > 0 and size > math.log10(MAX_MAGNITUDE):
+            raise OverflowError(f"{a!r} ** {b!r} is about 10^{size:.3g}, beyond {MAX_MAGNITUDE:g}")
+    return operator.pow(a, b)
+
+
+_BINARY[ast.Pow] = _checked_pow
 
 
 def _dotted(node) -> str | None:
@@ -53,10 +72,18 @@ def names_in(expr: str, where: str, source: str | None = None) -> set[str]:
 def _parse(expr, where, source):
     if not isinstance(expr, str) or not expr.strip():
         raise CampaignError(where, expr, "an arithmetic expression in quotes, e.g. \"60 * container.width\"", source)
+    if len(expr) > MAX_LENGTH:
+        raise CampaignError(where, f"{expr[:40]}...", f"an expression of at most {MAX_LENGTH} characters "
+                            f"(this one has {len(expr)})", source)
     try:
-        return ast.parse(expr, mode="eval")
+        tree = ast.parse(expr, mode="eval")
     except SyntaxError as exc:
         raise CampaignError(where, expr, f"not a valid expression ({exc.msg})", source) from None
+    except (RecursionError, MemoryError):
+        raise CampaignError(where, expr, "nested too deeply to be an arithmetic expression", source) from None
+    if sum(1 for _ in ast.walk(tree)) > MAX_NODES:
+        raise CampaignError(where, expr, f"too long an expression (more than {MAX_NODES} terms)", source)
+    return tree
 
 
 def evaluate(expr: str, names: dict, where: str, source: str | None = None):
@@ -64,6 +91,13 @@ def evaluate(expr: str, names: dict, where: str, source: str | None = None):
     tree = _parse(expr, where, source)
 
     def ev(node):
+        v = _ev(node)
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and not abs(v) <= MAX_MAGNITUDE:
+            raise OverflowError(f"a value of {v:.3g} is beyond {MAX_MAGNITUDE:g}" if math.isfinite(v)
+                                else f"a value of {v} is not finite")
+        return v
+
+    def _ev(node):
         if isinstance(node, ast.Expression):
             return ev(node.body)
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
@@ -90,7 +124,9 @@ def evaluate(expr: str, names: dict, where: str, source: str | None = None):
 
     try:
         return ev(tree)
-    except (ZeroDivisionError, OverflowError, ValueError, TypeError) as exc:
+    except OverflowError as exc:
+        raise CampaignError(where, expr, f"cannot be evaluated: {exc} (no scene value is that large)", source) from None
+    except (ZeroDivisionError, ValueError, TypeError) as exc:
         if isinstance(exc, CampaignError):
             raise
         raise CampaignError(where, expr, f"cannot be evaluated: {exc}", source) from None

@@ -19,15 +19,18 @@ import yaml
 
 from ..reports.run_measure import measure_run
 from ..run_folder.campaign import CampaignFolder, CampaignIndex, Engine, PileEntry, RunEntry
+from ..run_folder.errors import FolderInTheWay
+from ..run_folder.files import MARKER_FILE
 from ..run_folder.jsonfile import atomic_write_text
 from ..scene.schema import differences, to_dict
 from .errors import CampaignError
-from .execute import execute
+from .execute import check_rerun_folder, execute
 from .lifeline import driver_identity, register_plugin
 from .plan import Plan, build_plan
 from .resume import load_summary, pile_complete, run_complete
 from .spec import CampaignSpec
 from .eta import eta_seconds
+from .engine import check_engine
 
 #: seconds between two refreshes of the live view and of the running markers
 POLL_S = 1.0
@@ -46,23 +49,114 @@ class CampaignResult:
         return all(r.status == "done" for r in self.index.runs)
 
 
-def prepare_folder(spec: CampaignSpec, out: Path, rerun_all: bool) -> None:
-    """Create or check the campaign folder and write the normalised campaign file."""
-    out.mkdir(parents=True, exist_ok=True)
-    stored = CampaignFolder(out).campaign_file
-    if stored.is_file():
-        old = yaml.safe_load(stored.read_text()) or {}
-        diffs = [f"{k}: {a!r} -> {b!r}" for k, a, b in differences(old.get("scene") or {}, to_dict(spec.scene))]
-        if diffs and not rerun_all:
-            shown = "; ".join(diffs[:5]) + (f"; and {len(diffs) - 5} more" if len(diffs) > 5 else "")
-            raise CampaignError("scene", spec.scene_file or "(inline)",
-                                f"the base scene differs from the one of the campaign in {out} ({shown}): its runs "
-                                "would not be comparable; rerun every run with --rerun-all, or use another --out",
-                                spec.source)
-    elif any(out.iterdir()):
-        raise ValueError(f"--out {out}: folder is not empty and is not a campaign folder (no {stored.name}); "
-                         "choose a new folder")
-    atomic_write_text(stored, spec.to_yaml())
+def prepare_folder(spec: CampaignSpec, out: Path, rerun_all: bool, plan: Plan | None = None) -> None:
+    """Check the campaign folder (``check_campaign_folder``), then create it and write the normalised
+    campaign file (``write_campaign_folder``)."""
+    check_campaign_folder(spec, out, rerun_all, plan)
+    write_campaign_folder(spec, out)
+
+
+def check_campaign_folder(spec: CampaignSpec, out: Path, rerun_all: bool, plan: Plan | None = None) -> None:
+    """Refuse, touching nothing, unless ``out`` may hold this campaign (docs/CONTRACTS.md: a campaign
+    folder is recognised by silo-lmp's own marker, never by a file's name): a new or empty folder, or
+    one silo-lmp made for a campaign whose base scene and run options are unchanged (or ``rerun_all``)
+    and whose run folders to rerun hold nothing of someone else."""
+    out = Path(out)
+    cf = CampaignFolder(out)
+    if out.exists() and not out.is_dir():
+        raise FolderInTheWay(f"--out {out}: exists and is not a folder; choose a folder for the campaign")
+    if out.is_dir() and any(out.iterdir()):
+        if not cf.is_campaign:
+            new = out / spec.name
+            hint = f" (e.g. --out {new})" if not new.exists() else ""
+            if cf.campaign_file.exists():
+                raise FolderInTheWay(
+                    f"--out {out}: holds {cf.campaign_file.name}, which silo-lmp did not write: this folder is not a "
+                    f"campaign folder (silo-lmp's marker {MARKER_FILE} is missing) and silo-lmp never replaces a file "
+                    f"it did not write, even with --rerun-all; give the campaign a new or empty folder{hint}")
+            raise FolderInTheWay(f"--out {out}: folder is not empty and is not a campaign folder (silo-lmp's marker "
+                                 f"{MARKER_FILE} is missing); choose a new or empty folder{hint}")
+        _check_stored(spec, cf, rerun_all)
+        if plan is not None:
+            _check_run_folders(plan, cf, rerun_all)
+
+
+def write_campaign_folder(spec: CampaignSpec, out: Path) -> None:
+    """Create the campaign folder (with its marker) if new, and write the normalised campaign file."""
+    out = Path(out)
+    cf = CampaignFolder(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FolderInTheWay(f"--out {out}: cannot create the folder ({exc.strerror})") from None
+    cf.mark()   # first: a campaign killed here leaves a folder that is recognisably silo-lmp's
+    atomic_write_text(cf.campaign_file, spec.to_yaml())
+    cf.mark()   # with the campaign file's hash
+
+
+def _stored_campaign(cf: CampaignFolder, rerun_all: bool) -> dict | None:
+    """The campaign stored in the folder (None: none, or a broken one that ``rerun_all`` replaces)."""
+    stored = cf.campaign_file
+    if not stored.is_file():
+        return None
+    how = ("rerun with --rerun-all to replace it (every run is rerun), or use another --out; your own campaign "
+           "belongs in your own file")
+    if cf.campaign_file_edited():
+        if rerun_all:
+            return None
+        raise FolderInTheWay(f"{stored}: written by silo-lmp and changed since (it is the campaign folder's record "
+                             f"of what it ran, not an input): {how}")
+    try:
+        old = yaml.safe_load(stored.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        if rerun_all:
+            return None
+        why = f"not valid YAML ({' '.join(str(exc).split())})" if isinstance(exc, yaml.YAMLError) else str(exc)
+        raise FolderInTheWay(f"{stored}: cannot be read as the campaign silo-lmp wrote: {why}; {how}") from None
+    if not isinstance(old, dict) or not isinstance(old.get("scene"), dict):
+        if rerun_all:
+            return None
+        raise FolderInTheWay(f"{stored}: not the campaign silo-lmp wrote (no scene mapping); {how}")
+    return old
+
+
+def _shown(diffs: list) -> str:
+    text = [f"{k}: {a!r} -> {b!r}" for k, a, b in diffs]
+    return "; ".join(text[:5]) + (f"; and {len(text) - 5} more" if len(text) > 5 else "")
+
+
+def _check_stored(spec: CampaignSpec, cf: CampaignFolder, rerun_all: bool) -> None:
+    """A changed base scene or changed run options would mix runs that are not comparable: refused
+    (naming what changed) unless every run is rerun."""
+    old = _stored_campaign(cf, rerun_all)
+    if old is None or rerun_all:
+        return
+    diffs = differences(old.get("scene") or {}, to_dict(spec.scene))
+    if diffs:
+        raise CampaignError("scene", spec.scene_file or "(inline)",
+                            f"the base scene differs from the one of the campaign in {cf.path} ({_shown(diffs)}): "
+                            "its runs would not be comparable; rerun every run with --rerun-all, or use another "
+                            "--out", spec.source)
+    old_run = old.get("run") if isinstance(old.get("run"), dict) else {}
+    diffs = differences(old_run, to_dict(spec.run), "run.")
+    if diffs:
+        key, _, new = diffs[0]
+        raise CampaignError(key, new, f"the run options differ from the ones of the campaign in {cf.path} "
+                            f"({_shown(diffs)}): every run would be rerun with them, replacing its results; rerun "
+                            "every run with --rerun-all, or use another --out", spec.source)
+
+
+def _check_run_folders(plan: Plan, cf: CampaignFolder, rerun_all: bool) -> None:
+    """The run (and pile) folders that will be emptied and rerun must hold only what silo-lmp wrote
+    (their ownership markers say so): a file of someone else is never removed; refused naming it."""
+    folders = [(f"run {r.name}", cf.run_dir(r.name), rerun_all or not run_complete(cf.run_dir(r.name), r))
+               for r in plan.runs]
+    folders += [(f"pile {p.name}", cf.pile_dir(p.name), rerun_all or not pile_complete(cf.pile_dir(p.name), p))
+                for p in plan.piles]
+    for what, folder, rerun in folders:
+        if not rerun or not folder.exists():
+            continue
+        check_rerun_folder(folder, what, edited_ok=rerun_all)
 
 
 def _task(spec, out: Path, kind: str, name: str, scene, options: dict, hash_: str, pile_folder=None) -> dict:
@@ -142,8 +236,11 @@ def run_campaign(spec: CampaignSpec, out, scheduler: str | None = None, workers:
     """
     out = Path(out).resolve()
     folder = CampaignFolder(out)
-    prepare_folder(spec, out, rerun_all)
-    plan = build_plan(spec)
+    plan = build_plan(spec)     # every refusal (plan, folder, engine) comes before anything is written
+    check_campaign_folder(spec, out, rerun_all, plan)
+    if rerun_all or not folder.is_campaign or any(not run_complete(folder.run_dir(r.name), r) for r in plan.runs):
+        check_engine(scheduler, spec.cluster)   # seconds, not the engine's own long timeouts
+    write_campaign_folder(spec, out)
     index = CampaignIndex.start(spec.name, out, [_entry(r, out) for r in plan.runs],
                                 [_pile_entry(p, out) for p in plan.piles])
     todo = _reuse_finished(spec, plan, index, rerun_all)
@@ -303,4 +400,5 @@ def _submit_and_wait(spec, out, plan, todo, index: CampaignIndex, client, view, 
             view.set_eta(_eta(index, plan, n_workers))
 
 
-__all__ = ["CampaignResult", "analyze_campaign", "prepare_folder", "run_campaign"]
+__all__ = ["CampaignResult", "analyze_campaign", "check_campaign_folder", "prepare_folder", "run_campaign",
+           "write_campaign_folder"]

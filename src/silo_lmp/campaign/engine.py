@@ -12,8 +12,12 @@ cluster through dask-jobqueue.
 
 from __future__ import annotations
 
+import getpass
 import logging
 import os
+import shutil
+import socket
+import subprocess
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -22,6 +26,16 @@ from .spec import MAX_DEFAULT_JOBS, Cluster
 
 #: seconds a batch cluster may take to start its first worker before the campaign gives up
 FIRST_WORKER_TIMEOUT_S = 600
+#: seconds a quick probe of the batch system (its status command) may take
+PROBE_TIMEOUT_S = 10
+#: seconds to connect to an existing scheduler (--scheduler) before the campaign gives up
+CONNECT_TIMEOUT_S = 5
+#: per batch system: the commands dask-jobqueue calls (submit, status, cancel) and a quick probe that
+#: answers only when the batch system works (its controller is up)
+BATCH_COMMANDS = {"slurm": (("sbatch", "squeue", "scancel", "sinfo"), ("sinfo", "-h", "-o", "%P")),
+                  "pbs": (("qsub", "qstat", "qdel"), ("qstat", "-B")),
+                  "sge": (("qsub", "qstat", "qdel"), ("qstat", "-u", "{user}")),
+                  "lsf": (("bsub", "bjobs", "bkill"), ("bqueues",))}
 #: dask-jobqueue class of each cluster kind
 JOBQUEUE_CLASSES = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGECluster", "lsf": "LSFCluster"}
 
@@ -81,6 +95,70 @@ def jobqueue_options(spec: Cluster, ranks: int, folder: Path) -> tuple[str, dict
     return JOBQUEUE_CLASSES[spec.kind], kw
 
 
+def _user() -> str:
+    try:
+        return getpass.getuser()
+    except (KeyError, OSError):  # pragma: no cover - no user name in a container
+        return str(os.getuid())
+
+
+def check_batch_system(spec: Cluster) -> None:
+    """RuntimeError in seconds (one line: what is missing or what the probe answered, how to go on)
+    unless the batch system of ``spec`` is there and answers: its commands on PATH and its status
+    command working (Slurm: ``sinfo``; and the partition ``spec.queue`` exists)."""
+    commands, probe = BATCH_COMMANDS[spec.kind]
+    flag = f"--cluster {spec.kind}"
+    missing = [c for c in commands if shutil.which(c) is None]
+    if missing:
+        raise RuntimeError(f"{flag}: {', '.join(missing)} not found on PATH: this machine has no working "
+                           f"{spec.kind} client; run on a login node of the cluster, or drop --cluster (and the "
+                           "file's cluster: section) to use this machine's cores")
+    cmd = [c.replace("{user}", _user()) for c in probe]
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=PROBE_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        raise RuntimeError(f"{flag}: `{' '.join(cmd)}` did not answer within {PROBE_TIMEOUT_S} s: is the {spec.kind} "
+                           "controller up? (scripts/slurm_local.sh start on one machine)") from None
+    except OSError as exc:
+        raise RuntimeError(f"{flag}: `{' '.join(cmd)}` cannot run: {exc.strerror or exc}") from None
+    if r.returncode != 0:
+        said = " ".join((r.stderr.strip() or r.stdout.strip() or f"exit status {r.returncode}").split())[:300]
+        raise RuntimeError(f"{flag}: `{' '.join(cmd)}` failed ({said}): {spec.kind} does not answer here; start it "
+                           "(scripts/slurm_local.sh start on one machine) or drop --cluster")
+    if spec.kind == "slurm" and spec.queue:
+        parts = [p.strip().rstrip("*") for p in r.stdout.split()]
+        if parts and spec.queue not in parts:
+            raise RuntimeError(f"--queue {spec.queue}: no such Slurm partition (sinfo lists: {', '.join(parts)})")
+
+
+def check_scheduler(address: str) -> None:
+    """RuntimeError within CONNECT_TIMEOUT_S unless something listens at the Dask scheduler ``address``."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, loc = parse_address(address)
+        if scheme not in ("tcp", "tls"):
+            return  # inproc, ucx, ...: the client's own (short) timeout decides
+        host, port = parse_host_port(loc, default_port=8786)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"--scheduler {address}: not a scheduler address ({exc}); expected tcp://host:port") from None
+    try:
+        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__.replace("timeout", "timed out")
+        raise RuntimeError(f"--scheduler {address}: cannot connect ({why}, {CONNECT_TIMEOUT_S} s timeout): no Dask "
+                           "scheduler listens there; start one (`dask scheduler`), check the address, or drop "
+                           "--scheduler to use this machine's cores") from None
+
+
+def check_engine(scheduler: str | None, cluster: Cluster | None) -> None:
+    """Quick checks (seconds) that the engine the campaign will use is there, before anything is written."""
+    if scheduler:
+        check_scheduler(scheduler)
+    elif cluster is not None:
+        check_batch_system(cluster)
+
+
 def _jobqueue_cluster(spec: Cluster, ranks: int, n_tasks: int, folder: Path):
     try:
         import dask_jobqueue
@@ -100,7 +178,11 @@ def campaign_client(folder: Path, ranks: int, n_tasks: int, scheduler: str | Non
 
     folder = Path(folder)
     if scheduler:
-        client = Client(scheduler)
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError) as exc:
+            raise RuntimeError(f"--scheduler {scheduler}: cannot connect within {CONNECT_TIMEOUT_S} s "
+                               f"({' '.join(str(exc).split())[:200]}); check that the scheduler runs") from None
         try:
             yield client
         finally:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -24,7 +23,9 @@ import time
 import uuid
 from pathlib import Path
 
-from ..run_folder.jsonfile import write_json
+from ..run_folder.errors import FolderInTheWay
+from ..run_folder.jsonfile import is_staging_name, write_json
+from ..run_folder.ownership import clear, survey
 from .lifeline import GROUPS, driver_alive
 from .worker import result_path
 
@@ -61,14 +62,42 @@ def kill_stale(marker: Path, task_path: Path) -> bool:
     return True
 
 
+def check_rerun_folder(folder: Path, what: str, edited_ok: bool = False):
+    """The survey of a run (or pile) folder about to be emptied for a rerun: FolderInTheWay naming the
+    files silo-lmp did not write (its ownership marker decides, docs/CONTRACTS.md; never removed), and
+    the files it wrote that were edited since (unless ``edited_ok``: --rerun-all replaces them)."""
+    s = survey(folder)
+    foreign = [p for p in s.foreign if not is_staging_name(p.name)]   # a write killed half-way is ours
+    names = lambda ps: ", ".join(str(p.relative_to(folder)) + ("/" if p.is_dir() else "") for p in ps[:8]) \
+        + (f" and {len(ps) - 8} more" if len(ps) > 8 else "")   # noqa: E731
+    if foreign:
+        raise FolderInTheWay(
+            f"{folder}: holds {names(foreign)}, not written by silo-lmp: {what} must be rerun, which empties its "
+            "folder first, and silo-lmp never removes a file it did not write (not even with --rerun-all); move "
+            f"{'it' if len(foreign) == 1 else 'them'} away, then rerun the same command")
+    if s.edited and not edited_ok:
+        raise FolderInTheWay(
+            f"{folder}: {names(s.edited)} {'was' if len(s.edited) == 1 else 'were'} written by silo-lmp and changed "
+            f"since: {what} must be rerun, which would replace {'it' if len(s.edited) == 1 else 'them'}; copy "
+            "what you need elsewhere, then rerun with --rerun-all (or use another --out)")
+    return s
+
+
 def fresh_folder(folder: Path, owner: Path) -> None:
-    """Empty ``folder`` (a run or pile folder directly inside ``owner``, DIR/runs or DIR/piles)."""
+    """Empty ``folder`` (a run or pile folder directly inside ``owner``, DIR/runs or DIR/piles) of what
+    silo-lmp wrote there (its ownership marker); FolderInTheWay, touching nothing, if it holds
+    anything else."""
     folder, owner = Path(folder).resolve(), Path(owner).resolve()
     if folder.parent != owner:
         raise ValueError(f"{folder}: a campaign only clears folders directly inside {owner}")
     if folder.exists():
-        shutil.rmtree(folder)
-    folder.mkdir(parents=True)
+        s = check_rerun_folder(folder, f"run {folder.name}", edited_ok=True)   # the driver refused edited ones
+        clear(s)
+        for p in s.foreign:   # only staging names of a killed atomic write are left in s.foreign
+            p.unlink(missing_ok=True)
+        if folder.exists() and not any(folder.iterdir()):
+            folder.rmdir()
+    folder.mkdir(parents=True, exist_ok=True)
 
 
 def _describe(rc: int) -> str:
@@ -132,7 +161,11 @@ def execute(task: dict, pile_result: dict | None = None) -> dict:
     res_path = result_path(task_path)
     res_path.unlink(missing_ok=True)
     task = {**task, "attempt": uuid.uuid4().hex[:12]}
-    fresh_folder(Path(task["folder"]), Path(task["owner_dir"]))
+    try:
+        fresh_folder(Path(task["folder"]), Path(task["owner_dir"]))
+    except FolderInTheWay as exc:   # a file of someone else appeared since the driver checked: kept
+        return {**base, "status": "failed", "finished": time.time(), "task_wall_s": round(time.time() - t0, 3),
+                "error": str(exc)}
     write_json(task_path, task, indent=1)
     with open(out_path, "w") as log:
         cmd = [sys.executable, "-m", "silo_lmp.campaign.worker", str(task_path), "--parent", str(os.getpid())]

@@ -35,6 +35,7 @@ import yaml
 from ..run_folder.flow_rules import ENGINES, STEADY_FLOW_MODES, resolve_engine
 from ..runner.blocks import FlowBudget
 from ..scene import scene_from_dict
+from ..scene.io import parse_scene_yaml, read_scene_text
 from ..scene.errors import SceneError
 from ..scene.model import FLOW_MODES, Scene
 from ..scene.schema import from_dict, to_dict
@@ -335,14 +336,8 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
         p = Path(raw)
         if not p.is_absolute() and base_dir is not None:
             p = Path(base_dir) / p
-        if not p.is_file():
-            raise CampaignError("scene", raw, f"a scene file; {p} does not exist", source)
         scene_file = str(p)
-        try:
-            raw = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise CampaignError("scene", raw, f"{p} is not valid YAML: {exc}", source) from None
-        scene = scene_from_dict(raw, source=scene_file)
+        scene = scene_from_dict(_scene_file_data(raw, p, source), source=scene_file)
     elif isinstance(raw, dict):
         scene = scene_from_dict(raw, source=source)
     else:
@@ -358,15 +353,34 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
     return CampaignSpec(name, scene, sweep, run, measure, analysis, cluster, source, scene_file)  # validates
 
 
+def _scene_file_data(raw: str, p: Path, source) -> dict:
+    """The keys of the scene file ``p`` a campaign names (``scene: raw``); CampaignError naming both
+    files when it is missing, a folder, not a YAML text or not a scene."""
+    where = " (a relative path is relative to the campaign file's folder)" if not Path(raw).is_absolute() else ""
+    if p.is_dir():
+        raise CampaignError("scene", raw, f"a scene file; {p} is a folder{where}", source)
+    if not p.is_file():
+        raise CampaignError("scene", raw, f"a scene file; {p} does not exist{where}", source)
+    try:
+        data = parse_scene_yaml(read_scene_text(p), str(p))
+    except SceneError as exc:
+        raise CampaignError("scene", raw, f"a YAML scene file; {exc}", source) from None
+    if not isinstance(data, dict) or not data:
+        raise CampaignError("scene", raw, f"a scene file; {p} holds {type(data).__name__ if data else 'no keys'}, "
+                            "not a mapping of scene keys (name, grains, container, protocol, outputs, ...)", source)
+    if "scene" in data and "grains" not in data and "container" not in data:
+        raise CampaignError("scene", raw, f"a scene file; {p} looks like a campaign file (it has a scene: key): "
+                            "give the base scene's file", source)
+    return data
+
+
 def load_campaign(path: str | os.PathLike) -> CampaignSpec:
     """Read and validate a campaign YAML file; errors name the file and the key."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"campaign file {path} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise CampaignError("campaign", str(path), f"not valid YAML: {exc}") from None
+        data = parse_scene_yaml(read_scene_text(path, "campaign"), str(path), "campaign")
+    except SceneError as exc:
+        raise CampaignError(exc.path, exc.value, exc.expected, exc.source) from None
     return campaign_from_dict(data or {}, source=str(path), base_dir=path.parent, default_name=path.stem)
 
 

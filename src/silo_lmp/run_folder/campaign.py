@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .jsonfile import read_json, write_json
+from .ownership import Marker, file_hash, read_marker, write_marker
 
 INDEX_FILE = "index.json"
 CAMPAIGN_FILE = "campaign.yaml"
@@ -48,6 +49,8 @@ STATUSES = ("pending", "queued", "running", "done", "failed")
 #: (left out when two indexes are compared: ``CampaignIndex.comparable``)
 VOLATILE_KEYS = ("wall_time_s", "task_wall_s", "reused", "attempt", "started", "finished", "host", "worker_pid",
                  "error", "wall_per_step", "folder", "dask_worker")
+#: sub-folders a campaign folder's marker lists (Dask's scratch space and the batch workers' logs too)
+CAMPAIGN_DIRS = (RUNS_DIR, PILES_DIR, STATE_DIR, ANALYSIS_DIR, ".dask", "cluster-logs")
 #: indent of index.json
 INDEX_INDENT = 1
 
@@ -362,8 +365,29 @@ class CampaignFolder:
         return self.piles_dir / name
 
     @property
+    def marker(self) -> Marker | None:
+        """The folder's ownership marker if it is a campaign's (written when silo-lmp created the folder)."""
+        m = read_marker(self.path)
+        return m if m is not None and m.kind == "campaign" else None
+
+    @property
     def is_campaign(self) -> bool:
-        return self.index_file.is_file()
+        """Whether silo-lmp made this folder for a campaign: its own marker says so (never a file's name:
+        a user's folder holding their campaign.yaml is not a campaign folder)."""
+        return self.marker is not None
+
+    def mark(self) -> Path:
+        """Write (or refresh) the campaign marker: campaign.yaml with its SHA-256 (if written yet), index.json,
+        and the sub-folders silo-lmp makes here. Files of someone else in the folder are not listed."""
+        files = {INDEX_FILE: None, CAMPAIGN_FILE: file_hash(self.campaign_file) if self.campaign_file.is_file()
+                 else None}
+        return write_marker(self.path, Marker("campaign", files=files, dirs=list(CAMPAIGN_DIRS)))
+
+    def campaign_file_edited(self) -> bool:
+        """Whether DIR/campaign.yaml changed since silo-lmp wrote it (hand-edited, or broken)."""
+        m = self.marker
+        digest = m.files.get(CAMPAIGN_FILE) if m is not None else None
+        return digest is not None and self.campaign_file.is_file() and file_hash(self.campaign_file) != digest
 
     def read_index(self) -> CampaignIndex:
         """The typed index; FileNotFoundError or ValueError naming the file."""

@@ -32,6 +32,13 @@ def is_tmp_name(name: str) -> bool:
     return name.endswith(f"{TMP_SUFFIX}{os.getpid()}")
 
 
+def is_staging_name(name: str) -> bool:
+    """Whether ``name`` is a temporary name of any process (``.NAME.tmpPID``): what an atomic write
+    killed half-way leaves behind."""
+    head, sep, pid = name.rpartition(TMP_SUFFIX)
+    return bool(sep) and name.startswith(".") and len(head) > 1 and pid.isdigit()
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     """Write ``text`` to ``path`` atomically (temporary name in the same folder, then rename)."""
     p = Path(path)

@@ -36,8 +36,9 @@ from .files import MARKER_FILE
 from .jsonfile import atomic_write_text, is_tmp_name
 
 MARKER_VERSION = 1
-#: kinds of folders silo-lmp writes
-KINDS = ("run", "deck", "analysis")
+#: kinds of folders silo-lmp writes (a campaign folder's marker lists its own files and sub-folders;
+#: each run folder in it has its own marker)
+KINDS = ("run", "deck", "analysis", "campaign")
 #: kinds of unlisted sub-folders that are still silo-lmp's when they carry their own marker
 ADOPTED_KINDS = ("deck", "analysis")
 #: how the options are spelled in messages

@@ -79,8 +79,9 @@ def _duplicate_keys(node, path: str = "") -> tuple[str, int, int] | None:
     return None
 
 
-def parse_scene_yaml(text: str, source: str = "scene"):
-    """The plain data of a scene YAML text (SceneLoader); SceneError for invalid YAML or a repeated key."""
+def parse_scene_yaml(text: str, source: str = "scene", what: str = "scene"):
+    """The plain data of a scene YAML text (SceneLoader; also campaign files: ``what``); SceneError for
+    invalid YAML, a repeated key or a recursive alias."""
     loader = SceneLoader(text)
     loader.name = source        # YAML error marks name the file, not "<unicode string>"
     try:
@@ -89,7 +90,7 @@ def parse_scene_yaml(text: str, source: str = "scene"):
             return None
         loop = _recursive_alias(node)
         if loop:
-            raise SceneError("scene", source, f"not valid as a scene: a recursive YAML alias (the anchor on line "
+            raise SceneError(what, source, f"not valid as a {what}: a recursive YAML alias (the anchor on line "
                              f"{loop} is used inside the value it names, as in `a: &x [*x]`): it has no finite "
                              "value; write the values out instead of the alias")
         dup = _duplicate_keys(node)
@@ -99,7 +100,7 @@ def parse_scene_yaml(text: str, source: str = "scene"):
                              "only the last one: remove one of them", source)
         return loader.construct_document(node)
     except yaml.YAMLError as exc:
-        raise SceneError("scene", source, f"not valid YAML: {exc}") from None
+        raise SceneError(what, source, f"not valid YAML: {exc}") from None
     finally:
         loader.dispose()
 
@@ -109,26 +110,26 @@ def scene_from_dict(data: dict, source: str | None = None) -> Scene:
     return from_dict_normalised(Scene, data, source)
 
 
-def read_scene_text(path: str | os.PathLike) -> str:
-    """The text of a scene file; clear errors (naming the file) for a folder, a missing,
-    unreadable, binary or non-UTF-8 file."""
+def read_scene_text(path: str | os.PathLike, what: str = "scene") -> str:
+    """The text of a scene file (or of another YAML input of silo-lmp: ``what`` = "campaign");
+    clear errors (naming the file) for a folder, a missing, unreadable, binary or non-UTF-8 file."""
     p = Path(path)
     if p.is_dir():
-        raise SceneError("scene", str(p), "is a folder, not a scene file (give the .yaml file)")
+        raise SceneError(what, str(p), f"is a folder, not a {what} file (give the .yaml file)")
     if not p.is_file():
-        raise FileNotFoundError(f"scene file {p} does not exist")
+        raise FileNotFoundError(f"{what} file {p} does not exist")
     try:
         raw = p.read_bytes()
     except OSError as exc:
-        raise SceneError("scene", str(p), f"cannot be read: {exc.strerror or exc}") from None
+        raise SceneError(what, str(p), f"cannot be read: {exc.strerror or exc}") from None
     if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        raise SceneError("scene", str(p), "is UTF-16 text: save it as UTF-8")
+        raise SceneError(what, str(p), "is UTF-16 text: save it as UTF-8")
     if b"\x00" in raw:
-        raise SceneError("scene", str(p), "is a binary file, not a YAML scene")
+        raise SceneError(what, str(p), f"is a binary file, not a YAML {what}")
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise SceneError("scene", str(p), f"is not UTF-8 text (byte {exc.start}): save it as UTF-8") from None
+        raise SceneError(what, str(p), f"is not UTF-8 text (byte {exc.start}): save it as UTF-8") from None
 
 
 def load_scene(path: str | os.PathLike) -> Scene:
