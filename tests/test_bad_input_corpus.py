@@ -568,6 +568,146 @@ def test_bad_run_folder(name, capsys, tmp_path):
                   [d], out, name)
 
 
+# ------------------------------------------------------------------ 3b. campaign files and campaign folders
+#: a good campaign (two runs of 150 disks): every case is one mistake away from it (only planned here)
+GOOD_CAMPAIGN = {"name": "small", "scene": {"name": "small", "grains": {"n": 150}, "container": {"width": 12, "hole": 4},
+                                             "protocol": {"flow": {"steps": 3000}}},
+                 "sweep": {"grid": {"container.hole": [3.5, 4.5]}},
+                 "measure": {"block_steps": 500, "n_blocks": 4, "transient_steps": 500, "sample_steps": 250}}
+#: campaign files in tests/corpus/campaigns, refused at plan time (nothing written into --out, nothing run)
+CAMPAIGNS = {
+    "binary.yaml": ["binary.yaml", "is a binary file, not a YAML campaign"],
+    "utf16.yaml": ["utf16.yaml", "UTF-16", "save it as UTF-8"],
+    "recursive_alias.yaml": ["recursive_alias.yaml", "recursive YAML alias", "line 2"],
+    "derived_power_tower.yaml": ["sweep.derived.grains.n = '10**10**10'", "beyond 1e+15"],
+    "derived_overflow.yaml": ["sweep.derived.grains.n", "beyond 1e+15"],
+    "run_name_dot.yaml": ["sweep.name = '.'", "not a folder name", "plain folder names"],
+    "run_name_dotdot.yaml": ["sweep.name = '..'", "not a folder name"],
+    "run_name_hidden.yaml": ["sweep.name = '.D{container.hole:g}'", "hidden folder"],
+    "free_variable_typo.yaml": ["sweep.grid.sed = [1, 2]", "did you mean seed?"],
+    "free_variable_unused.yaml": ["sweep.grid.replica = [1, 2, 3]", "would be the same scene", "sweep.derived"],
+    "transient_longer_than_flow.yaml": ["measure.transient_steps = 5000", "protocol.flow.steps = 3000"],
+    "transient_longer_than_max_steps.yaml": ["measure.transient_steps = 4000", "run.flow.max_steps = 4000"],
+    "scene_path_missing.yaml": ["scene_path_missing.yaml: scene = 'no_such_scene.yaml'", "does not exist"],
+    "scene_path_folder.yaml": ["scene = '../scenes'", "is a folder"],
+    "scene_path_binary.yaml": ["scene = '../scenes/binary.yaml'", "binary file"],
+    "scene_path_list.yaml": ["scene = '../scenes/top_level_list.yaml'", "not a mapping of scene keys"],
+    "scene_path_bad_yaml.yaml": ["scene = '../scenes/unclosed_brace.yaml'", "not valid YAML"],
+    "scene_path_is_a_campaign.yaml": ["scene = 'transient_longer_than_flow.yaml'", "looks like a campaign file"],
+}
+
+
+def test_every_corpus_campaign_has_its_expected_error():
+    assert {p.name for p in (CORPUS / "campaigns").iterdir()} == set(CAMPAIGNS)
+
+
+@pytest.mark.parametrize("name", sorted(CAMPAIGNS))
+def test_bad_campaign_file(name, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(CORPUS / "campaigns")   # relative scene paths as a user would type them
+    out = tmp_path / "out"
+    check_refusal(["campaign", name, "--out", str(out), "--quiet"], CAMPAIGNS[name], 2, capsys,
+                  [CORPUS / "campaigns", CORPUS / "scenes"], out, name)
+    assert not out.exists(), "a plan-time refusal created --out"
+
+
+@pytest.fixture(scope="module")
+def campaign_inputs(tmp_path_factory):
+    """A good campaign file, the same with an error target, a user's project folder holding their own
+    campaign.yaml, and campaign folders silo-lmp made for the good file, each with one defect."""
+    import yaml
+
+    from silo_lmp.campaign import load_campaign
+    from silo_lmp.campaign.driver import write_campaign_folder
+    from silo_lmp.run_folder.campaign import CampaignFolder
+    from silo_lmp.run_folder.ownership import Marker, file_hash, write_marker
+
+    base = tmp_path_factory.mktemp("campaign_inputs")
+    good = base / "good.yaml"
+    good.write_text(yaml.safe_dump(GOOD_CAMPAIGN))
+    target = base / "target.yaml"
+    target.write_text(yaml.safe_dump({**GOOD_CAMPAIGN, "run": {"flow": {"target_error": 0.05, "block_steps": 500,
+                                                                       "min_blocks": 2, "max_steps": 4000}}}))
+    project = base / "project"
+    project.mkdir()
+    (project / "campaign.yaml").write_text(good.read_text())
+    (project / "notes.md").write_text("my notes\n")
+    folders = {}
+    for name in ("made", "edited", "unreadable", "foreign_in_run", "edited_in_run"):
+        folders[name] = base / name
+        write_campaign_folder(load_campaign(good), folders[name])
+    cf = CampaignFolder(folders["edited"])
+    cf.campaign_file.write_text(cf.campaign_file.read_text().replace("name: small", "name: [small\n", 1))
+    cf = CampaignFolder(folders["unreadable"])   # a marker that does not hash it (written before the hash)
+    cf.campaign_file.write_text("scene: {grains: [\n")
+    write_marker(cf.path, Marker("campaign", files={"campaign.yaml": None, "index.json": None}, dirs=["runs"]))
+    for name, own in (("foreign_in_run", {"log.lammps": None}), ("edited_in_run", {"log.lammps": None})):
+        run = CampaignFolder(folders[name]).run_dir("hole3.5")
+        run.mkdir(parents=True)
+        (run / "log.lammps").write_text("LAMMPS (killed run)\n")
+        if name == "foreign_in_run":
+            (run / "my_notes.txt").write_text("a user's file in a run folder\n")
+        else:
+            (run / "scene.yaml").write_text("name: small\n")
+            own = {**own, "scene.yaml": file_hash(run / "scene.yaml")}
+            (run / "scene.yaml").write_text("name: small  # edited by hand\n")
+        write_marker(run, Marker("run", files=own))
+    return {"good": good, "target": target, "project": project, **folders}
+
+
+#: campaign command lines; {X} is a copy of the fixture's input X; the folders must stay as they are
+CAMPAIGN_RUNS = [
+    C("out_is_users_project_folder", "campaign {project}/campaign.yaml --out {project}",
+      "holds campaign.yaml, which silo-lmp did not write", "not a campaign folder", "new or empty folder"),
+    C("out_is_users_project_folder_rerun_all", "campaign {project}/campaign.yaml --out {project} --rerun-all",
+      "holds campaign.yaml, which silo-lmp did not write", "even with --rerun-all"),
+    C("stored_campaign_edited", "campaign {good} --out {edited}", "edited/campaign.yaml: written by silo-lmp and "
+      "changed since", "--rerun-all"),
+    C("stored_campaign_unreadable", "campaign {good} --out {unreadable}", "unreadable/campaign.yaml: cannot be read",
+      "not valid YAML", "--rerun-all"),
+    C("run_option_added", "campaign {target} --out {made}", "run.flow", "run options differ", "--rerun-all",
+      "another --out"),
+    C("foreign_file_in_run_folder", "campaign {good} --out {foreign_in_run}", "hole3.5: holds my_notes.txt, not "
+      "written by silo-lmp", "never removes a file it did not write"),
+    C("foreign_file_in_run_folder_rerun_all", "campaign {good} --out {foreign_in_run} --rerun-all",
+      "holds my_notes.txt", "not even with --rerun-all"),
+    C("edited_file_in_run_folder", "campaign {good} --out {edited_in_run}", "scene.yaml was written by silo-lmp and "
+      "changed since", "--rerun-all"),
+    C("scheduler_closed_port", "campaign {good} --out {out} --scheduler tcp://127.0.0.1:1",
+      "--scheduler tcp://127.0.0.1:1: cannot connect", "no Dask scheduler listens there"),
+]
+
+
+@pytest.mark.parametrize("case", CAMPAIGN_RUNS, ids=[c.id for c in CAMPAIGN_RUNS])
+def test_bad_campaign_run(case, campaign_inputs, capsys, tmp_path):
+    subs = {"{out}": str(tmp_path / "out")}
+    for k, v in campaign_inputs.items():
+        if v.is_dir():
+            shutil.copytree(v, tmp_path / k)
+            subs[f"{{{k}}}"] = str(tmp_path / k)
+        else:
+            subs[f"{{{k}}}"] = str(v)
+    argv = [a for a in case.argv]
+    for k, v in subs.items():
+        argv = [a.replace(k, v) for a in argv]
+    watched = [tmp_path / k for k in campaign_inputs if (tmp_path / k).exists()]
+    check_refusal([*argv, "--quiet"], case.expect, case.code, capsys, watched, tmp_path / "out", case.id)
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_campaign_the_cases_break_is_good(campaign_inputs, tmp_path):
+    """The good campaign plans its two runs; each folder case is refused only for its defect: the
+    folder silo-lmp made takes the good campaign again (checked, not run)."""
+    from silo_lmp.campaign import load_campaign
+    from silo_lmp.campaign.driver import check_campaign_folder
+    from silo_lmp.campaign.plan import build_plan
+
+    spec = load_campaign(campaign_inputs["good"])
+    plan = build_plan(spec)
+    assert [r.name for r in plan.runs] == ["hole3.5", "hole4.5"]
+    check_campaign_folder(spec, campaign_inputs["made"], False, plan)
+    build_plan(load_campaign(campaign_inputs["target"]))
+
+
 # ------------------------------------------------------------------ 4. Python API
 def _api_cases():
     from silo_lmp.analysis.fields import Grid

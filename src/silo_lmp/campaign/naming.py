@@ -65,8 +65,34 @@ def _namespace(values: dict) -> dict:
     return ns(root)
 
 
+#: longest run name (a folder name: most file systems allow 255 bytes)
+MAX_NAME = 255
+
+
+def check_folder_name(name: str, fmt: str | None, values: dict, source: str | None = None) -> str:
+    """``name`` if it is a plain folder name (not ``.``/``..`` or other dots only, not hidden, not too
+    long); else CampaignError naming the sweep's name template."""
+    bad = None
+    if set(name) <= {"."}:
+        bad = f"{name!r} is not a folder name (it means the folder itself or its parent)"
+    elif name.startswith("."):
+        bad = f"{name!r} would be a hidden folder"
+    elif len(name.encode()) > MAX_NAME:
+        bad = f"a name of {len(name.encode())} bytes is longer than a folder name may be ({MAX_NAME})"
+    if bad:
+        raise CampaignError("sweep.name", fmt if fmt is not None else "(automatic)",
+                            f"the run with {values} gets the name {name[:60]!r}: {bad}; run names must be plain "
+                            "folder names (letters, digits, . _ + -, not starting with a dot): change sweep.name "
+                            "(or the swept values)", source)
+    return name
+
+
 def run_name(values: dict, swept: list[str], fmt: str | None, base_name: str, source: str | None = None) -> str:
     """The name of one run (see the module docstring)."""
+    return check_folder_name(_run_name(values, swept, fmt, base_name, source), fmt, values, source)
+
+
+def _run_name(values: dict, swept: list[str], fmt: str | None, base_name: str, source: str | None = None) -> str:
     if fmt is not None:
         try:
             return clean(fmt.format(**_namespace(values)))

@@ -22,7 +22,7 @@ from .derived import evaluate
 from .errors import CampaignError
 from .naming import check_unique, run_name
 from .spec import CampaignSpec, RunPolicy
-from .sweeps import expand, is_free_variable
+from .sweeps import SCENE_TOP_KEYS, expand, is_free_variable
 
 #: characters of the sha256 hex digest kept in hashes (64 bits: no collision in any campaign)
 HASH_CHARS = 16
@@ -161,4 +161,46 @@ def build_plan(spec: CampaignSpec) -> Plan:
     for n, v, scene in named:
         r = RunPlan(n, v, scene, spec.run, "", pile_of.get(n))
         runs.append(dataclasses.replace(r, hash=run_hash(scene, r.options_dict())))
+    _check_distinct(spec, runs, [s[3] for s in staged])
+    _check_transient(spec, runs)
     return Plan(tuple(runs), tuple(piles.values()))
+
+
+def _check_distinct(spec: CampaignSpec, runs: list, points: list) -> None:
+    """Two runs of the same scene and options would compute the same thing twice (a free variable that
+    nothing uses, a repeated value): refused naming the sweep key."""
+    seen: dict = {}
+    for r, p in zip(runs, points):
+        key = canonical_hash({"scene": {k: v for k, v in to_dict(r.scene).items() if k != "name"},
+                              "options": r.options_dict()})
+        if key not in seen:
+            seen[key] = (r, p)
+            continue
+        first, q = seen[key]
+        free = [k for k in p if is_free_variable(k) and p[k] != q.get(k)]
+        part = lambda k: next(x for x in ("grid", "zip", "derived") if k in getattr(spec.sweep, x))  # noqa: E731
+        if free:
+            k = free[0]
+            raise CampaignError(f"sweep.{part(k)}.{k}", getattr(spec.sweep, part(k))[k],
+                                f"a free variable (not a scene key) that no derived scene key uses: runs {first.name} "
+                                f"and {r.name} differ only in it and would be the same scene; sweep a scene key "
+                                f"(top-level ones: {', '.join(SCENE_TOP_KEYS)}; others are dotted, e.g. container.hole), "
+                                f"or use {k} in sweep.derived (e.g. seed: \"100 + {k}\")", spec.source)
+        raise CampaignError("sweep", {k: v for k, v in p.items()}, f"runs {first.name} and {r.name} are the same scene "
+                            "with the same options: give each combination of values once", spec.source)
+
+
+def _check_transient(spec: CampaignSpec, runs: list) -> None:
+    """measure.transient_steps must leave some flow to measure in every run that flows."""
+    t = spec.measure.transient_steps
+    if t is None:
+        return
+    for r in runs:
+        if r.scene.protocol.flow.mode == "none":
+            continue
+        key, flow = (("run.flow.max_steps", spec.run.flow.max_steps) if spec.run.flow is not None
+                     else ("protocol.flow.steps", r.scene.protocol.flow.steps))
+        if t >= flow:
+            raise CampaignError("measure.transient_steps", t, f"not shorter than {key} = {flow} (run {r.name}): no "
+                                f"flow would be left to measure after the transient; lower measure.transient_steps "
+                                f"or raise {key}", spec.source)

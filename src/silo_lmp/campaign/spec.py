@@ -25,6 +25,7 @@ scene's time unit. Every error names the file, the key, the value and what is al
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import os
 import re
 from dataclasses import dataclass, field
@@ -42,6 +43,32 @@ from ..scene.schema import from_dict, to_dict
 from .errors import CampaignError
 
 CLUSTER_KINDS = ("slurm", "pbs", "sge", "lsf")
+#: top-level scene keys (a sweep key without a dot is a scene key only if it is one of these)
+SCENE_TOP_KEYS = tuple(f.name for f in dataclasses.fields(Scene))
+#: how close (difflib ratio) an unused free variable's name must be to a scene key to be called a typo
+TYPO_CUTOFF = 0.75
+
+
+def is_free_variable(key: str) -> bool:
+    """True for a sweep key that is not a scene key: no dot and not a top-level scene field.
+    Free variables name runs and can be used in derived expressions (e.g. ``ratio``, ``replica``)."""
+    return "." not in key and key not in SCENE_TOP_KEYS
+
+
+def used_free_variables(derived: dict, where: str = "sweep.derived", source=None) -> set:
+    """The free variables that a derived scene key uses (directly, or through derived free variables)."""
+    from .derived import names_in
+
+    uses = {k: names_in(e, f"{where}.{k}", source) if isinstance(e, str) else set() for k, e in derived.items()}
+    used: set = set()
+    todo = [k for k in derived if not is_free_variable(k)]
+    while todo:
+        for n in uses.get(todo.pop(), ()):
+            if n not in used:
+                used.add(n)
+                if n in derived:
+                    todo.append(n)
+    return used
 TOP_KEYS = ("name", "scene", "sweep", "run", "measure", "analysis", "cluster")
 SWEEP_KEYS = ("grid", "zip", "derived", "name")
 
@@ -251,6 +278,16 @@ def _check_sweep(data, source) -> Sweep:
                 raise CampaignError(f"sweep.{part}.{key}", parts[part][key],
                                     f"{key} is already set in sweep.{seen[key]}: give each key once", source)
             seen[key] = part
+    used = used_free_variables(parts["derived"], source=source)
+    for part in ("grid", "zip", "derived"):
+        for key in parts[part]:
+            close = difflib.get_close_matches(key, SCENE_TOP_KEYS, n=1, cutoff=TYPO_CUTOFF)
+            if is_free_variable(key) and key not in used and close:
+                raise CampaignError(f"sweep.{part}.{key}", parts[part][key],
+                                    f"not a scene key (did you mean {close[0]}?): {key} is a free variable that no "
+                                    "derived scene key uses, so it would change the run names only; sweep the scene "
+                                    f"key {close[0]}, or use {key} in sweep.derived (e.g. {close[0]}: \"... {key} ...\")",
+                                    source)
     name = data.get("name")
     if name is not None and (not isinstance(name, str) or not name.strip()):
         raise CampaignError("sweep.name", name, "a run-name format such as \"D{container.hole:g}\"", source)

@@ -9,19 +9,9 @@ from __future__ import annotations
 
 import itertools
 
-from ..scene.model import Scene
-import dataclasses
+from .spec import SCENE_TOP_KEYS, Sweep, is_free_variable
 
-from .spec import Sweep
-
-#: top-level scene keys (a sweep key without a dot is a scene key only if it is one of these)
-SCENE_TOP_KEYS = tuple(f.name for f in dataclasses.fields(Scene))
-
-
-def is_free_variable(key: str) -> bool:
-    """True for a sweep key that is not a scene key: no dot and not a top-level scene field.
-    Free variables name runs and can be used in derived expressions (e.g. ``ratio``, ``replica``)."""
-    return "." not in key and key not in SCENE_TOP_KEYS
+__all__ = ["SCENE_TOP_KEYS", "expand", "is_free_variable"]
 
 
 def expand(sweep: Sweep) -> list[dict]:

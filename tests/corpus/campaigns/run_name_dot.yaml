@@ -1,0 +1,6 @@
+# every run is named '.'
+scene: {name: small, grains: {n: 150}, container: {width: 12, hole: 4}, protocol: {flow: {steps: 3000}}}
+sweep:
+  grid: {container.hole: [3.5]}
+  name: "."
+measure: {block_steps: 500, n_blocks: 4, transient_steps: 500, sample_steps: 250}

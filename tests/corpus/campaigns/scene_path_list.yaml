@@ -1,0 +1,2 @@
+scene: ../scenes/top_level_list.yaml
+measure: {block_steps: 500, n_blocks: 4, transient_steps: 500, sample_steps: 250}

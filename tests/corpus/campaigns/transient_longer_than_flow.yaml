@@ -1,0 +1,5 @@
+# the transient is longer than the flow
+scene: {name: small, grains: {n: 150}, container: {width: 12, hole: 4}, protocol: {flow: {steps: 3000}}}
+sweep:
+  grid: {container.hole: [3.5, 4.5]}
+measure: {block_steps: 500, n_blocks: 4, transient_steps: 5000, sample_steps: 250}
