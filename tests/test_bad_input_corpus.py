@@ -18,6 +18,7 @@ process; a few run ``python -m silo_lmp.cli`` as a subprocess to check stderr en
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import json
 import math
@@ -83,8 +84,9 @@ def make_run_folder(folder: Path) -> int:
     lines = [EXIT_LOG_MAGIC, "# columns: " + " ".join(EXIT_LOG_COLUMNS)]
     lines += [f"{s} {i} {xi!r} 0.0 {-V!r}" for s, i, xi in sorted(exits)]
     (folder / "exits.log").write_text("\n".join(lines) + "\n")
-    write_fake_run(folder, fake_summary(GEOMETRY, final=(N_FRAMES - 1) * EVERY, wall_time_s=2.0, scene=SCENE),
-                   extra_files=("dump.lammpstrj", "exits.log"))
+    summary = dataclasses.replace(fake_summary(GEOMETRY, final=(N_FRAMES - 1) * EVERY, wall_time_s=2.0, scene=SCENE),
+                                  exits=len(exits))   # the recycler's count, as a run records it
+    write_fake_run(folder, summary, extra_files=("dump.lammpstrj", "exits.log"))
     return len(exits)
 
 
@@ -440,6 +442,9 @@ ANALYZE = [
       "--grain-diameter"),
     C("foreign_dump_walls_outside", "analyze {dump} --out {out} --base-y 0 --hole -3 3 --walls -500 500 "
       "--grain-diameter 1 " + " ".join(FAST), "stream.lammpstrj frame 0", "lie outside the box"),
+    C("foreign_dump_log_of_another_run", "analyze {dump} --out {out} --log {corpus}/exit_logs/extra_exits.log "
+      + " ".join(FOREIGN + FAST), "extra_exits.log: 24 exits in the time span of", "which shows 18", "another run",
+      "--accept-log"),
     C("flux_not_measured", "analyze {run} --out {out} --no-figures --quiet --block-steps 3000 --sample-steps 200 "
       "--steady none", "the flux could not be measured for run", "too short for 2 blocks", code=1),
 ]
@@ -510,6 +515,8 @@ EXIT_LOGS = {
     "after_the_run.log": ["after_the_run.log: exits up to step 6100, after the last step 4000",
                           "another run"],
     "another_run.log": ["another_run.log: only", "match an exit of the same grain", "another run"],
+    "extra_exits.log": ["extra_exits.log: 24 exits, but the run in", "counted 18 (summary.json exits)",
+                        "another run", "--accept-log"],
 }
 #: run folders in tests/corpus/run_folders (exit log and summary.json, no dump)
 RUN_FOLDERS = {
@@ -556,6 +563,18 @@ def test_bad_exit_log(name, inputs, capsys, tmp_path):
     out = tmp_path / "out"
     check_refusal(["analyze", str(run), "--log", str(f), "--out", str(out), *FAST], EXIT_LOGS[name], 2, capsys,
                   [f, run], out, name)
+
+
+def test_an_exit_log_judged_another_runs_is_analyzed_with_accept_log(inputs, capsys, tmp_path):
+    """The way on that the refusal names works: --accept-log analyzes with that log (its exits counted)."""
+    base = inputs["base"]
+    log = CORPUS / "exit_logs" / "extra_exits.log"
+    for argv in ([str(base / "run")], [str(base / "foreign" / "stream.lammpstrj"), *FOREIGN]):
+        out = tmp_path / f"out{len(argv)}"
+        assert cli.main(["analyze", *argv, "--log", str(log), "--accept-log", "--out", str(out), *FAST]) == 0
+        a = json.loads(next(out.glob("*/analysis.json")).read_text())
+        assert a["flux_source"] == "log" and a["exits_log"]["n_total"] == 24
+    capsys.readouterr()
 
 
 @pytest.mark.parametrize("name", sorted(RUN_FOLDERS) + sorted(RUN_FOLDERS_UNMEASURED))

@@ -123,6 +123,32 @@ def check_log_matches_dump(log: ExitEvents, dump: ExitEvents, tolerance: float, 
     return f
 
 
+#: dump and log may differ by one grain crossing at the edge of the dump span
+MAX_DUMP_LOG_MISMATCH = 1
+#: how to go on when an exit log is judged to be another run's, for a log known to be right
+ACCEPT_LOG_HINT = "pass --accept-log to analyze with it anyway (Python: RunOptions(accept_log=True))"
+
+
+def check_log_count(n_log: int, n_run: int | None, log_path, run_dir) -> None:
+    """Refuse (ExitLogError) an exit log whose number of exits differs from the run's own count
+    (summary.json ``exits``: the recycler's count at the end = data lines of the run's exits.log)."""
+    if n_run is not None and n_log != n_run:
+        raise ExitLogError(f"{log_path}: {n_log} exits, but the run in {run_dir} counted {n_run} (summary.json "
+                           "exits): is it the exit log of another run? Give the run's own exits.log with --log, or "
+                           + ACCEPT_LOG_HINT)
+
+
+def check_log_dump_count(n_dump: int, n_log: int, log_path, dump_path) -> None:
+    """Refuse (ExitLogError) an exit log whose exits in the dump's span differ in number from the exits
+    found in the dump by more than MAX_DUMP_LOG_MISMATCH (an exit log that the run's own count does
+    not vouch for)."""
+    if abs(n_dump - n_log) > MAX_DUMP_LOG_MISMATCH:
+        raise ExitLogError(f"{log_path}: {n_log} exits in the time span of {dump_path}, which shows {n_dump}: is it "
+                           "the exit log of another run (give the right one with --log), or is the geometry wrong "
+                           "(--base-y, --hole, --jump) or the dump too sparse? If the log is right, "
+                           + ACCEPT_LOG_HINT)
+
+
 def check_log_span(log: ExitEvents, first_step: int | None, last_step: int | None, log_path, run_dir) -> None:
     """Refuse (ExitLogError) an exit log with exits before the hole opened or after the run's last step."""
     if len(log) == 0:

@@ -16,6 +16,7 @@ import getpass
 import logging
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import warnings
@@ -114,13 +115,22 @@ def check_batch_system(spec: Cluster) -> None:
                            f"{spec.kind} client; run on a login node of the cluster, or drop --cluster (and the "
                            "file's cluster: section) to use this machine's cores")
     cmd = [c.replace("{user}", _user()) for c in probe]
-    try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=PROBE_TIMEOUT_S, stdin=subprocess.DEVNULL)
-    except subprocess.TimeoutExpired:
-        raise RuntimeError(f"{flag}: `{' '.join(cmd)}` did not answer within {PROBE_TIMEOUT_S} s: is the {spec.kind} "
-                           "controller up? (scripts/slurm_local.sh start on one machine)") from None
+    try:   # its own process group: a probe that hangs is killed with whatever it started
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
+                                text=True, start_new_session=True)
     except OSError as exc:
         raise RuntimeError(f"{flag}: `{' '.join(cmd)}` cannot run: {exc.strerror or exc}") from None
+    try:
+        stdout, stderr = proc.communicate(timeout=PROBE_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.communicate()
+        raise RuntimeError(f"{flag}: `{' '.join(cmd)}` did not answer within {PROBE_TIMEOUT_S} s: is the {spec.kind} "
+                           "controller up? (scripts/slurm_local.sh start on one machine)") from None
+    r = subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr)
     if r.returncode != 0:
         said = " ".join((r.stderr.strip() or r.stdout.strip() or f"exit status {r.returncode}").split())[:300]
         raise RuntimeError(f"{flag}: `{' '.join(cmd)}` failed ({said}): {spec.kind} does not answer here; start it "

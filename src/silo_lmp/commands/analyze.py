@@ -28,8 +28,6 @@ from ._pairs import parse_pairs
 if TYPE_CHECKING:
     from ..reports.run_report import RunReport
 
-#: dump and log may differ by one grain crossing at the edge of the dump span
-MAX_DUMP_LOG_MISMATCH = 1
 #: exit status when the analysis ran but the flux of some run could not be measured
 EXIT_UNMEASURED = 1
 #: RunGeometry field -> the flag that sets it (errors name the flag)
@@ -133,7 +131,8 @@ def _prepare(args, i, dump, run_dir, logs):
                       profile_dy=args.profile_dy, wall_types=args.wall_types, grain_types=args.grain_types,
                       columns=parse_pairs(args.column, "--column", "NAME=DUMPCOLUMN (e.g. omegaz=c_spin)"), stress_kinetic=_stress_kinetic(args.stress_kinetic, run_dir),
                       formats=("png", "pdf") if args.pdf else ("png",),
-                      figures=not (args.no_figures or args.no_run_figures), overwrite=args.overwrite)
+                      figures=not (args.no_figures or args.no_run_figures), overwrite=args.overwrite,
+                      accept_log=args.accept_log)
     return geom, log, name, opts
 
 
@@ -165,7 +164,7 @@ def _run(args) -> int:
 
 
 def _analyze_all(args, out: Path, jobs) -> int:
-    from ..analysis.exits import read_exit_log
+    from ..analysis.exits import MAX_DUMP_LOG_MISMATCH, read_exit_log
     from ..analysis.outputs import StagedFolder
     from ..reports.run_report import analyze_exit_log, analyze_run
     from ..reports.set_report import beverloo_over_runs, profiles_over_runs, single_pass_over_runs
@@ -268,6 +267,9 @@ def add_arguments(p) -> None:
     """The arguments of ``silo-lmp analyze``."""
     p.add_argument("dumps", nargs="+", metavar="DUMP", help="dump file(s) or run folder(s)")
     p.add_argument("--log", action="append", metavar="EXITLOG", help="exit log (one per DUMP, in order)")
+    p.add_argument("--accept-log", action="store_true",
+                   help="use the --log exit logs even where they look like another run's (their count differs "
+                        "from the run's or the dump's, or their exits match no grain of the dump)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--overwrite", action="store_true",
                    help="write even if DIR holds files silo-lmp did not write (they are kept, never replaced) "

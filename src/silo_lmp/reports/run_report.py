@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.errors import RunTooShortError
-from ..analysis.exits import ExitsFromDump, check_log_matches_dump, check_log_span, read_exit_log
+from ..analysis.exits import (ExitsFromDump, check_log_count, check_log_dump_count, check_log_matches_dump,
+                              check_log_span, read_exit_log)
 from ..analysis.fields import FieldMaps, Grid
 from ..analysis.flux import SAMPLE_STEPS, measure_flux
 from ..analysis.options import check_run_options
@@ -77,6 +78,7 @@ class RunOptions:
     progress: bool = False
     figures: bool = True
     overwrite: bool = False           # replace outputs edited since; write beside files of someone else
+    accept_log: bool = False          # analyze with an exit log the checks judge to be another run's
 
     def __post_init__(self):
         check_run_options(self)
@@ -187,6 +189,8 @@ def _analyze_exit_log(g, out: Path, exit_log, run: RunFolder, o: RunOptions) -> 
     wall_step = wall_time_per_step(run)
     ev_log = read_exit_log(exit_log, dt)
     check_log_span(ev_log, steps.hole_opened, last, exit_log, run.path)
+    if not o.accept_log:
+        check_log_count(len(ev_log), run.summary.exits, exit_log, run.path)
     summary: dict = {"dump": None, "geometry": g.to_dict(), "t_start": t_start, "t_end": t_end,
                      "wall_time_per_step": wall_step, "flux_source": "log",
                      "exits_log": {"file": str(exit_log), "n_total": len(ev_log)}}
@@ -259,8 +263,13 @@ def _analyze(traj, g, out, exit_log, run, o, walls=None) -> RunReport:
             check_log_span(ev_log, st.hole_opened, st.final, exit_log, run.path)
         in_span = ev_log.window(t_first, t_last)
         ev_dump_span = ev_dump.window(t_first, t_last)
-        if traj.n_frames > 1:   # a crossing is placed within one frame interval; the log's step within one more
+        if traj.n_frames > 1 and not o.accept_log:   # a crossing is placed within one frame interval; the log's
             check_log_matches_dump(in_span, ev_dump, 2.0 * float(np.max(np.diff(traj.times))), exit_log, dump)
+        n_run = run.summary.exits if run is not None and run.has_summary else None
+        if not o.accept_log:
+            check_log_count(len(ev_log), n_run, exit_log, run.path if run is not None else None)
+            if n_run is None:   # nothing vouches for the log: its count must be the dump's
+                check_log_dump_count(len(ev_dump_span), len(in_span), exit_log, dump)
         summary["exits_log"] = {"file": str(exit_log), "n_total": len(ev_log), "n_in_dump_span": len(in_span),
                                 "dump_minus_log_in_span": len(ev_dump_span) - len(in_span)}
         flux_main = _measure(summary, "log", ev_log, t_start, t_last, kw, out, fluxes) or flux_main
