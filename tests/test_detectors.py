@@ -165,3 +165,56 @@ def test_weakly_damped_pile_within_the_limit_is_not_blamed_on_the_integration():
     v = settle_verdict(settle_log([50, 30, 25, 26, 24, 25, 26, 25]), RunContext(scene(gamma_n=0.5, gamma_s=0.5)))
     assert v.state == "boiling" and v.failed
     assert "weakly damped" in v.message and "grains.gamma_n = 0.5" in v.message and "lower dt" not in v.message
+
+
+def test_a_fill_speed_that_throws_grains_out_is_named():
+    """Lost atoms (or a grain at the top) while settling, with a fill fast enough to rise above the box:
+    protocol.fill.speed is named; the same loss in the flow phase or with the default fill is not blamed on it."""
+    from silo_lmp.scene import Fill
+
+    fast = Scene(name="det", grains=Grains(n=200), container=Container(width=15, hole=5.0),
+                 protocol=Protocol(fill=Fill(speed=50.0))).normalised()
+    lost = "ERROR: Lost atoms: original 218 current 201 (src/thermo.cpp:488)\n"
+    det, msg = diagnose(lost, RunContext(fast))
+    assert det == "lost_atoms" and "settle phase" in msg and "protocol.fill.speed = 50" in msg
+    assert "lower protocol.fill.speed" in msg
+    det, msg = diagnose(L.HOLE_OPENED.deck(step=100, atoms=218) + "\n" + lost, RunContext(fast))
+    assert "flow phase" in msg and "fill.speed" not in msg
+    assert "fill.speed" not in diagnose(lost, RunContext(scene()))[1]
+
+
+def test_a_run_whose_fill_throws_grains_out_of_the_box_names_protocol_fill_speed(tmp_path):
+    from silo_lmp.scene import Fill
+
+    s = Scene(name="det", grains=Grains(n=200), container=Container(width=15, hole=5.0),
+              protocol=Protocol(fill=Fill(speed=50.0), flow=Flow(steps=1000))).normalised()
+    with pytest.raises(RunError) as ei:
+        run_scene(s, tmp_path / "f", engine="python", echo=False, variables={"settle_chunk": 500})
+    assert ei.value.detector in ("lost_atoms", "guard_escape"), str(ei.value)
+    assert "protocol.fill.speed = 50" in str(ei.value), str(ei.value)
+
+
+def test_a_jammed_run_says_jammed_and_suggests_a_command_that_works(tmp_path, capsys):
+    """`silo-lmp run` of a silo that jams: "jammed" in the flow's progress line and in the headline (not
+    "done"), and the suggested next command runs (exit 0: the exits up to the jam and the maps)."""
+    import shlex
+
+    from silo_lmp.cli import main as cli_main
+
+    f = tmp_path / "jam.yaml"
+    f.write_text("name: jam\ngrains: {n: 200}\ncontainer: {width: 15, hole: 1.2}\n"
+                 "protocol: {flow: {steps: 20000}}\noutputs: {dump: {every: 500, phases: [flow]}}\n")
+    out = tmp_path / "run"
+    assert cli_main(["run", str(f), "--out", str(out), "--quiet", "--var", "jam_steps=2000"]) == 0
+    cap = capsys.readouterr()
+    flow_lines = [ln for ln in (cap.err + cap.out).splitlines() if ln.lstrip().startswith("flow")]
+    assert any("jammed," in ln for ln in flow_lines), flow_lines
+    assert not any(ln.split(":", 1)[-1].strip().startswith("done") for ln in flow_lines), flow_lines
+    head = [ln for ln in cap.out.splitlines() if ln.startswith("silo-lmp run:")][0]
+    assert "JAMMED at step" in head and "finished" not in head, head
+    nxt = [ln for ln in cap.out.splitlines() if ln.strip().startswith("next")][0]
+    assert "no steady flux" in nxt and "time_to_jam" in nxt
+    cmd = shlex.split(nxt.split("next", 1)[1].split("  (")[0])
+    assert cmd[0] == "silo-lmp"
+    assert cli_main(cmd[1:] + ["--quiet", "--no-figures"]) == 0
+    assert (out / "analysis" / "run" / "analysis.json").is_file()

@@ -201,18 +201,20 @@ class Phase:
 
         return callback
 
-    def close(self, failed: bool = False, **fields) -> None:
-        """End the phase (idempotent); ``fields`` update the final line."""
+    def close(self, failed: bool = False, ended: str | None = None, **fields) -> None:
+        """End the phase (idempotent); ``ended``: how it ended when not plainly "done" (e.g. "jammed");
+        ``fields`` update the final line."""
         if self._closed:
             return
         self.fields.update(fields)
         self._closed = True
+        word = "failed" if failed else (ended or "done")
         if self._bar is not None:
-            self._bar.set_postfix_str(_fields_text(self.fields) + (", FAILED" if failed else ""), refresh=False)
+            tail = f", {word.upper()}" if word != "done" else ""
+            self._bar.set_postfix_str(_fields_text(self.fields) + tail, refresh=False)
             self._bar.close()
         elif self._p.mode == "plain":
-            done = "failed" if failed else "done"
-            self._line(f"{done}, {self._status(final=True)}")
+            self._line(f"{word}, {self._status(final=True)}")
 
     def __enter__(self) -> "Phase":
         return self

@@ -121,6 +121,11 @@ def _prepare(args, i, dump, run_dir, logs):
     if dump is None and log is None:
         raise FileNotFoundError(f"{run_dir}: no dump and no exit log to analyze")
     name = run_dir.name if run_dir is not None else dump.stem
+    final = run_dir.summary.steps.final if run_dir is not None else None
+    if args.open_step is not None and final is not None and args.open_step >= final:
+        raise OptionError(f"open_step (--open-step) = {args.open_step}: at or after the last step of the run in "
+                          f"{run_dir.path} (step {final}): nothing would be left to measure; give the step at which "
+                          f"the hole opened, from 0 to {final - 1}")
     opts = RunOptions(block_steps=args.block_steps, n_blocks=args.blocks, sample_steps=args.sample_steps,
                       steady=_steady(args.steady), method=args.equilibration,
                       open_step=args.open_step if args.open_step is not None else
@@ -140,8 +145,37 @@ def _expects_flux(run_dir: RunFolder | None) -> bool:
     """Whether the run should have a steady discharge (unknown for a foreign dump: assume so)."""
     if run_dir is None:
         return True
+    if run_dir.summary.flow is not None and run_dir.summary.flow.state == "jammed":
+        return False   # a jammed flow has no steady flux: its exits up to the jam and its maps are what there is
     mode = run_dir.summary.flow_mode
     return mode is None or mode in STEADY_FLOW_MODES
+
+
+def _check_distinct_inputs(given, located) -> None:
+    """Refuse the same dump (or, for a run folder without a dump, the same exit log) given twice: the
+    same file, the same resolved path, or the same content (SHA-256, compared only between files of
+    equal size): it would count twice in the set fit."""
+    from ..run_folder.ownership import file_hash
+
+    seen: dict = {}
+    for arg, (dump, run_dir) in zip(given, located):
+        kind = "dump" if dump is not None else "exit log"
+        f = dump if dump is not None else (run_dir.exit_log if run_dir is not None else None)
+        if f is None or not Path(f).is_file():
+            continue
+        f = Path(f).resolve()
+        size = f.stat().st_size
+        for other_arg, (g, g_size, digest) in seen.items():
+            same = g == f
+            if not same and g_size == size:
+                if digest[0] is None:
+                    digest[0] = file_hash(g)
+                same = file_hash(f) == digest[0]
+            if same:
+                how = "the same file as" if g == f else "a copy (same content) of"
+                raise ValueError(f"{arg}: its {kind} {f} is {how} that of {other_arg}: one run given twice would "
+                                 "count twice in the set fit; give each run once")
+        seen[arg] = (f, size, [None])
 
 
 def _run(args) -> int:
@@ -152,6 +186,7 @@ def _run(args) -> int:
     logs = list(args.log or [])
     if logs and len(logs) != len(located):
         raise ValueError(f"--log given {len(logs)} times for {len(located)} dumps: give one per dump, in order")
+    _check_distinct_inputs(args.dumps, located)
     jobs, names = [], set()
     for i, (dump, run_dir) in enumerate(located):
         geom, log, name, opts = _prepare(args, i, dump, run_dir, logs)

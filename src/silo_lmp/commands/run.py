@@ -54,6 +54,10 @@ def _run(args) -> int:
             next_command = f"look at {out / ANALYSIS_DIR}/ (figures, tables, {ANALYSIS_FILE})"
     elif (run.dump_file is not None and run.dump_file.is_file()) or run.exit_log.is_file():
         next_command = "silo-lmp " + " ".join(shlex.quote(a) for a in analyze_argv)
+        if s.flow is not None and s.flow.state == "jammed":   # what `analyze` does for a jammed run
+            next_command += ("  (a jammed flow has no steady flux: this gives its exits up to the jam"
+                             + (" and the maps" if run.dump_file is not None and run.dump_file.is_file() else "")
+                             + "; the time to jam is flow.time_to_jam in summary.json)")
     sys.stdout.flush()
     print(recap(s, out, flux, next_command), flush=True)
     return rc

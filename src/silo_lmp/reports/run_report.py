@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.errors import RunTooShortError
+from ..analysis.errors import OptionError, RunTooShortError
 from ..analysis.exits import (ExitsFromDump, check_log_count, check_log_dump_count, check_log_matches_dump,
                               check_log_span, read_exit_log)
 from ..analysis.fields import FieldMaps, Grid
@@ -184,6 +184,10 @@ def _analyze_exit_log(g, out: Path, exit_log, run: RunFolder, o: RunOptions) -> 
     if opened is None:
         raise ValueError(f"{run.summary_file}: does not say when the hole opened (steps.hole_opened): "
                          "give open_step, or the settling phase is counted as flow")
+    if o.open_step is not None and o.open_step >= last:
+        raise OptionError(f"open_step (--open-step) = {o.open_step}: at or after the last step of the run in {run.path} "
+                          f"(step {last}): nothing would be left to measure; give the step at which the hole opened, "
+                          f"from 0 to {last - 1}")
     t_start = opened * dt
     t_end = last * dt
     wall_step = wall_time_per_step(run)
@@ -239,6 +243,10 @@ def _analyze(traj, g, out, exit_log, run, o, walls=None) -> RunReport:
     dump = traj.path
     dt = traj.dt
     t_first, t_last = float(traj.times[0]), float(traj.times[-1])
+    if o.open_step is not None and o.open_step >= int(traj.steps[-1]):
+        raise OptionError(f"open_step (--open-step) = {o.open_step}: at or after the last frame of {dump} (step "
+                          f"{int(traj.steps[-1])}): nothing would be left to measure; give the step at which the hole "
+                          f"opened, from {int(traj.steps[0])} to {int(traj.steps[-1]) - 1}")
     t_start = max(t_first, o.open_step * dt) if o.open_step is not None else t_first
     wall_step = wall_time_per_step(run) if run is not None else None
     wall_per_time = wall_step / dt if wall_step else None

@@ -131,6 +131,32 @@ def settle_verdict(text: str, ctx: RunContext) -> SettleVerdict:
                          f"{len(tail)} settle chunks (rest_ke = {rest:.3g}) without decaying; {cause}", tuple(ke))
 
 
+#: a grain moving more than this fraction of its diameter per step passes through a wall disk
+FAST_STEP_FRACTION = 0.1
+
+
+def fill_speed_cause(s: Scene) -> str | None:
+    """Why ``protocol.fill.speed`` throws grains out of the box while settling, or None if it cannot:
+    the fastest of N Gaussian grains (about speed * sqrt(ln N), as the energy guard assumes) rises
+    v^2 / (2 g) above the fill, beyond the top of the box, or moves so far per step that it passes
+    through a wall disk."""
+    from ..scene.geometry import SiloLayout
+
+    v = s.protocol.fill.speed
+    n = s.grains.n
+    v_tail = v * math.sqrt(max(math.log(n), 1.0))
+    layout = SiloLayout(s)
+    room = layout.box[3] - layout.fill_region[3]
+    rise = v_tail ** 2 / (2.0 * s.gravity)
+    per_step = v_tail * s.dt / s.grains.diameter
+    if rise <= room and per_step <= FAST_STEP_FRACTION:
+        return None
+    why = (f"they rise about {rise:.3g} above the fill, beyond the top of the box {room:.3g} higher" if rise > room
+           else f"they move {per_step:.2g} grain diameters per step and pass through the walls")
+    return (f"protocol.fill.speed = {v:g} throws grains out of the box while settling: the fastest of the {n} grains "
+            f"start at about {v_tail:.3g} and {why}; lower protocol.fill.speed (default 1: a gentle shake)")
+
+
 def _phase(text: str) -> str:
     return "flow" if HOLE_OPENED.find(text) else "settle"
 
@@ -188,6 +214,9 @@ def diagnose(text: str, ctx: RunContext | None = None) -> tuple[str | None, str]
             cause = "the pile boils: the integration is unstable" + dt_note
         return fid, (f"run stopped {where} by guard_energy: the kinetic energy per grain exceeded the free-fall "
                      f"energy of the fill, which no dissipative motion can reach; {cause}")
+    fill = fill_speed_cause(s) if s is not None and phase == "settle" else None
+    if fid == "guard_escape" and fill:
+        return fid, f"run stopped {where} by guard_escape: a grain rose to the top of the box and would be lost: {fill}"
     if fid == "guard_escape":
         gn = f"grains.gamma_n = {s.grains.gamma_n:g}" if s else "the normal damping"
         return fid, (f"run stopped {where} by guard_escape: a grain rose to the top of the box and would be lost: "
@@ -195,12 +224,14 @@ def diagnose(text: str, ctx: RunContext | None = None) -> tuple[str | None, str]
                      "grains.gamma_n, add protocol.settle.damping, or set container.height")
     if re.search(r"Lost atoms", text):
         line = re.search(r"ERROR[^\n]*Lost atoms[^\n]*", text)
-        if ctx is not None and ctx.elastic:
+        if fill:
+            cause = fill
+        elif ctx is not None and ctx.elastic:
             cause = (f"nearly elastic grains (grains.gamma_n = {s.grains.gamma_n:g}) bounce out over the top of the "
                      "box, or the integration is unstable" + dt_note)
         else:
             cause = "the integration is unstable or a wall leaks" + dt_note
-        return "lost_atoms", f"run stopped: atoms were lost (left the box): {cause}" + (
+        return "lost_atoms", f"run stopped: atoms were lost (left the box) in the {phase} phase: {cause}" + (
             f" [{line.group(0)}]" if line else "")
     m = re.search(r"Rigid body atoms[^\n]*missing[^\n]*", text)
     if m:

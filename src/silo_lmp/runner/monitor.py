@@ -49,7 +49,7 @@ POLL_S = 0.1
 MARKERS = {
     "settle_start": L.SETTLE_START, "settle_check": L.SETTLE_CHECK, "settled": L.SETTLED,
     "not_at_rest": L.NOT_AT_REST, "hole_opened": L.HOLE_OPENED, "flow_start": L.FLOW_START,
-    "flow_done": L.FLOW_DONE,
+    "flow_done": L.FLOW_DONE, "jammed": L.JAMMED, "emptied": L.EMPTIED,
 }
 _HEADER_TOKEN = re.compile(r"^[A-Za-z_][\w\[\]]*$")
 #: LAMMPS warnings the deck causes on purpose, not shown: the flow stage redefines thermo_style to
@@ -251,6 +251,7 @@ class RunMonitor:
         self._parser = LogParser()
         self._phase = None
         self._phase_kind: str | None = None
+        self._flow_end: str | None = None   # "jammed" / "emptied": how the flow phase ends, if not plainly
         self._origin = 0
         self._samples: deque = deque()
         self._lock = threading.Lock()
@@ -287,6 +288,8 @@ class RunMonitor:
                 # a flow of 0 steps: the flow is run after the deck, in blocks of unknown number
                 # (runner.blocks, an error target): one phase without a total until the run ends
                 self._start("flow", st.flow_steps or None, origin=st.flow_start)
+            elif ev.kind in ("jammed", "emptied"):
+                self._flow_end = ev.kind
             elif ev.kind == "flow_done" and self._phase_kind == "flow" and self._phase.total:
                 self._phase.update(st.flow_done_step - self._origin, **self._flow_fields())
                 self._end_phase()
@@ -311,7 +314,8 @@ class RunMonitor:
     def _end_phase(self, failed: bool = False, verdict: str | None = None) -> None:
         if self._phase is None:
             return
-        self._phase.close(failed=failed, **({"": verdict} if verdict else {}))
+        ended = self._flow_end if self._phase_kind == "flow" else None
+        self._phase.close(failed=failed, ended=ended, **({"": verdict} if verdict else {}))
         self._phase, self._phase_kind = None, None
 
     def _settle_fields(self) -> dict:

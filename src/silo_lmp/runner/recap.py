@@ -49,8 +49,14 @@ def recap(summary: RunSummary, out: str | Path, flux: dict | None = None, next_c
     out = Path(out)
     s = summary
     steps = s.steps
-    lines = [f"silo-lmp run: {s.scene_name or out.name} finished in {s.wall_time_s:.1f} s "
-             f"({s.engine} engine, {s.np} rank{'s' if s.np != 1 else ''})"]
+    how = f"{s.engine} engine, {s.np} rank{'s' if s.np != 1 else ''}"
+    flow = s.flow
+    if flow is not None and flow.state == "jammed":
+        jam = f", {flow.time_to_jam:.4g} time units after the hole opened" if flow.time_to_jam is not None else ""
+        lines = [f"silo-lmp run: {s.scene_name or out.name} JAMMED at step {flow.step}{jam} "
+                 f"(ran {s.wall_time_s:.1f} s, {how})"]
+    else:
+        lines = [f"silo-lmp run: {s.scene_name or out.name} finished in {s.wall_time_s:.1f} s ({how})"]
     if s.settled is True:
         lines.append(f"  settled   at step {steps.settle}")
     elif s.settled is False:
@@ -59,6 +65,8 @@ def recap(summary: RunSummary, out: str | Path, flux: dict | None = None, next_c
         text = f"  flow      steps {steps.hole_opened} to {steps.final} ({s.flow_steps} steps)"
         if s.exits is not None:
             text += f", {s.exits} exits"
+        if flow is not None and flow.state != "flowing":
+            text += f"; {flow.state} at step {flow.step}"
         lines.append(text)
     if flux is not None:
         if "error" in flux:
