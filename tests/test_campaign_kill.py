@@ -28,7 +28,7 @@ import psutil
 import pytest
 import yaml
 
-from silo_lmp.campaign.index import read_index
+from silo_lmp.run_folder.campaign import CampaignFolder
 from silo_lmp.cli import main as cli_main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -79,7 +79,7 @@ def _markers(out: Path) -> list[Path]:
 def _reached(moment: str, out: Path) -> bool:
     if moment == "handout":
         try:
-            idx = read_index(out)
+            idx = CampaignFolder(out).read_index()
         except (OSError, ValueError):  # not written yet
             return False
         return any(r.status == "queued" for r in idx.runs) and not _run_processes(out)
@@ -128,7 +128,7 @@ def _assert_gone(out: Path, since: float, what: str) -> None:
 
 def _resume_to_the_end(campaign: Path, out: Path) -> None:
     assert cli_main(["campaign", str(campaign), "--out", str(out), "--quiet", "--workers", "1"]) == 0
-    assert [r.status for r in read_index(out).runs] == ["done"] * 4
+    assert [r.status for r in CampaignFolder(out).read_index().runs] == ["done"] * 4
 
 
 def _kill_driver(campaign: Path, tmp_path: Path, moment: str, sig: int, workers: int = 1) -> None:
