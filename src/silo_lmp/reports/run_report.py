@@ -184,10 +184,6 @@ def _analyze_exit_log(g, out: Path, exit_log, run: RunFolder, o: RunOptions) -> 
     if opened is None:
         raise ValueError(f"{run.summary_file}: does not say when the hole opened (steps.hole_opened): "
                          "give open_step, or the settling phase is counted as flow")
-    if o.open_step is not None and o.open_step >= last:
-        raise OptionError(f"open_step (--open-step) = {o.open_step}: at or after the last step of the run in {run.path} "
-                          f"(step {last}): nothing would be left to measure; give the step at which the hole opened, "
-                          f"from 0 to {last - 1}")
     t_start = opened * dt
     t_end = last * dt
     wall_step = wall_time_per_step(run)
@@ -243,7 +239,9 @@ def _analyze(traj, g, out, exit_log, run, o, walls=None) -> RunReport:
     dump = traj.path
     dt = traj.dt
     t_first, t_last = float(traj.times[0]), float(traj.times[-1])
-    if o.open_step is not None and o.open_step >= int(traj.steps[-1]):
+    # a foreign dump's open step is the user's (a run folder's is checked against its summary by the command,
+    # and a pile at rest opens no hole: its recorded open step is its last)
+    if run is None and o.open_step is not None and o.open_step >= int(traj.steps[-1]):
         raise OptionError(f"open_step (--open-step) = {o.open_step}: at or after the last frame of {dump} (step "
                           f"{int(traj.steps[-1])}): nothing would be left to measure; give the step at which the hole "
                           f"opened, from {int(traj.steps[0])} to {int(traj.steps[-1]) - 1}")
