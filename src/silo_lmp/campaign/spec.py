@@ -26,6 +26,7 @@ scene's time unit. Every error names the file, the key, the value and what is al
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import os
 import re
 from dataclasses import dataclass, field
@@ -36,6 +37,7 @@ import yaml
 from ..run_folder.flow_rules import ENGINES, STEADY_FLOW_MODES, resolve_engine
 from ..runner.blocks import FlowBudget
 from ..scene import scene_from_dict
+from ..scene.io import parse_scene_yaml, read_scene_text
 from ..scene.errors import SceneError
 from ..scene.model import FLOW_MODES, Scene
 from ..scene.schema import from_dict, to_dict
@@ -49,6 +51,32 @@ REPLICA_PILES = ("own", "shared")
 REPLICA_SEED_STRIDE = 1000
 #: the free variable that holds a run's replica index in its values (and the run names' suffix)
 REPLICA_KEY = "replica"
+#: top-level scene keys (a sweep key without a dot is a scene key only if it is one of these)
+SCENE_TOP_KEYS = tuple(f.name for f in dataclasses.fields(Scene))
+#: how close (difflib ratio) an unused free variable's name must be to a scene key to be called a typo
+TYPO_CUTOFF = 0.75
+
+
+def is_free_variable(key: str) -> bool:
+    """True for a sweep key that is not a scene key: no dot and not a top-level scene field.
+    Free variables name runs and can be used in derived expressions (e.g. ``ratio``, ``replica``)."""
+    return "." not in key and key not in SCENE_TOP_KEYS
+
+
+def used_free_variables(derived: dict, where: str = "sweep.derived", source=None) -> set:
+    """The free variables that a derived scene key uses (directly, or through derived free variables)."""
+    from .derived import names_in
+
+    uses = {k: names_in(e, f"{where}.{k}", source) if isinstance(e, str) else set() for k, e in derived.items()}
+    used: set = set()
+    todo = [k for k in derived if not is_free_variable(k)]
+    while todo:
+        for n in uses.get(todo.pop(), ()):
+            if n not in used:
+                used.add(n)
+                if n in derived:
+                    todo.append(n)
+    return used
 SWEEP_KEYS = ("grid", "zip", "derived", "name")
 
 
@@ -284,6 +312,16 @@ def _check_sweep(data, source) -> Sweep:
                 raise CampaignError(f"sweep.{part}.{key}", parts[part][key],
                                     f"{key} is already set in sweep.{seen[key]}: give each key once", source)
             seen[key] = part
+    used = used_free_variables(parts["derived"], source=source)
+    for part in ("grid", "zip", "derived"):
+        for key in parts[part]:
+            close = difflib.get_close_matches(key, SCENE_TOP_KEYS, n=1, cutoff=TYPO_CUTOFF)
+            if is_free_variable(key) and key not in used and close:
+                raise CampaignError(f"sweep.{part}.{key}", parts[part][key],
+                                    f"not a scene key (did you mean {close[0]}?): {key} is a free variable that no "
+                                    "derived scene key uses, so it would change the run names only; sweep the scene "
+                                    f"key {close[0]}, or use {key} in sweep.derived (e.g. {close[0]}: \"... {key} ...\")",
+                                    source)
     name = data.get("name")
     if name is not None and (not isinstance(name, str) or not name.strip()):
         raise CampaignError("sweep.name", name, "a run-name format such as \"D{container.hole:g}\"", source)
@@ -391,14 +429,8 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
         p = Path(raw)
         if not p.is_absolute() and base_dir is not None:
             p = Path(base_dir) / p
-        if not p.is_file():
-            raise CampaignError("scene", raw, f"a scene file; {p} does not exist", source)
         scene_file = str(p)
-        try:
-            raw = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise CampaignError("scene", raw, f"{p} is not valid YAML: {exc}", source) from None
-        scene = scene_from_dict(raw, source=scene_file)
+        scene = scene_from_dict(_scene_file_data(raw, p, source), source=scene_file)
     elif isinstance(raw, dict):
         scene = scene_from_dict(raw, source=source)
     else:
@@ -415,15 +447,34 @@ def campaign_from_dict(data: dict, source: str | None = None, base_dir: str | os
     return CampaignSpec(name, scene, sweep, run, measure, analysis, cluster, source, scene_file, replicas)  # validates
 
 
+def _scene_file_data(raw: str, p: Path, source) -> dict:
+    """The keys of the scene file ``p`` a campaign names (``scene: raw``); CampaignError naming both
+    files when it is missing, a folder, not a YAML text or not a scene."""
+    where = " (a relative path is relative to the campaign file's folder)" if not Path(raw).is_absolute() else ""
+    if p.is_dir():
+        raise CampaignError("scene", raw, f"a scene file; {p} is a folder{where}", source)
+    if not p.is_file():
+        raise CampaignError("scene", raw, f"a scene file; {p} does not exist{where}", source)
+    try:
+        data = parse_scene_yaml(read_scene_text(p), str(p))
+    except SceneError as exc:
+        raise CampaignError("scene", raw, f"a YAML scene file; {exc}", source) from None
+    if not isinstance(data, dict) or not data:
+        raise CampaignError("scene", raw, f"a scene file; {p} holds {type(data).__name__ if data else 'no keys'}, "
+                            "not a mapping of scene keys (name, grains, container, protocol, outputs, ...)", source)
+    if "scene" in data and "grains" not in data and "container" not in data:
+        raise CampaignError("scene", raw, f"a scene file; {p} looks like a campaign file (it has a scene: key): "
+                            "give the base scene's file", source)
+    return data
+
+
 def load_campaign(path: str | os.PathLike) -> CampaignSpec:
     """Read and validate a campaign YAML file; errors name the file and the key."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"campaign file {path} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise CampaignError("campaign", str(path), f"not valid YAML: {exc}") from None
+        data = parse_scene_yaml(read_scene_text(path, "campaign"), str(path), "campaign")
+    except SceneError as exc:
+        raise CampaignError(exc.path, exc.value, exc.expected, exc.source) from None
     return campaign_from_dict(data or {}, source=str(path), base_dir=path.parent, default_name=path.stem)
 
 
