@@ -34,6 +34,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 using namespace LAMMPS_NS;
@@ -88,6 +89,7 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
   size_peratom_cols = 2;
   peratom_freq = 1;
   nevery = 1;
+  restart_global = 1;    // the global state goes into restart files (write_restart / restart)
 
   nexit = nrecycled = nparked = ncalls = 0;
   last_vin = opt.vin;
@@ -618,6 +620,115 @@ double FixSiloRecycle::compute_vector(int n)
     case 7: return (double) ncalls;
   }
   return 0.0;
+}
+
+/* ----------------------------------------------------------------------
+   restart files: the global state every rule depends on, so that a run read
+   back from a restart file continues the same process (docs/recycler.md,
+   "Restart files"): counts, the random stream's 64-bit state, the exited
+   grains not yet recycled (id -> crossing step), the inlet-speed window, the
+   last recycle's diagnostics, the parking pitch.  Written after merging the
+   exit records of all ranks (so the count and the exit log hold every exit up
+   to this step) and after flushing the log.  The per-atom displacement array is
+   zero between relocations and is not stored.
+------------------------------------------------------------------------- */
+
+namespace {
+// layout version of the restart record
+const std::int64_t RESTART_VERSION = 1;
+
+struct Packer {
+  std::vector<char> buf;
+  template <typename T> void put(const T &v)
+  {
+    const char *p = reinterpret_cast<const char *>(&v);
+    buf.insert(buf.end(), p, p + sizeof(T));
+  }
+};
+
+struct Unpacker {
+  const char *p;
+  template <typename T> T get()
+  {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    p += sizeof(T);
+    return v;
+  }
+};
+}    // namespace
+
+void FixSiloRecycle::write_restart(FILE *fprestart)
+{
+  sync_events();    // collective: called on every rank
+  if (fp) fflush(fp);
+  if (comm->me != 0) return;
+  Packer pk;
+  pk.put(RESTART_VERSION);
+  pk.put((std::int64_t) opt.mode);
+  pk.put((std::int64_t) opt.rigid);
+  pk.put((std::int64_t) opt.seed);
+  pk.put(rng.get_state());
+  pk.put((std::int64_t) nexit);
+  pk.put((std::int64_t) nrecycled);
+  pk.put((std::int64_t) nparked);
+  pk.put((std::int64_t) ncalls);
+  pk.put(last_vin);
+  pk.put(last_hmin);
+  pk.put(last_hmax);
+  pk.put(park_pitch);
+  pk.put((std::int64_t) warned_bottom);
+  pk.put((std::int64_t) exited.size());
+  for (const auto &kv : exited) {
+    pk.put((std::int64_t) kv.first);
+    pk.put((std::int64_t) kv.second);
+  }
+  pk.put((std::int64_t) recent_vy.size());
+  for (double v : recent_vy) pk.put(v);
+  const int size = (int) pk.buf.size();
+  fwrite(&size, sizeof(int), 1, fprestart);
+  fwrite(pk.buf.data(), 1, pk.buf.size(), fprestart);
+}
+
+void FixSiloRecycle::restart(char *buf)
+{
+  Unpacker u{buf};
+  const auto version = u.get<std::int64_t>();
+  if (version != RESTART_VERSION)
+    error->all(FLERR, "{} {}: restart record version {}, this plugin reads version {}", STYLE, id,
+               version, RESTART_VERSION);
+  const auto mode = u.get<std::int64_t>();
+  const auto rigid = u.get<std::int64_t>();
+  const auto seed = u.get<std::int64_t>();
+  if (mode != (std::int64_t) opt.mode || rigid != (std::int64_t) opt.rigid)
+    error->all(FLERR,
+               "{} {}: the restart file was written with another mode or grain kind; define "
+               "the fix as in the run that wrote it",
+               STYLE, id);
+  if (seed != (std::int64_t) opt.seed && comm->me == 0)
+    error->warning(FLERR,
+                   "{} {}: seed {} differs from the restart file's {}; the random stream "
+                   "continues from the restart file",
+                   STYLE, id, opt.seed, seed);
+  rng.set_state(u.get<std::uint64_t>());
+  nexit = (bigint) u.get<std::int64_t>();
+  nrecycled = (bigint) u.get<std::int64_t>();
+  nparked = (bigint) u.get<std::int64_t>();
+  ncalls = (bigint) u.get<std::int64_t>();
+  last_vin = u.get<double>();
+  last_hmin = u.get<double>();
+  last_hmax = u.get<double>();
+  park_pitch = u.get<double>();
+  warned_bottom = (int) u.get<std::int64_t>();
+  exited.clear();
+  const auto nex = u.get<std::int64_t>();
+  for (std::int64_t k = 0; k < nex; k++) {
+    const auto gid = (tagint) u.get<std::int64_t>();
+    exited[gid] = (bigint) u.get<std::int64_t>();
+  }
+  recent_vy.clear();
+  const auto nvy = u.get<std::int64_t>();
+  for (std::int64_t k = 0; k < nvy; k++) recent_vy.push_back(u.get<double>());
 }
 
 /* ---- per-atom displacement array: follows atoms through sort/exchange ---- */

@@ -44,6 +44,8 @@ class FixSiloRecycle : public Fix {
   void end_of_step() override;
   void post_run() override;
   double compute_scalar() override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
   double compute_vector(int) override;
 
   void grow_arrays(int) override;

@@ -28,6 +28,9 @@ class RecycleRandom {
  public:
   explicit RecycleRandom(std::uint64_t seed = 0) : state(seed) {}
   void seed(std::uint64_t s) { state = s; }
+  // the whole state (restart files: the stream continues exactly where it was)
+  std::uint64_t get_state() const { return state; }
+  void set_state(std::uint64_t s) { state = s; }
 
   // next 64 random bits
   std::uint64_t next()

@@ -34,7 +34,7 @@ def _run(args) -> int:
     try:
         run = run_scene(scene, args.out, np=args.np, engine=args.engine, variables=parse_pairs(args.var, "--var", "NAME=VALUE"),
                         echo=args.verbose, progress=progress, overwrite=args.overwrite, scene_file=args.scene,
-                        oversubscribe=args.oversubscribe)
+                        oversubscribe=args.oversubscribe, resume=args.resume)
     except RunError as exc:
         raise RuntimeError(str(exc)) from None
     except SceneError as exc:   # e.g. the time-step check: name the scene file
@@ -90,6 +90,9 @@ def register(sub) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="run even if OUT holds files silo-lmp did not write (they are kept, never removed) "
                         "and replace silo-lmp files edited since (docs/CONTRACTS.md)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue a killed run in OUT from its last checkpoint (protocol.flow.restart_every; "
+                        "the same scene and --var as the killed run)")
     p.add_argument("--analyze", action="store_true",
                    help=f"then run `silo-lmp analyze` on the run folder into OUT/{ANALYSIS_DIR}")
     p.set_defaults(func=_run)

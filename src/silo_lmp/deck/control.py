@@ -17,6 +17,7 @@ from .commands import (
     Blank, Command, Compute, Fix, If, Jump, Label, NeighExclude, Print, Run, Setting, Unfix, Variable,
 )
 from .datafile import GRAIN_TYPE, PLUG_TYPE
+from . import checkpoint
 from .stability import analyze
 
 #: LAMMPS expression of the KE per grain in the log lines
@@ -147,6 +148,9 @@ def settle(layout: SiloLayout) -> list[Command]:
                         comment="temporary viscous damping while settling (Sec. III D)"))
     cmds.append(Print(L.SETTLE_START.deck(rest=f"{rest:.6g}", chunk="${settle_chunk}", chunks="${settle_max_chunks}")))
     cmds += heating_guard(layout)  # its step-0 "run 0" belongs to the settle stage (progress display)
+    auto_ckpt = checkpoint.restart_every(layout) == "auto"
+    if auto_ckpt:
+        cmds += checkpoint.settle_timer_start()
     cmds += [
         Variable("settle_i", "loop", "${settle_max_chunks}"),
         Label("settle_loop"),
@@ -164,6 +168,8 @@ def settle(layout: SiloLayout) -> list[Command]:
            ("fix not_at_rest all halt 1 v_at_rest == 0 error hard message yes", "run 1"),
            comment="not at rest and strict: stop with an error (fix not_at_rest) instead of flowing"),
     ]
+    if auto_ckpt:
+        cmds += checkpoint.settle_timer_end()
     cmds.append(Unfix("guard_heating"))
     if st.damping > 0:
         cmds.append(Unfix("settle_damp"))

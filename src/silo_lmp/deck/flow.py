@@ -12,8 +12,9 @@ import math
 from dataclasses import dataclass
 
 from ..run_folder.files import EXIT_LOG
-from ..run_folder.log_lines import EMPTIED, FLOW_DONE, FLOW_START, JAMMED, UNJAM_KICK
+from ..run_folder.log_lines import EMPTIED, FLOW_DONE, FLOW_START, JAMMED, RESUMED, UNJAM_KICK
 from ..scene.geometry import BASE_Y, SiloLayout
+from . import checkpoint
 from .commands import Blank, Command, If, Jump, Label, Print, Setting, Variable, words
 from .control import thermo_output
 from .recycle import RecycleFix, RecycleRun
@@ -52,6 +53,10 @@ class RecyclerStage:
 
     layout: SiloLayout
 
+    #: a resumed flow (deck/resume.py): the recycler appends to the exit log, the loop goes on from
+    #: the checkpoint's chunk
+    resume: bool = False
+
     def fix(self) -> RecycleFix:
         s = self.layout.scene
         fl = s.protocol.flow
@@ -66,14 +71,19 @@ class RecyclerStage:
             fix_id="recycle", group="grains", mode=fl.mode,
             rigid_fix="integrate" if g.model == "triangle" else None,
             drop=fl.drop_depth / g.diameter, strip=width / fl.strips,
-            vin=fl.entry_speed, seed=s.seed + RECYCLE_SEED_OFFSET, log=EXIT_LOG, comment=what,
+            vin=fl.entry_speed, seed=s.seed + RECYCLE_SEED_OFFSET, log=EXIT_LOG,
+            append=True if self.resume else None,
+            comment=what + ("\n(its counts, random stream and exited grains are read from the restart file; the exit "
+                            "log,\ncut at the restart step by silo-lmp, is continued)" if self.resume else ""),
         )
 
     def commands(self) -> list[Command]:
         fix = self.fix()
         return [fix,
                 *thermo_output((f"f_{fix.fix_id}",), comment="thermo: + cumulative exits (the recycler's count)"),
-                Print(FLOW_START.deck(steps="${flow_steps}", step="$(step)")),
+                Print(RESUMED.deck(step="$(step)", file="${resume_file}", chunk="${resume_chunk}",
+                                   exits="$(f_recycle)") if self.resume
+                      else FLOW_START.deck(steps="${flow_steps}", step="$(step)")),
                 *self.chunked(RecycleRun(fix, steps="${flow_n}", every=self.layout.scene.protocol.flow.every))]
 
     def chunked(self, run: RecycleRun) -> list[Command]:
@@ -88,9 +98,11 @@ class RecyclerStage:
             Blank(comment="flow in chunks of ${jam_steps} steps: a whole chunk in which no grain exits stops the "
                   "run as jammed\n(the recycler's count f_recycle is the number of exits)"),
             *(self.unjam_setup() if unjam is not None else []),
-            _immediate("flow_start", "$(step)"),
+            _immediate("flow_start", "${resume_start}" if self.resume else "$(step)"),
             Variable("flow_chunks", "equal", "ceil(v_flow_steps/v_jam_steps)"),
-            Variable("flow_i", "loop", "$(ternary(v_flow_chunks>1,v_flow_chunks,1))"),
+            *checkpoint.setup(self.layout, self.resume),
+            Variable("flow_i", "loop", ("$(v_resume_chunk+1) " if self.resume else "")
+                     + "$(ternary(v_flow_chunks>1,v_flow_chunks,1))"),
             _immediate("exits_prev", "$(f_recycle)"),
             Label("flow_loop"),
             _immediate("flow_n", f"$(ternary(v_jam_steps<{rest},v_jam_steps,{rest}))"),
@@ -107,6 +119,7 @@ class RecyclerStage:
             cmds.append(If(f"$(f_recycle) >= {s.grains.n}", (f"print '{emptied}'", "jump SELF flow_end")))
         cmds += [
             _immediate("exits_prev", "$(f_recycle)"),
+            *checkpoint.at_chunk_end(self.layout),
             Setting("next", ("flow_i",)),
             Jump("SELF", "flow_loop"),
             Label("flow_end"),
@@ -129,7 +142,7 @@ class RecyclerStage:
             Setting("compute", ("unjam_temp", "unjam_kick", "temp")),
             Setting("compute_modify", ("unjam_temp", "extra/dof", 0),
                     comment="temperature m v^2 / 2 per component and grain: velocity create scales the kick to it"),
-            Variable("unjam_k", "equal", 0),
+            _immediate("unjam_k", "${resume_kicks}") if self.resume else Variable("unjam_k", "equal", 0),
         ]
 
     def unjam_kick(self) -> tuple[str, ...]:
@@ -147,9 +160,9 @@ class RecyclerStage:
                 f"print '{line}'")
 
 
-def flow(layout: SiloLayout) -> list[Command]:
+def flow(layout: SiloLayout, resume: bool = False) -> list[Command]:
     mode = layout.scene.protocol.flow.mode
     if mode == "none":
         return []
-    cmds: list[Command] = [Blank(comment="flow")] + RecyclerStage(layout).commands()
+    cmds: list[Command] = [Blank(comment="flow")] + RecyclerStage(layout, resume).commands()
     return cmds + [Print(FLOW_DONE.deck(step="$(step)"))]

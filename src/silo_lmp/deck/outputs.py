@@ -71,3 +71,22 @@ def dumps_before_flow(layout: SiloLayout) -> list[Command]:
         cmds.append(Setting("restart", (s.outputs.restart.every, s.outputs.restart.file),
                             comment="restart files during the flow"))
     return cmds
+
+
+def dumps_on_resume(layout: SiloLayout) -> list[Command]:
+    """A resumed flow (deck/resume.py): the flow's dumps appended to the files cut at the restart step,
+    from the step after it (the frame at the restart step is there already, taken before the recycler's
+    relocation); the scene's own restart files as before."""
+    s = layout.scene
+    d = s.outputs.dump
+    cmds: list[Command] = []
+    if d is not None and "flow" in d.phases:
+        cmds += _dump(layout)
+        ids = (DUMP_ID, WALL_DUMP_ID) if s.outputs.wall_forces else (DUMP_ID,)
+        cmds += [Setting("dump_modify", (i, "append", "yes", "delay", "$(step+1)"),
+                         comment="appended after the frames up to the restart step" if i == DUMP_ID else None)
+                 for i in ids]
+    if s.outputs.restart is not None:
+        cmds.append(Setting("restart", (s.outputs.restart.every, s.outputs.restart.file),
+                            comment="restart files during the flow"))
+    return cmds

@@ -1,8 +1,9 @@
 """Assemble a scene's deck from the section renderers and write it with its files.
 
 ``build(scene)`` returns a ``Deck`` (command objects + data/molecule texts);
-``write_deck(scene, dir)`` writes ``in.silo``, ``silo.data`` and, for
-triangles, ``triangle.mol``. The same scene (and seed) always gives the same text.
+``write_deck(scene, dir)`` writes ``in.silo``, ``silo.data``, for
+triangles ``triangle.mol`` and, when the flow writes checkpoints, ``resume.silo``
+(``deck.resume``). The same scene (and seed) always gives the same text.
 
 ``write_deck`` follows the folder rules of ``silo_lmp.run_folder.ownership``: it
 replaces only deck files it wrote itself (recorded with their SHA-256 in the folder's
@@ -16,12 +17,12 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..run_folder.files import DECK_FILE
+from ..run_folder.files import DECK_FILE, RESUME_DECK_FILE
 from ..run_folder.jsonfile import atomic_write_text
 from ..run_folder.ownership import OutputFolder
 from ..scene.geometry import SiloLayout
 from ..scene.model import Scene
-from . import control, flow, motion, outputs, system
+from . import checkpoint, control, flow, motion, outputs, resume, system
 from .commands import Blank, Command, render
 from .datafile import SiloData, molecule_text
 
@@ -74,6 +75,8 @@ def build(scene: Scene, warning: str | None = None) -> Deck:
     files = {system.DATA_FILE: SiloData(layout).text()}
     if scene.grains.model == "triangle":
         files[system.MOLECULE_FILE] = molecule_text(layout)
+    if checkpoint.writes_checkpoints(layout):   # continues a killed run from a checkpoint (--resume)
+        files[RESUME_DECK_FILE] = render(resume.build_commands(layout))
     return Deck(scene, tuple(cmds), files)
 
 

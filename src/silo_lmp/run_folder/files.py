@@ -26,6 +26,13 @@ MOLECULE_FILE = "triangle.mol"
 DUMP_FILE = "dump.lammpstrj"
 #: default pattern of the restart files (``outputs.restart.file``; LAMMPS replaces * by the step)
 RESTART_FILE = "restart.*.bin"
+#: the flow's checkpoints for resuming a killed run (``protocol.flow.restart_every``): two LAMMPS restart
+#: files written in turn (the older one stays intact while the newer one is being written) and the index
+#: of the finished ones (one line per checkpoint, appended by LAMMPS after the file was closed)
+CHECKPOINT_FILES = ("checkpoint.1.restart", "checkpoint.2.restart")
+CHECKPOINT_INDEX = "checkpoints.txt"
+#: the deck that continues a killed run's flow from a checkpoint (in deck/, ``silo-lmp run --resume``)
+RESUME_DECK_FILE = "resume.silo"
 #: the container disks' force dump (``outputs.wall_forces``)
 WALL_FORCES_FILE = "walls.lammpstrj"
 #: sub-folder written by ``silo-lmp run --analyze``
@@ -34,4 +41,5 @@ ANALYSIS_DIR = "analysis"
 ANALYSIS_FILE = "analysis.json"
 
 #: names in a run folder that no scene output may take
-RESERVED_NAMES = (MARKER_FILE, SCENE_FILE, SUMMARY_FILE, LOG_FILE, EXIT_LOG, DECK_DIR, ANALYSIS_DIR)
+RESERVED_NAMES = (MARKER_FILE, SCENE_FILE, SUMMARY_FILE, LOG_FILE, EXIT_LOG, DECK_DIR, ANALYSIS_DIR,
+                  *CHECKPOINT_FILES, CHECKPOINT_INDEX)

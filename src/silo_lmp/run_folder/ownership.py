@@ -238,12 +238,13 @@ class OutputFolder:
     still recognisably silo-lmp's). On exit (also after an error): the marker lists every
     file and folder that appeared during the session; files named in ``hashed`` (or all,
     with ``hash_all``) with their SHA-256. Files of someone else kept with ``overwrite`` are
-    protected against the atomic writers during the session.
+    protected against the atomic writers during the session. ``continues``: the session goes on
+    with silo-lmp's outputs already in the folder (a resumed run): nothing is removed on entry.
     """
 
     def __init__(self, folder: str | os.PathLike, kind: str, *, writes=(), patterns=(), dirs=(),
                  overwrite: bool = False, allow_foreign: bool = False, keep=(), hashed=(), hash_all: bool = False,
-                 what: str | None = None):
+                 what: str | None = None, continues: bool = False):
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         self.folder = Path(folder)
@@ -252,6 +253,8 @@ class OutputFolder:
         self.overwrite, self.allow_foreign, self.keep = overwrite, allow_foreign, tuple(keep)
         self.hashed, self.hash_all = set(hashed), hash_all
         self.what = what or kind
+        #: continue silo-lmp's outputs already there (a resumed run): nothing is removed on entry
+        self.continues = continues
         self.kept: list[Path] = []
         self._token = None
 
@@ -264,10 +267,13 @@ class OutputFolder:
             raise FolderInTheWay(f"{self.folder}: cannot create the folder ({exc.strerror})") from None
         if not os.access(self.folder, os.W_OK | os.X_OK):
             raise FolderInTheWay(f"{self.folder}: folder is not writable")
-        clear(s)
         self.kept = sorted(s.foreign)
-        write_marker(self.folder, Marker(self.kind, files={w: None for w in self.writes},
-                                         dirs=list(self.dirs), patterns=list(self.patterns)))
+        if self.continues:
+            self.record()
+        else:
+            clear(s)
+            write_marker(self.folder, Marker(self.kind, files={w: None for w in self.writes},
+                                             dirs=list(self.dirs), patterns=list(self.patterns)))
         self._token = _PROTECTED.set(_PROTECTED.get() + tuple(p.resolve() for p in self.kept))
         return self
 

@@ -27,7 +27,7 @@ PILE_KEY = "pile"
 #: the summary's own top-level keys (anything else is an ``extra`` entry)
 KNOWN_KEYS = ("version", "scene", "seeds", "versions", "engine", "np", "variables", "steps", "settled", "atoms",
               "rest_ke_per_grain", "settle_state", "flow", "wall_time_s", "stability", "geometry", "files", "exits",
-              "warnings")
+              "warnings", "resumed")
 
 
 @dataclass(frozen=True)
@@ -99,6 +99,9 @@ class RunSummary:
     #: settled, settling, creeping or unknown (an unsettled pile that was let flow; runner/detectors.py)
     settle_state: str | None = None
     flow: FlowState = field(default_factory=FlowState)   #: how the flow ended
+    #: the resumes of a killed run, in order: {step, checkpoint, flow_chunk, exits} of each checkpoint the
+    #: flow was continued from (``silo-lmp run --resume``); empty for a run that ran through
+    resumed: tuple = ()
 
     # -- accessors (nobody digs in the scene dict) ------------------------------------------
     @property
@@ -198,7 +201,7 @@ class RunSummary:
              "settle_state": self.settle_state, "flow": asdict(self.flow),
              "wall_time_s": self.wall_time_s, "stability": asdict(self.stability),
              "geometry": self.geometry.to_dict(), "files": list(self.files), "exits": self.exits,
-             "warnings": list(self.warnings)}
+             "warnings": list(self.warnings), "resumed": [dict(r) for r in self.resumed]}
         clash = sorted(set(self.extra) & set(d))
         if clash:
             raise SummaryError(f"summary extra entries {clash} would replace the summary's own keys")
@@ -237,6 +240,7 @@ class RunSummary:
                    files=tuple(d.get("files") or ()), rest_ke_per_grain=d.get("rest_ke_per_grain"),
                    exits=d.get("exits"), warnings=tuple(d.get("warnings") or ()),
                    settle_state=d.get("settle_state"),
+                   resumed=tuple(dict(r) for r in (d.get("resumed") or ()) if isinstance(r, dict)),
                    flow=part("flow", FlowState) if isinstance(d.get("flow"), dict) else FlowState(),
                    extra={k: v for k, v in d.items() if k not in KNOWN_KEYS})
 

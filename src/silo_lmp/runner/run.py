@@ -26,6 +26,7 @@ from .. import __version__
 from ..deck import write_deck
 from ..deck.control import energy_guard
 from ..deck.flow import RECYCLE_SEED_OFFSET, jam_steps
+from ..deck.checkpoint import writes_checkpoints
 from ..deck.knobs import check_variables
 from ..deck.motion import ROUGH_SEED_OFFSET
 from ..deck.preflight import flow_warnings
@@ -36,7 +37,7 @@ from ..run_folder import RunFolder, RunSteps, RunSummary, Seeds, Stability
 from ..run_folder.flow_rules import ENGINES, resolve_engine
 from ..run_folder.summary import FlowState
 from ..run_folder import files as F
-from ..run_folder.log_lines import UNJAM_KICK
+from ..run_folder.log_lines import RESUMED, UNJAM_KICK
 from ..run_folder.ownership import OutputFolder
 from ..scene import SiloLayout, dump_scene, scene_to_dict
 from ..scene.errors import SceneError
@@ -44,6 +45,7 @@ from ..scene.model import Scene
 from .detectors import RunContext, diagnose, flow_outcome, settle_verdict
 from .errors import RunError
 from .hooks import RUN_INPUT, RunHooks
+from .resume import ResumeError, cut_outputs, last_checkpoint
 from .monitor import GuardLimits, LogFollower, LogInfo, RunMonitor, parse_log  # noqa: F401 (re-exported)
 
 #: exception classes the lammps module raises for a LAMMPS error (lammps.core: a bare Exception, or
@@ -77,6 +79,8 @@ def run_outputs(scene: Scene) -> tuple[tuple[str, ...], tuple[str, ...]]:
         (patterns if "*" in f or "%" in f else names).append(f)
     if o.wall_forces:
         names.append(F.WALL_FORCES_FILE)
+    if writes_checkpoints(SiloLayout(scene)):
+        names += [*F.CHECKPOINT_FILES, F.CHECKPOINT_INDEX]
     return tuple(names), tuple(patterns)
 
 
@@ -88,6 +92,16 @@ def prepare(scene: Scene, out: str | os.PathLike) -> Path:
     return write_deck(scene, out / F.DECK_DIR)
 
 
+def _deck_path(resume: bool) -> str:
+    """The deck LAMMPS reads, relative to the run folder (the resume deck continues a killed run)."""
+    return f"{F.DECK_DIR}/{F.RESUME_DECK_FILE if resume else F.DECK_FILE}"
+
+
+def _log_args(resume: bool) -> list[str]:
+    """LAMMPS's log: a new log.lammps, or none at start for the resume deck (which appends to log.lammps)."""
+    return ["-log", "none" if resume else F.LOG_FILE]
+
+
 def _var_args(variables: dict) -> list[str]:
     args = ["-var", "deck_dir", F.DECK_DIR]
     for k, v in (variables or {}).items():
@@ -96,16 +110,16 @@ def _var_args(variables: dict) -> list[str]:
 
 
 def _run_python(out: Path, variables: dict, echo: bool, hooks: RunHooks,
-                ctx: RunContext | None = None) -> dict | None:
+                ctx: RunContext | None = None, resume: bool = False) -> dict | None:
     from ..lmp import new_lammps
 
-    args = ["-log", F.LOG_FILE] + (["-screen", "none"] if not echo else []) + _var_args(variables)
+    args = _log_args(resume) + (["-screen", "none"] if not echo else []) + _var_args(variables)
     cwd = os.getcwd()
     os.chdir(out)
     try:
         lmp = new_lammps(args)
         try:
-            lmp.file(f"{F.DECK_DIR}/{F.DECK_FILE}")
+            lmp.file(_deck_path(resume))
             for c in hooks.commands:
                 lmp.command(c)
             return hooks.after_deck(lmp) if hooks.after_deck is not None else None
@@ -136,14 +150,14 @@ def _lmp_binary() -> str:
 
 
 def _run_subprocess(out: Path, np: int, variables: dict, echo: bool, hooks: RunHooks,
-                    ctx: RunContext | None = None) -> None:
+                    ctx: RunContext | None = None, resume: bool = False) -> None:
     if hooks.after_deck is not None:
         raise ValueError("an after-deck hook needs the in-process python engine (one rank)")
-    deck = f"{F.DECK_DIR}/{F.DECK_FILE}"
+    deck = _deck_path(resume)
     if hooks.commands:  # the deck unchanged, then the extra commands
         (out / RUN_INPUT).write_text(f"include {deck}\n" + "".join(f"{c}\n" for c in hooks.commands))
         deck = RUN_INPUT
-    cmd = [_lmp_binary(), "-in", deck, "-log", F.LOG_FILE] + _var_args(variables)
+    cmd = [_lmp_binary(), "-in", deck] + _log_args(resume) + _var_args(variables)
     if np > 1:
         cmd = [_bin("mpirun"), "-np", str(np)] + cmd
     tail: deque[str] = deque(maxlen=TAIL_LINES)
@@ -233,14 +247,52 @@ def _plan(scene: Scene, engine: str, variables: dict | None, check_dt: bool) -> 
     return _Plan(scene, layout, stab, dict(variables or {}), engine, pre_run)
 
 
+def _dump_files(scene: Scene) -> list[str]:
+    """The run's text dumps (grains, wall forces)."""
+    o = scene.outputs
+    return ([o.dump.file] if o.dump is not None else []) + ([F.WALL_FORCES_FILE] if o.wall_forces else [])
+
+
+def _resume_point(plan: _Plan, out: Path, hooks: RunHooks):
+    """The checkpoint a killed run in ``out`` continues from; ResumeError if there is none to resume."""
+    from ..scene import load_scene
+
+    if hooks.after_deck is not None or hooks.commands:
+        raise ResumeError("--resume: runs with commands or a loop after the deck (an error target, a settled "
+                          "pile's data) cannot be resumed; rerun without --resume")
+    folder = RunFolder(out)
+    if folder.marker is None or folder.marker.kind != "run":
+        raise ResumeError(f"{out}: not a silo-lmp run folder: nothing to resume (run without --resume)")
+    if folder.is_complete:
+        raise ResumeError(f"{out}: the run finished (summary.json): nothing to resume; rerun without --resume "
+                          "to run it again")
+    if not writes_checkpoints(plan.layout):
+        raise ResumeError("--resume: the scene writes no checkpoints (protocol.flow.restart_every = none, or no "
+                          "flow); rerun without --resume")
+    try:
+        stored = load_scene(out / F.SCENE_FILE)
+    except Exception as exc:   # a missing or broken scene.yaml: not the run of this scene
+        raise ResumeError(f"{out / F.SCENE_FILE}: cannot be read ({exc}); rerun without --resume") from None
+    if scene_to_dict(stored.normalised()) != scene_to_dict(plan.scene):
+        raise ResumeError(f"{out / F.SCENE_FILE}: the killed run in {out} ran another scene; give the same scene "
+                          "with --resume, or rerun without --resume")
+    if not (out / F.DECK_DIR / F.RESUME_DECK_FILE).is_file():
+        raise ResumeError(f"{out / F.DECK_DIR / F.RESUME_DECK_FILE}: missing; rerun without --resume")
+    ck = last_checkpoint(out)
+    if ck is None:
+        raise ResumeError(f"{out}: no finished checkpoint ({F.CHECKPOINT_INDEX}): the run was killed before its "
+                          "first one; rerun without --resume")
+    return ck
+
+
 def _output_folder(plan: _Plan, out: Path, hooks: RunHooks, overwrite: bool,
-                   scene_file: str | os.PathLike | None) -> OutputFolder:
+                   scene_file: str | os.PathLike | None, continues: bool = False) -> OutputFolder:
     """The run folder's ownership rules (docs/CONTRACTS.md): what the run and its hooks write."""
     names, patterns = run_outputs(plan.scene)
     names = names + tuple(hooks.writes) + ((RUN_INPUT,) if hooks.commands else ())
     return OutputFolder(out, "run", writes=names, patterns=patterns, dirs=(F.DECK_DIR,), overwrite=overwrite,
                         keep=[scene_file] if scene_file else (), hashed=(F.SCENE_FILE, F.SUMMARY_FILE),
-                        what="run")
+                        what="run", continues=continues)
 
 
 def _with_warnings(message: str, warns: list[str]) -> str:
@@ -248,7 +300,7 @@ def _with_warnings(message: str, warns: list[str]) -> str:
 
 
 def _execute(plan: _Plan, out: Path, np: int, echo: bool, hooks: RunHooks, ctx: RunContext,
-             display: Progress) -> tuple[RunMonitor, dict | None, float]:
+             display: Progress, resume: dict | None = None) -> tuple[RunMonitor, dict | None, float]:
     """Run LAMMPS on the written deck while following its log: (monitor, what the after-deck hook
     returned, wall time in s). A RunError that stops the run carries the warnings so far."""
     monitor = RunMonitor(display, plan.scene.dt, GuardLimits(plan.stability.guard_distance,
@@ -257,10 +309,11 @@ def _execute(plan: _Plan, out: Path, np: int, echo: bool, hooks: RunHooks, ctx: 
     t0 = time.perf_counter()
     extra = None
     try:
+        variables = {**plan.variables, **(resume or {})}
         if plan.engine == "python":
-            extra = _run_python(out, plan.variables, echo, hooks, ctx)
+            extra = _run_python(out, variables, echo, hooks, ctx, resume is not None)
         else:
-            _run_subprocess(out, np, plan.variables, echo, hooks, ctx)
+            _run_subprocess(out, np, variables, echo, hooks, ctx, resume is not None)
     except BaseException as exc:
         try:
             follower.stop()
@@ -323,6 +376,8 @@ def _summary(plan: _Plan, out: Path, np: int, info: LogInfo, settle_state: str |
                             limit=f"{stab.binding.mode}: {stab.binding.named()}"),
         engine=plan.engine, np=np, variables=dict(plan.variables), versions=_versions(),
         exits=info.exits, warnings=tuple(warns),
+        resumed=tuple({"step": int(r["step"]), "checkpoint": r["file"], "flow_chunk": int(r["chunk"]),
+                       "exits": int(r["exits"])} for r in RESUMED.find_all((out / F.LOG_FILE).read_text(errors="replace"))),
         files=tuple(sorted(p.name for p in out.iterdir() if p.is_file() and not p.name.startswith("."))),
         extra=extra,
     )
@@ -332,7 +387,7 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
               variables: dict | None = None, echo: bool = False, check_dt: bool = True,
               overwrite: bool = False, scene_file: str | os.PathLike | None = None,
               hooks: RunHooks | None = None, oversubscribe: bool = False,
-              progress: Progress | str | None = None) -> RunFolder:
+              progress: Progress | str | None = None, resume: bool = False) -> RunFolder:
     """Run ``scene`` into folder ``out``; return the ``RunFolder`` (its summary is in summary.json).
 
     ``variables`` override the deck's index variables (settle_chunk,
@@ -359,6 +414,10 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
     ``hooks``: additions to the run (``silo_lmp.runner.hooks``: start from a settled pile,
     commands after the deck, an in-process loop after the deck); what they return is kept
     in the summary's ``extra`` entries.
+
+    ``resume``: continue a killed run in ``out`` from its last checkpoint (``runner.resume``;
+    the same scene and variables as the killed run; nothing of it is removed): ResumeError if
+    the folder holds a finished run, another scene, or no checkpoint.
     """
     if not isinstance(scene, Scene):
         raise SceneError("scene", scene, "expected a Scene object (read a YAML file with load_scene)")
@@ -367,12 +426,17 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
     display = as_progress("off" if echo and not isinstance(progress, Progress) else progress)
     plan = _plan(scene, engine, variables, check_dt)
     out = Path(out).resolve()
-    with _output_folder(plan, out, hooks, overwrite, scene_file) as folder:
-        prepare(plan.scene, out)
-        if hooks.prepared is not None:
-            hooks.prepared(out / F.DECK_DIR)
+    checkpoint = _resume_point(plan, out, hooks) if resume else None
+    with _output_folder(plan, out, hooks, overwrite, scene_file, continues=resume) as folder:
+        if checkpoint is None:
+            prepare(plan.scene, out)
+            if hooks.prepared is not None:
+                hooks.prepared(out / F.DECK_DIR)
+        else:
+            cut_outputs(out, checkpoint, _dump_files(plan.scene))
         ctx = RunContext(plan.scene, plan.stability)
-        monitor, extra, wall = _execute(plan, out, np, echo, hooks, ctx, display)
+        monitor, extra, wall = _execute(plan, out, np, echo, hooks, ctx, display,
+                                        checkpoint.knobs() if checkpoint is not None else None)
         info = monitor.info()
         log = (out / F.LOG_FILE).read_text(errors="replace")
         settle_state, flow, post = _outcome(plan, out, info, log, ctx, monitor)

@@ -96,6 +96,9 @@ def check_flow(s) -> None:
     if fl.strips is not None:
         _positive_int("protocol.flow.strips", fl.strips)
     positive("protocol.flow.jam_time", fl.jam_time)
+    if isinstance(fl.restart_every, int):
+        _positive_int("protocol.flow.restart_every", fl.restart_every,
+                      "a positive number of steps between checkpoints, auto or none")
     if fl.unjam is not None:
         positive("protocol.flow.unjam.speed", fl.unjam.speed)
         positive("protocol.flow.unjam.radius", fl.unjam.radius)

@@ -24,7 +24,7 @@ from . import defaults as D
 from .checks import SCENE_CHECKS, positive
 from .errors import SceneError
 from .replace import replace_scene
-from .schema import OMIT_IF_NONE, validate
+from .schema import OMIT_IF_NONE, WORDS, validate
 
 WALL_TYPES = ("granular", "rough", "elastic", "periodic")
 FLOW_MODES = ("recycle", "periodic", "single", "none")
@@ -266,6 +266,12 @@ class Unjam:
     max_kicks: int = 1000
 
 
+#: the words protocol.flow.restart_every takes besides a number of steps
+RESTART_WORDS = ("auto", "none")
+#: "auto" checkpoints: about this many seconds of wall time apart
+RESTART_WALL_S = 300.0
+
+
 @dataclass(frozen=True)
 class Flow:
     """After the plug is removed: mode recycle (continuous feed, Sec. III C),
@@ -283,6 +289,10 @@ class Flow:
     entry_speed: float | None = None
     jam_time: float | None = field(default=None, metadata={OMIT_IF_NONE: True})
     unjam: Unjam | None = field(default=None, metadata={OMIT_IF_NONE: True})
+    #: checkpoints for resuming a killed run (docs/scenes.md): steps between them (rounded up to whole
+    #: jam windows), "auto" (about every RESTART_WALL_S of wall time, from the settle phase's speed; also
+    #: None) or "none"
+    restart_every: int | str | None = field(default=None, metadata={OMIT_IF_NONE: True, WORDS: RESTART_WORDS})
 
 
 @dataclass(frozen=True)

@@ -64,6 +64,11 @@ def check_value(tp, value, path: str, meta=None, mappings: bool = False):
     dataclass (YAML); from Python a nested part must be an object of its class.
     """
     meta = meta or {}
+    words = meta.get(WORDS)
+    if words and isinstance(value, str):   # a field that takes a number or one of a few words ("auto")
+        if value in words:
+            return value
+        raise SceneError(path, value, f"expected a positive number of steps or one of {', '.join(words)}")
     inner, nullable = _optional(tp)
     if value is None:
         if nullable:
@@ -190,6 +195,8 @@ def from_dict_normalised(cls, data, source: str | None = None):
 #: (scene files, summaries, campaign run hashes) while it is None (off), so adding it changes
 #: neither the files nor the hashes of scenes that do not use it
 OMIT_IF_NONE = "omit_if_none"
+#: field metadata: words a numeric field also accepts (e.g. ("auto", "none"))
+WORDS = "words"
 
 
 def to_dict(obj) -> dict:
