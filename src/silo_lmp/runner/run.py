@@ -260,15 +260,15 @@ def _resume_point(plan: _Plan, out: Path, hooks: RunHooks):
     if hooks.after_deck is not None or hooks.commands:
         raise ResumeError("--resume: runs with commands or a loop after the deck (an error target, a settled "
                           "pile's data) cannot be resumed; rerun without --resume")
+    if not writes_checkpoints(plan.layout):
+        raise ResumeError("--resume: the scene writes no checkpoints (protocol.flow.restart_every = none, or no "
+                          "flow); rerun without --resume")
     folder = RunFolder(out)
     if folder.marker is None or folder.marker.kind != "run":
         raise ResumeError(f"{out}: not a silo-lmp run folder: nothing to resume (run without --resume)")
     if folder.is_complete:
         raise ResumeError(f"{out}: the run finished (summary.json): nothing to resume; rerun without --resume "
                           "to run it again")
-    if not writes_checkpoints(plan.layout):
-        raise ResumeError("--resume: the scene writes no checkpoints (protocol.flow.restart_every = none, or no "
-                          "flow); rerun without --resume")
     try:
         stored = load_scene(out / F.SCENE_FILE)
     except Exception as exc:   # a missing or broken scene.yaml: not the run of this scene

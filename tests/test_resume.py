@@ -1,0 +1,180 @@
+"""A run killed mid-flow (kill -9) resumes from its last checkpoint (issue 21 item 2; docs/CONTRACTS.md).
+
+The reference is the same scene (same seed) run through. The checkpoints are LAMMPS restart files
+written at flow-chunk ends, where the uninterrupted run also does a full setup (neighbour lists
+rebuilt, forces recomputed), and the restart file holds every state the continuation depends on
+(positions, velocities and spins exactly, the recycler's counts, random stream and exited grains,
+the static-friction history). So the resumed run is not just statistically the same process: on
+the same engine and rank count its exit log and dump are the uninterrupted run's, byte for byte,
+which is what these tests assert (the strongest check there is: any lost state shows up as a
+different trajectory within a few hundred steps). The flux is then equal trivially; it is also
+compared within its error as the contract states it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from silo_lmp.run_folder import RunFolder
+from silo_lmp.run_folder import files as F
+from silo_lmp.run_folder.exit_log import read_exit_rows
+from silo_lmp.runner import run_scene
+from silo_lmp.runner.resume import ResumeError, checkpoints, cut_dump
+from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene, dump_scene
+
+#: flow chunks (jam windows) of this many steps; a checkpoint after every one
+CHUNK = 1000
+FLOW = 24000
+
+
+def scene(friction: float | None = None, restart_every=CHUNK) -> Scene:
+    """200 disks, W = 15, D = 5 (settles in a few thousand steps); dumps every 500 steps."""
+    return Scene(name="resume", grains=Grains(n=200, friction_kt=friction), container=Container(width=15, hole=5),
+                 protocol=Protocol(flow=Flow(mode="recycle", steps=FLOW, restart_every=restart_every)),
+                 outputs=Outputs(dump=Dump(every=500))).normalised()
+
+
+VARS = {"jam_steps": CHUNK}
+
+
+def _runner_script(scene_file: Path, out: Path, engine: str, np_: int) -> str:
+    return ("import sys\n"
+            "from silo_lmp.scene import load_scene\n"
+            "from silo_lmp.runner import run_scene\n"
+            f"run_scene(load_scene({str(scene_file)!r}), {str(out)!r}, engine={engine!r}, np={np_}, "
+            f"variables={VARS!r})\n")
+
+
+def run_and_kill(sc: Scene, out: Path, engine: str, np_: int, after: int = 3, timeout: float = 120) -> int:
+    """Start the run in its own process group, kill -9 the whole group once ``after`` checkpoints are
+    listed; returns the number of checkpoints listed at the kill."""
+    scene_file = out.parent / f"{out.name}.yaml"
+    dump_scene(sc, scene_file)
+    proc = subprocess.Popen([sys.executable, "-c", _runner_script(scene_file, out, engine, np_)],
+                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    t0 = time.monotonic()
+    try:
+        while time.monotonic() - t0 < timeout:
+            if len(checkpoints(out)) >= after:
+                break
+            if proc.poll() is not None:
+                raise AssertionError(f"the run ended before it could be killed: {proc.stderr.read().decode()[-2000:]}")
+            time.sleep(0.02)
+        else:
+            raise AssertionError("no checkpoint in time")
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert not (out / F.SUMMARY_FILE).exists(), "the run finished before the kill"
+    return len(checkpoints(out))
+
+
+def frames(path: Path) -> list[int]:
+    steps, lines = [], path.read_text().splitlines()
+    for i, line in enumerate(lines):
+        if line == "ITEM: TIMESTEP":
+            steps.append(int(lines[i + 1]))
+    return steps
+
+
+def block_flux(rows, start: int, end: int, block: int = 4000) -> tuple[float, float]:
+    """Exits per step in blocks of ``block`` steps after the first two: mean and standard error."""
+    steps = np.array([r[0] for r in rows])
+    edges = np.arange(start + 2 * block, end + 1, block)
+    counts = np.histogram(steps, bins=edges)[0] / block
+    return counts.mean(), counts.std(ddof=1) / np.sqrt(counts.size)
+
+
+def check_resumed(ref: RunFolder, res: RunFolder, killed_after: int) -> None:
+    s_ref, s_res = ref.summary, res.summary
+    assert len(s_res.resumed) == 1
+    ck = s_res.resumed[0]
+    assert ck["flow_chunk"] >= killed_after - 1   # the last finished checkpoint (maybe one more was being written)
+    S = ck["step"]
+    rows_ref, rows_res = read_exit_rows(ref.exit_log), read_exit_rows(res.exit_log)
+    # exits are events: none lost or counted twice around the restart step, and the recycler's cumulative
+    # count agrees with the log's lines
+    assert len(rows_res) == s_res.exits
+    assert len({(r[0], r[1]) for r in rows_res}) == len(rows_res)
+    assert [r for r in rows_res if r[0] <= S] == [r for r in rows_ref if r[0] <= S]
+    assert sum(1 for r in rows_res if r[0] <= S) == ck["exits"]
+    # the dump: each frame once, in order, every 500 steps of the flow
+    fr = frames(res.dump_file)
+    assert fr == sorted(set(fr)) and fr == frames(ref.dump_file)
+    # the same process: the flux within its error ...
+    opened, final = s_ref.steps.hole_opened, s_ref.steps.final
+    assert s_res.steps.final == final and s_res.steps.hole_opened == opened
+    f_ref, e_ref = block_flux(rows_ref, opened, final)
+    f_res, e_res = block_flux(rows_res, opened, final)
+    assert abs(f_res - f_ref) <= 3 * np.hypot(e_ref, e_res)
+    # ... and here exactly the same trajectory (module docstring): exit log and dump byte for byte
+    assert rows_res == rows_ref
+    assert res.dump_file.read_bytes() == ref.dump_file.read_bytes()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "run"
+    return run_scene(scene(), out, engine="python", variables=VARS)
+
+
+def test_kill9_resume_python_engine(reference, tmp_path):
+    out = tmp_path / "run"
+    n = run_and_kill(scene(), out, "python", 1)
+    res = run_scene(scene(), out, engine="python", variables=VARS, resume=True)
+    check_resumed(reference, res, n)
+
+
+def test_kill9_resume_lmp_engine(reference, tmp_path):
+    out = tmp_path / "run"
+    n = run_and_kill(scene(), out, "lmp", 1)
+    res = run_scene(scene(), out, engine="lmp", variables=VARS, resume=True)
+    check_resumed(reference, res, n)
+
+
+@pytest.mark.mpi
+def test_kill9_resume_two_ranks(tmp_path):
+    ref = run_scene(scene(), tmp_path / "ref", engine="lmp", np=2, variables=VARS)
+    out = tmp_path / "run"
+    n = run_and_kill(scene(), out, "lmp", 2)
+    res = run_scene(scene(), out, engine="lmp", np=2, variables=VARS, resume=True)
+    check_resumed(ref, res, n)
+
+
+def test_kill9_resume_static_friction_history(tmp_path):
+    """With static friction (grains.friction_kt) the tangential springs of every contact are in the
+    restart file (fix wca/history per-atom restart): the resumed pile feels the same contact forces,
+    so the trajectory, exit log included, is the uninterrupted one."""
+    sc = scene(friction=200.0)
+    ref = run_scene(sc, tmp_path / "ref", engine="python", variables=VARS)
+    out = tmp_path / "run"
+    n = run_and_kill(sc, out, "python", 1)
+    res = run_scene(sc, out, engine="python", variables=VARS, resume=True)
+    check_resumed(ref, res, n)
+
+
+def test_resume_refusals(reference, tmp_path):
+    with pytest.raises(ResumeError, match="finished"):
+        run_scene(scene(), reference.path, engine="python", variables=VARS, resume=True)
+    with pytest.raises(ResumeError, match="not a silo-lmp run folder"):
+        run_scene(scene(), tmp_path / "new", engine="python", variables=VARS, resume=True)
+    with pytest.raises(ResumeError, match="no checkpoints"):
+        run_scene(scene(restart_every="none"), tmp_path / "new", engine="python", variables=VARS, resume=True)
+
+
+def test_cut_dump_drops_frames_after_the_step(tmp_path):
+    p = tmp_path / "d.lammpstrj"
+    frame = "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n1\nITEM: ATOMS id x\n1 0.5\n"
+    p.write_text(frame.format(100) + frame.format(200) + frame.format(300)[:30])   # the last one cut by a kill
+    assert cut_dump(p, 200) == 2
+    assert p.read_text() == frame.format(100) + frame.format(200)
