@@ -46,20 +46,21 @@ def scene(friction: float | None = None, restart_every=CHUNK) -> Scene:
 VARS = {"jam_steps": CHUNK}
 
 
-def _runner_script(scene_file: Path, out: Path, engine: str, np_: int) -> str:
+def _runner_script(scene_file: Path, out: Path, engine: str, np_: int, variables=VARS) -> str:
     return ("import sys\n"
             "from silo_lmp.scene import load_scene\n"
             "from silo_lmp.runner import run_scene\n"
             f"run_scene(load_scene({str(scene_file)!r}), {str(out)!r}, engine={engine!r}, np={np_}, "
-            f"variables={VARS!r})\n")
+            f"variables={variables!r})\n")
 
 
-def run_and_kill(sc: Scene, out: Path, engine: str, np_: int, after: int = 3, timeout: float = 120) -> int:
+def run_and_kill(sc: Scene, out: Path, engine: str, np_: int, after: int = 3, timeout: float = 120,
+                 variables=VARS) -> int:
     """Start the run in its own process group, kill -9 the whole group once ``after`` checkpoints are
     listed; returns the number of checkpoints listed at the kill."""
     scene_file = out.parent / f"{out.name}.yaml"
     dump_scene(sc, scene_file)
-    proc = subprocess.Popen([sys.executable, "-c", _runner_script(scene_file, out, engine, np_)],
+    proc = subprocess.Popen([sys.executable, "-c", _runner_script(scene_file, out, engine, np_, variables)],
                             start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     t0 = time.monotonic()
     try:
@@ -178,3 +179,18 @@ def test_cut_dump_drops_frames_after_the_step(tmp_path):
     p.write_text(frame.format(100) + frame.format(200) + frame.format(300)[:30])   # the last one cut by a kill
     assert cut_dump(p, 200) == 2
     assert p.read_text() == frame.format(100) + frame.format(200)
+
+
+def test_campaign_rerun_of_a_killed_run_resumes(reference, tmp_path):
+    """A campaign reruns a killed run (its worker died, the job hit its wall time) through ``run_one``:
+    the run continues from its last checkpoint instead of from zero."""
+    from silo_lmp.campaign.runone import run_one
+
+    # a campaign's runs carry no --var: the jam window (one flow chunk) is the scene's protocol.flow.jam_time
+    sc = scene().replace({"protocol.flow.jam_time": CHUNK * scene().dt})
+    out = tmp_path / "run"
+    n = run_and_kill(sc, out, "python", 1, variables={})
+    options = {"ranks": 1, "engine": "python", "flow": None, "settle_once": False, "pile": None}
+    res = run_one(sc, out, options)
+    assert len(res.summary.resumed) == 1 and res.summary.resumed[0]["flow_chunk"] >= n - 1
+    assert res.is_complete and res.summary.exits == len(read_exit_rows(res.exit_log))

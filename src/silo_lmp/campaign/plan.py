@@ -140,7 +140,9 @@ def build_plan(spec: CampaignSpec) -> Plan:
         values, changes = _values(spec, p)
         staged.append((run_name(values, swept, spec.sweep.name, spec.scene.name, spec.source), values, changes, p))
     check_unique([s[0] for s in staged], points, spec.sweep.name, spec.source)
-    named = [(n, v, _replace(spec.scene, {**c, "name": n}, p, spec.source)) for n, v, c, p in staged]
+    every = spec.run.restart_every   # the campaign's checkpoint interval, in every run's scene
+    ckpt = {"protocol.flow.restart_every": every} if every is not None else {}
+    named = [(n, v, _replace(spec.scene, {**c, **ckpt, "name": n}, p, spec.source)) for n, v, c, p in staged]
     piles: dict = {}
     pile_of: dict = {}
     if spec.run.settle_once:

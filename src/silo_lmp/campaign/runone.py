@@ -8,6 +8,7 @@ from pathlib import Path
 from ..run_folder import RunFolder
 from ..runner import run_scene
 from ..runner.hooks import RunHooks
+from ..runner.resume import ResumeError, last_checkpoint
 from ..runner.settle_once import from_pile_hooks, settle_pile
 from ..scene.model import Scene
 
@@ -30,8 +31,16 @@ def run_one(scene: Scene, folder, options: dict, pile_folder=None, campaign: dic
 
         hooks = hooks.merged(budget_hooks(scene, FlowBudget(**options["flow"])))
         variables = budget_variables()
-    return run_scene(scene, Path(folder), np=options["ranks"], engine=options["engine"], variables=variables,
-                     echo=False, hooks=hooks, progress=RUN_PROGRESS)
+    kw = dict(np=options["ranks"], engine=options["engine"], variables=variables, echo=False, hooks=hooks,
+              progress=RUN_PROGRESS)
+    if not options.get("flow") and last_checkpoint(folder) is not None:
+        # a run killed mid-flow (wall time, node lost): continue from its last checkpoint; a folder that
+        # cannot be resumed (another scene, a finished run, an exit log that does not match) runs from zero
+        try:
+            return run_scene(scene, Path(folder), resume=True, **kw)
+        except ResumeError:
+            pass
+    return run_scene(scene, Path(folder), **kw)
 
 
 def run_pile(scene: Scene, folder, options: dict, campaign: dict | None = None) -> RunFolder:

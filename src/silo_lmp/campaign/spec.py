@@ -36,8 +36,8 @@ from ..run_folder.flow_rules import ENGINES, STEADY_FLOW_MODES, resolve_engine
 from ..runner.blocks import FlowBudget
 from ..scene import scene_from_dict
 from ..scene.errors import SceneError
-from ..scene.model import FLOW_MODES, Scene
-from ..scene.schema import from_dict, to_dict
+from ..scene.model import FLOW_MODES, RESTART_WORDS, Scene
+from ..scene.schema import OMIT_IF_NONE, WORDS, from_dict, to_dict
 from .errors import CampaignError
 
 CLUSTER_KINDS = ("slurm", "pbs", "sge", "lsf")
@@ -54,6 +54,9 @@ class RunPolicy:
     engine: str = field(default="auto", metadata={"choices": ENGINES})
     flow: FlowBudget | None = None
     settle_once: bool = False
+    #: checkpoints of every run's flow (sets each run's protocol.flow.restart_every: steps, auto or none;
+    #: None: the scene's own); a rerun of a killed run resumes from its last checkpoint (docs/campaigns.md)
+    restart_every: int | str | None = field(default=None, metadata={OMIT_IF_NONE: True, WORDS: RESTART_WORDS})
 
     @property
     def resolved_engine(self) -> str:
