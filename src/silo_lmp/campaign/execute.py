@@ -71,6 +71,17 @@ def fresh_folder(folder: Path, owner: Path) -> None:
     folder.mkdir(parents=True)
 
 
+def resumable(task: dict) -> bool:
+    """Whether ``task`` is a run killed mid-flow that its rerun continues from its last checkpoint
+    (``runone.run_one``): its folder is then kept, not emptied (docs/campaigns.md)."""
+    from ..run_folder import RunFolder
+    from ..runner.resume import last_checkpoint
+
+    folder = Path(task["folder"])
+    return (task.get("kind") == "run" and not (task.get("options") or {}).get("flow") and folder.is_dir()
+            and last_checkpoint(folder) is not None and not RunFolder(folder).is_complete)
+
+
 def _describe(rc: int) -> str:
     if rc < 0:
         try:
@@ -132,7 +143,8 @@ def execute(task: dict, pile_result: dict | None = None) -> dict:
     res_path = result_path(task_path)
     res_path.unlink(missing_ok=True)
     task = {**task, "attempt": uuid.uuid4().hex[:12]}
-    fresh_folder(Path(task["folder"]), Path(task["owner_dir"]))
+    if not resumable(task):
+        fresh_folder(Path(task["folder"]), Path(task["owner_dir"]))
     write_json(task_path, task, indent=1)
     with open(out_path, "w") as log:
         cmd = [sys.executable, "-m", "silo_lmp.campaign.worker", str(task_path), "--parent", str(os.getpid())]
