@@ -82,7 +82,8 @@ def at_chunk_end(layout: SiloLayout) -> list[Command]:
     name = f"{a[0]}.$(floor(v_flow_i/v_ckpt_chunks)%2+1).{a[2]}"
     assert a[0] == b[0] and a[2] == b[2] and (a[1], b[1]) == ("1", "2")
     kicks = "${unjam_k}" if layout.scene.protocol.flow.unjam is not None else "0"
-    line = CHECKPOINT.deck(file=name, step="$(step)", start="${flow_start}", chunk="${flow_i}",
+    line = CHECKPOINT.deck(file=name, step="$(step)", steps="${flow_steps}", start="${flow_start}",
+                           jam="${jam_steps}", chunk="${flow_i}",
                            chunks="${ckpt_chunks}", exits="$(f_recycle)", kicks=kicks)
     return [If("$(v_flow_i%v_ckpt_chunks) == 0 && ${flow_i} < ${flow_chunks}",
                (f"write_restart {name}", f"print '{line}' append {CHECKPOINT_INDEX}"))]

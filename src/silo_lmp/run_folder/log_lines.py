@@ -17,7 +17,8 @@ from functools import cached_property
 MARK = "silo-lmp:"
 #: what a field matches in the printed log: integers for steps and atom counts, else any token
 FIELD_PATTERNS = {"step": r"\d+", "atoms": r"\d+", "steps": r"\d+", "chunk": r"\d+", "chunks": r"\d+",
-                  "kick": r"\d+", "grains": r"\d+", "exits": r"\d+", "kicks": r"\d+", "start": r"\d+"}
+                  "kick": r"\d+", "grains": r"\d+", "exits": r"\d+", "kicks": r"\d+", "start": r"\d+",
+                  "jam": r"\d+"}
 ANY_TOKEN = r"\S+"
 
 
@@ -70,10 +71,12 @@ UNJAM_KICK = LogLine("kick {kick} at step {step} after no exit in {steps} steps 
                      "{grains} grains near the hole")
 #: a single pass after which every grain has exited (deck/flow.py)
 EMPTIED = LogLine("silo empty at step {step}: all {n} grains have exited")
-#: a checkpoint of the flow (protocol.flow.restart_every, deck/flow.py), printed after write_restart closed
-#: the file, into the log and appended to checkpoints.txt: the restart file, its step, the flow chunks done
-#: (the flow started at step {start}; a checkpoint every {chunks} chunks), the recycler's exit count and the unjam kicks so far
-CHECKPOINT = LogLine("checkpoint {file} at step {step}: flow from step {start}, chunk {chunk} done "
-                     "(a checkpoint every {chunks} chunks), {exits} exits, {kicks} kicks")
+#: a checkpoint of the flow (protocol.flow.restart_every, deck/checkpoint.py), printed after write_restart
+#: closed the file, into the log and appended to checkpoints.txt: the restart file, its step, the flow's length
+#: and chunk length (the deck knobs flow_steps, jam_steps), its first step, the flow chunks done, the chunks
+#: between checkpoints, the recycler's exit count and the unjam kicks so far
+CHECKPOINT = LogLine("checkpoint {file} at step {step}: flow of {steps} steps from step {start} in chunks of "
+                     "{jam} steps, chunk {chunk} done (a checkpoint every {chunks} chunks), {exits} exits, "
+                     "{kicks} kicks")
 #: the first line a resumed flow prints (deck/resume.py): where it continues from
 RESUMED = LogLine("resumed at step {step} from {file}: flow chunk {chunk} done, {exits} exits")

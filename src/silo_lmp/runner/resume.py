@@ -44,6 +44,8 @@ class Checkpoint:
     start: int       #: first step of the flow
     chunk: int       #: flow chunks done
     chunks: int      #: flow chunks between checkpoints
+    flow_steps: int  #: the deck knobs of the run: its flow length ...
+    jam_steps: int   #: ... and chunk length
     exits: int       #: the recycler's count at that step
     kicks: int       #: unjam kicks so far
     line: str        #: the line as printed
@@ -65,7 +67,7 @@ def checkpoints(out: str | os.PathLike) -> list[Checkpoint]:
         if m:   # a line cut by a kill does not match
             d = m.groupdict()
             found.append(Checkpoint(d["file"], int(d["step"]), int(d["start"]), int(d["chunk"]), int(d["chunks"]),
-                                    int(d["exits"]), int(d["kicks"]), line.strip()))
+                                    int(d["steps"]), int(d["jam"]), int(d["exits"]), int(d["kicks"]), line.strip()))
     return found
 
 

@@ -282,6 +282,11 @@ def _resume_point(plan: _Plan, out: Path, hooks: RunHooks):
     if ck is None:
         raise ResumeError(f"{out}: no finished checkpoint ({F.CHECKPOINT_INDEX}): the run was killed before its "
                           "first one; rerun without --resume")
+    knobs = {"flow_steps": plan.scene.protocol.flow.steps, "jam_steps": jam_steps(plan.layout), **plan.variables}
+    for name, was in (("flow_steps", ck.flow_steps), ("jam_steps", ck.jam_steps)):
+        if int(knobs[name]) != was:
+            raise ResumeError(f"--var {name}={knobs[name]}: the killed run in {out} had {name} = {was}; resume with "
+                              f"--var {name}={was} (the same as the killed run), or rerun without --resume")
     return ck
 
 
