@@ -194,3 +194,87 @@ def test_campaign_rerun_of_a_killed_run_resumes(reference, tmp_path):
     res = run_one(sc, out, options)
     assert len(res.summary.resumed) == 1 and res.summary.resumed[0]["flow_chunk"] >= n - 1
     assert res.is_complete and res.summary.exits == len(read_exit_rows(res.exit_log))
+
+
+def test_resume_cli_refuses_a_finished_run(reference, tmp_path, capsys):
+    from silo_lmp.cli import main as cli_main
+
+    scene_file = tmp_path / "s.yaml"
+    dump_scene(scene(), scene_file)
+    rc = cli_main(["run", str(scene_file), "--out", str(reference.path), "--resume", "--var", f"jam_steps={CHUNK}"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "finished" in err and "rerun without --resume" in err
+    assert reference.is_complete   # nothing touched
+
+
+def test_resume_refuses_other_knobs(tmp_path):
+    out = tmp_path / "run"
+    run_and_kill(scene(), out, "python", 1, after=1)
+    with pytest.raises(ResumeError, match="jam_steps"):
+        run_scene(scene(), out, engine="python", variables={"jam_steps": 2 * CHUNK}, resume=True)
+    with pytest.raises(ResumeError, match="another scene"):
+        run_scene(scene().replace({"seed": 7}), out, engine="python", variables=VARS, resume=True)
+
+
+def test_campaign_keeps_a_resumable_folder(tmp_path):
+    """The campaign empties a failed run's folder before its rerun, unless it can be resumed."""
+    from silo_lmp.campaign.execute import resumable
+    from silo_lmp.run_folder.log_lines import CHECKPOINT
+
+    folder = tmp_path / "runs" / "r1"
+    folder.mkdir(parents=True)
+    task = {"kind": "run", "folder": str(folder), "options": {"flow": None}}
+    assert not resumable(task)                      # no checkpoint
+    line = CHECKPOINT.deck(file=F.CHECKPOINT_FILES[0], step=9000, steps=24000, start=7000, jam=1000, chunk=2,
+                           chunks=1, exits=30, kicks=0)
+    (folder / F.CHECKPOINT_INDEX).write_text(line + "\n")
+    assert not resumable(task)                      # listed, but its file is gone
+    (folder / F.CHECKPOINT_FILES[0]).write_bytes(b"restart")
+    assert resumable(task)
+    assert not resumable({**task, "options": {"flow": {"target_error": 0.01}}})   # an error target: from zero
+    assert not resumable({**task, "kind": "pile"})
+    (folder / F.CHECKPOINT_INDEX).write_text(line[:40] + "\n")   # a line cut by the kill does not count
+    assert not resumable(task)
+
+
+def test_auto_interval_from_the_settle_speed(tmp_path):
+    """restart_every auto: ckpt_chunks = round(300 s x the settle phase's steps per second / jam_steps),
+    at least 1; the settle speed is checked against the whole run's speed measured here (same run:
+    a ratio, not an absolute time)."""
+    from silo_lmp.deck import write_deck
+    from silo_lmp.lmp import new_lammps
+    from silo_lmp.scene.model import RESTART_WALL_S
+
+    sc = scene(restart_every="auto").replace({"protocol.flow.steps": 2000})
+    deck = write_deck(sc, tmp_path / "deck")
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        t0 = time.perf_counter()
+        lmp = new_lammps(["-log", "none", "-screen", "none", "-var", "deck_dir", str(deck.parent),
+                          "-var", "jam_steps", "100"])
+        lmp.file(str(deck))
+        wall = time.perf_counter() - t0
+        rate, chunks = lmp.extract_variable("settle_rate"), lmp.extract_variable("ckpt_chunks")
+        steps = lmp.extract_global("ntimestep")
+        lmp.close()
+    finally:
+        os.chdir(cwd)
+    assert chunks == max(1, round(RESTART_WALL_S * rate / 100))
+    assert 0.3 < rate / (steps / wall) < 10   # settling and flowing cost about the same per step
+
+
+def test_resume_rigid_triangles(tmp_path):
+    """Rigid triangles (fix rigid/small re-derives its bodies at every setup, reinit yes): a copy of a
+    finished run's folder without its summary, resumed from the last checkpoint, ends with the same exit log."""
+    import shutil
+
+    sc = Scene(name="tri", grains=Grains(model="triangle", n=100), container=Container(width=40, hole=13),
+               protocol=Protocol(flow=Flow(mode="recycle", steps=12000, restart_every=3000))).normalised()
+    v = {"jam_steps": 3000}
+    ref = run_scene(sc, tmp_path / "ref", engine="python", variables=v)
+    shutil.copytree(ref.path, tmp_path / "cut")
+    (tmp_path / "cut" / F.SUMMARY_FILE).unlink()
+    res = run_scene(sc, tmp_path / "cut", engine="python", variables=v, resume=True)
+    assert res.summary.resumed and res.summary.resumed[0]["flow_chunk"] == 3
+    assert read_exit_rows(res.exit_log) == read_exit_rows(ref.exit_log) and res.summary.exits == ref.summary.exits
