@@ -155,7 +155,8 @@ def test_kill9_resume_two_ranks(tmp_path):
 def test_kill9_resume_static_friction_history(tmp_path):
     """With static friction (grains.friction_kt) the tangential springs of every contact are in the
     restart file (fix wca/history per-atom restart): the resumed pile feels the same contact forces,
-    so the trajectory, exit log included, is the uninterrupted one."""
+    so the trajectory, exit log included, is the uninterrupted one. (Checked by hand: with the springs
+    dropped when the restart file is read, the exit logs part after about 50 exits and this test fails.)"""
     sc = scene(friction=200.0)
     ref = run_scene(sc, tmp_path / "ref", engine="python", variables=VARS)
     out = tmp_path / "run"
