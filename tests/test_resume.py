@@ -279,3 +279,20 @@ def test_resume_rigid_triangles(tmp_path):
     res = run_scene(sc, tmp_path / "cut", engine="python", variables=v, resume=True)
     assert res.summary.resumed and res.summary.resumed[0]["flow_chunk"] == 3
     assert read_exit_rows(res.exit_log) == read_exit_rows(ref.exit_log) and res.summary.exits == ref.summary.exits
+
+
+@pytest.mark.parametrize("mode", ["single", "periodic"])
+def test_resume_single_pass_and_periodic(tmp_path, mode):
+    """The recycler's other modes: parked grains and their parking pitch (single pass), exited grains
+    waiting to be re-armed (periodic y) are in the restart file; a copy of a finished run's folder without
+    its summary, resumed from its last checkpoint, ends with the same exit log."""
+    import shutil
+
+    sc = scene().replace({"protocol.flow.mode": mode, "protocol.flow.steps": 8000})
+    ref = run_scene(sc, tmp_path / "ref", engine="python", variables=VARS)
+    assert checkpoints(ref.path), "no checkpoint written"
+    shutil.copytree(ref.path, tmp_path / "cut")
+    (tmp_path / "cut" / F.SUMMARY_FILE).unlink()
+    res = run_scene(sc, tmp_path / "cut", engine="python", variables=VARS, resume=True)
+    assert res.summary.resumed
+    assert read_exit_rows(res.exit_log) == read_exit_rows(ref.exit_log) and res.summary.exits == ref.summary.exits

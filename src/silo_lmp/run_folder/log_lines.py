@@ -77,6 +77,6 @@ EMPTIED = LogLine("silo empty at step {step}: all {n} grains have exited")
 #: between checkpoints, the recycler's exit count and the unjam kicks so far
 CHECKPOINT = LogLine("checkpoint {file} at step {step}: flow of {steps} steps from step {start} in chunks of "
                      "{jam} steps, chunk {chunk} done (a checkpoint every {chunks} chunks), {exits} exits, "
-                     "{kicks} kicks")
+                     "{kicks} jams restarted")
 #: the first line a resumed flow prints (deck/resume.py): where it continues from
 RESUMED = LogLine("resumed at step {step} from {file}: flow chunk {chunk} done, {exits} exits")
