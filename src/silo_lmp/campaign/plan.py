@@ -175,7 +175,9 @@ def build_plan(spec: CampaignSpec) -> Plan:
         staged.append((run_name(named_by, swept, spec.sweep.name, spec.scene.name, spec.source), values, changes, p))
     staged = _replicate(spec, staged)
     check_unique([s[0] for s in staged], [s[3] for s in staged], spec.sweep.name, spec.source)
-    named = [(n, v, _replace(spec.scene, {**c, "name": n}, p, spec.source)) for n, v, c, p in staged]
+    every = spec.run.restart_every   # the campaign's checkpoint interval, in every run's scene
+    ckpt = {"protocol.flow.restart_every": every} if every is not None else {}
+    named = [(n, v, _replace(spec.scene, {**c, **ckpt, "name": n}, p, spec.source)) for n, v, c, p in staged]
     if spec.replicas is not None:
         seen: dict = {}
         for n, _, scene in named:
