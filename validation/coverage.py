@@ -78,6 +78,10 @@ SETS = {
     "beverloo_small": SetDef("coverage_beverloo_small.yaml", "beverloo"),
     "target": SetDef("coverage_target.yaml", "target"),
 }
+#: the figure's panels: (title, [(set, label), ...]); other flux sets get a panel each
+PANELS = (("small scene: W 24 d, N 700, D 8 d", (("small", "9 blocks of 2e4 steps"),)),
+          ("default scene: W 50 d, N 3000, D 10 d", (("default", "6e4 flow steps"),
+                                                      ("default_file", "scene file, 1e5 steps"))))
 #: the goals of issue 20 item 5
 RATIO_GOAL = (0.8, 1.25)
 COVERAGE_GOAL = (0.68, 0.10)
@@ -433,13 +437,14 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
     results.mkdir(parents=True, exist_ok=True)
     (results / "coverage.json").write_text(json.dumps(out, indent=1, default=_json) + "\n")
     if figure_path is not None:
-        panels = []
-        for title, members in (("small scene: W 24 d, N 700, D 8 d", [("small", "9 blocks of 2e4 steps")]),
-                               ("default scene: W 50 d, N 3000, D 10 d",
-                                [("default", "6e4 flow steps"), ("default_file", "scene file, 1e5 steps")])):
+        panels, shown = [], set()
+        for title, members in PANELS:
             series = [(label, curves_by[n], res_by[n]) for n, label in members if n in res_by]
+            shown.update(n for n, _ in members)
             if series:
                 panels.append((title, series))
+        panels += [(n, [(n, curves_by[n], res_by[n])]) for n in res_by
+                   if n not in shown and SETS[n].kind == "flux"]
         if panels:
             figure(panels, figure_path)
     return out
