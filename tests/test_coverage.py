@@ -185,3 +185,42 @@ def test_script_analysis_of_a_tiny_replica_campaign(tmp_path, monkeypatch):
     assert any(r.startswith(f"2,{ms[0].name},") and f"{m2.flux.flux.mean:.6g}" in r for r in rows)
     assert json.loads((tmp_path / "results" / "coverage.json").read_text())["sets"]["tiny"]["flux"]["n"] == 3
     assert (tmp_path / "results" / "coverage_tiny.csv").is_file() and (tmp_path / "fig.png").is_file()
+
+
+def test_split_halves_finds_a_planted_offset_and_trend():
+    rng = np.random.default_rng(26)
+    n, nb = 400, 9
+    off = rng.normal(0, 0.5, (n, 1))                      # per-replica offset, variance 0.25
+    x = 10 + off + rng.normal(0, 1.0, (n, nb))            # half-means: noise variance 1/4 each
+    st = cov.split_halves(x)
+    assert st["half_blocks"] == 4
+    assert st["cov"] == pytest.approx(0.25, abs=3 * st["cov_err"])   # cov_err ~ 0.025
+    assert st["cov_err"] == pytest.approx(math.sqrt((0.5 * 0.5 + 0.25**2) / (n - 1)), rel=0.2)
+    assert abs(st["slope"]) < 3 * st["slope_err"]
+    none = cov.split_halves(10 + rng.normal(0, 1.0, (n, nb)) + 0.1 * np.arange(nb))
+    assert abs(none["cov"]) < 3 * none["cov_err"]
+    assert none["slope"] == pytest.approx(0.1, abs=3 * none["slope_err"])
+
+
+def test_emulated_stops_on_poisson_streams_follow_the_runner_rule():
+    """The runner's stop rule replayed on 200 Poisson exit streams (rate 0.05 per step, blocks of 1e4
+    steps, target 2 %: reached between the 5th and 12th block): the stops are at check counts, the
+    full-length flux is the count over the window, and the stop bias is small in units of the error
+    (runner.blocks' own test: 0.07; here < 0.25 with a bias error of ~0.05)."""
+    from silo_lmp.runner.blocks import FlowBudget
+
+    rng = np.random.default_rng(27)
+    dt, rate, opened, flow = 1e-3, 0.05, 1000, 200000
+    runs = []
+    for i in range(200):
+        steps = np.sort(rng.integers(opened, opened + flow, rng.poisson(rate * flow)))
+        runs.append({"run": f"r{i}", "steps": steps, "opened": opened, "flow": flow, "dt": dt})
+    b = FlowBudget(target_error=0.02, block_steps=10000, min_blocks=5, max_steps=10**6, transient_steps=0)
+    em = cov.emulated_stops(runs, b)
+    assert set(em["blocks"]) <= {"5", "8", "12", "18", "20"} and em["n"] == 200
+    assert sum(v for k, v in em["blocks"].items() if k in ("5", "8", "12")) > 150
+    r0 = runs[0]
+    n_in = np.sum(r0["steps"] < opened + flow)
+    assert cov.emulated_stops(runs[:1], b)["rows"][0]["flux_full"] == pytest.approx(n_in / (flow * dt), rel=1e-12)
+    assert abs(em["bias_in_units_of_error"]) < 0.25
+    assert em["bias_err_in_units_of_error"] < 0.1

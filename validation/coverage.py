@@ -148,9 +148,33 @@ def mean_difference(a, b) -> dict:
 def paired_difference(a, b) -> dict:
     """Mean of the differences a_i - b_i of paired values (same replica), its error sd / sqrt(n), z."""
     d = np.asarray(a, float) - np.asarray(b, float)
+    if d.size < 2:
+        return {"difference": float(d.mean()), "error": math.nan, "z": math.nan, "sd": math.nan, "n": int(d.size)}
     err = float(d.std(ddof=1) / math.sqrt(d.size))
     return {"difference": float(d.mean()), "error": err, "z": float(d.mean()) / err if err > 0 else math.nan,
             "sd": float(d.std(ddof=1)), "n": int(d.size)}
+
+
+def split_halves(blocks) -> dict:
+    """Between-replica test on per-block values (replicas x blocks, equal counts): the first and the second
+    half of each run's blocks (an odd middle block is dropped) give means a_i and b_i. Their covariance
+    over replicas estimates the variance of a per-replica offset (a pile property that does not average
+    out in time, or a fluctuation slower than half the window); for independent halves it is zero within
+    cov_err = sqrt((var_a var_b + cov^2) / (n - 1)). Also the trend: the replica mean of each block and the
+    slope of those means against the block index (per block) with its error (replica spread)."""
+    x = np.asarray(blocks, float)
+    n, nb = x.shape
+    h = nb // 2
+    a, b = x[:, :h].mean(axis=1), x[:, nb - h:].mean(axis=1)
+    c = np.cov(a, b, ddof=1)
+    cov_ab = float(c[0, 1])
+    cov_err = math.sqrt((c[0, 0] * c[1, 1] + cov_ab**2) / (n - 1))
+    idx = np.arange(nb) - (nb - 1) / 2
+    slopes = (x - x.mean(axis=1, keepdims=True)) @ idx / np.sum(idx**2)     # per replica
+    return {"n": int(n), "blocks": int(nb), "half_blocks": int(h), "cov": cov_ab, "cov_err": cov_err,
+            "corr": float(cov_ab / math.sqrt(c[0, 0] * c[1, 1])), "offset_sd": math.sqrt(max(cov_ab, 0.0)),
+            "block_means": x.mean(axis=0).tolist(), "slope": float(slopes.mean()),
+            "slope_err": float(slopes.std(ddof=1) / math.sqrt(n))}
 
 
 def curve_mean(curves, n_points: int = 24):
@@ -186,7 +210,8 @@ def run_record(m) -> dict:
                flux_block_sem=fr.flux.sem, n_blocks=fr.flux.n_blocks, block_steps=m.block_steps,
                block_time=fr.block_time, steady_time=fr.t_steady, window_time=fr.t_end - fr.t_steady,
                n_exits=fr.n_exits, vy=fr.mean_vy, vy_error=_err(fr.vy_error), vy_block_sem=fr.vy.sem,
-               abs_vx=fr.mean_abs_vx, abs_vx_error=_err(fr.abs_vx_error))
+               abs_vx=fr.mean_abs_vx, abs_vx_error=_err(fr.abs_vx_error),
+               flux_blocks=list(fr.flux.block_values), vy_blocks=list(fr.vy.block_values))
     fb = m.summary.flow_budget
     if fb:
         rec.update(target_error=fb.get("target_error"), stopped=fb.get("stopped"),
@@ -247,6 +272,20 @@ def flux_analysis(recs, pre) -> dict:
             st["run_time"] = float(np.median(_col(rs, "window_time")))
             prefixes[str(k)] = st
     out["prefixes"] = prefixes
+    vy_pre = {}
+    for k, rs in sorted(pre.items()):
+        st = replica_stats(_col(rs, "vy"), _col(rs, "vy_error"))
+        if st.get("n", 0) >= 2:
+            vy_pre[str(k)] = {"blocks": k, **st}
+    out["vy_prefixes"] = vy_pre
+    # between-replica offsets: halves of the runs with the most common block count
+    ok = [r for r in recs if "flux" in r]
+    if ok:
+        nb = max(set(r["n_blocks"] for r in ok), key=[r["n_blocks"] for r in ok].count)
+        full = [r for r in ok if r["n_blocks"] == nb]
+        if len(full) >= 3 and nb >= 2:
+            out["halves_flux"] = split_halves([r["flux_blocks"] for r in full])
+            out["halves_vy"] = split_halves([r["vy_blocks"] for r in full])
     return out
 
 
@@ -312,6 +351,55 @@ def target_analysis(recs, fixed) -> dict:
     x, e = np.array(_col(t, "flux")), np.array(_col(t, "flux_error"))
     out["coverage_of_fixed_mean"] = float(np.mean(np.abs(x - fm) <= e))
     out["chi2_about_fixed_mean"] = float(np.sum(((x - fm) / e) ** 2))
+    return out
+
+
+def emulated_stops(runs, budget) -> dict:
+    """The error-target stop rule (``runner.blocks``: ``flux_error``, ``target_met`` at ``check_blocks``)
+    replayed on fixed-length runs: runs = dicts with exit ``steps``, the step the hole ``opened``, ``flow``
+    steps, ``dt``. The cap is the run's own length. Per run: blocks at the stop, flux there and at the
+    cap (grains / time) and the error at the stop; their paired difference (stop - full) estimates the
+    early-stopping bias, since the full-length mean is unbiased; in units of the mean error at the stop."""
+    from dataclasses import replace as _replace
+
+    from silo_lmp.runner.blocks import flux_error, target_met
+
+    rows = []
+    for r in runs:
+        b = _replace(budget, max_steps=min(budget.max_steps, r["flow"]))
+        stop = None
+        for c in b.check_blocks():
+            err, nb = flux_error(r["steps"], r["opened"], b.transient + c * b.block_steps, b)
+            if stop is None and (target_met(err, nb, b) or c == b.check_blocks()[-1]):
+                stop = (c, err, "target" if target_met(err, nb, b) else "max_steps")
+        full, _ = flux_error(r["steps"], r["opened"], b.transient + b.check_blocks()[-1] * b.block_steps, b)
+        c, err, why = stop
+        rows.append({"run": r["run"], "blocks": c, "stopped": why, "flux_stop": err.mean / r["dt"],
+                     "error_stop": err.error / r["dt"], "flux_full": full.mean / r["dt"],
+                     "error_full": full.error / r["dt"]})
+    d = paired_difference([x["flux_stop"] for x in rows], [x["flux_full"] for x in rows])
+    me = float(np.mean([x["error_stop"] for x in rows]))
+    blocks = {}
+    for x in rows:
+        blocks[str(x["blocks"])] = blocks.get(str(x["blocks"]), 0) + 1
+    return {"target_error": budget.target_error, "n": len(rows), "blocks": blocks, "stop_minus_full": d,
+            "mean_error_at_stop": me, "bias_in_units_of_error": d["difference"] / me,
+            "bias_err_in_units_of_error": d["error"] / me,
+            "stopped_runs": replica_stats([x["flux_stop"] for x in rows], [x["error_stop"] for x in rows]),
+            "rows": rows}
+
+
+def stop_inputs(folder) -> list:
+    """Exit steps, opening step, flow steps and dt of every finished run of a campaign (for ``emulated_stops``)."""
+    from silo_lmp.run_folder import RunFolder
+    from silo_lmp.runner.blocks import exit_steps
+
+    out = []
+    for e in CampaignFolder(folder).read_index().done_runs():
+        rf = RunFolder(e.folder)
+        st = rf.summary.steps
+        out.append({"run": e.name, "seed": (e.values or {}).get("seed"), "steps": exit_steps(rf.exit_log),
+                    "opened": st.hole_opened, "flow": st.final - st.hole_opened, "dt": rf.summary.dt})
     return out
 
 
@@ -434,6 +522,15 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
         out["sets"][name] = entry
     if "target" in res_by and "small" in recs_by:
         out["sets"]["target"].update(target_analysis(recs_by["target"], recs_by["small"]))
+    if "small" in res_by and "target" in names:
+        # the target campaign's stop rule replayed on the fixed-length runs (their first 9 blocks)
+        from silo_lmp.campaign import load_campaign as _load
+
+        tspec = _load(REPO / "campaigns" / SETS["target"].campaign)
+        em = emulated_stops(stop_inputs(runs / load_campaign(REPO / "campaigns" / SETS["small"].campaign).name),
+                            tspec.run.flow)
+        write_csv(em.pop("rows"), results / "coverage_target_emulated.csv")
+        out["sets"].setdefault("target", {})["emulated_on_fixed_runs"] = em
     results.mkdir(parents=True, exist_ok=True)
     (results / "coverage.json").write_text(json.dumps(out, indent=1, default=_json) + "\n")
     if figure_path is not None:
