@@ -15,7 +15,9 @@ Sets (campaign files in campaigns/, run folders ``RUNS/<campaign name>``):
   own pile each), nine blocks of 2e4 steps after a 2e4-step transient;
 * ``default``, ``default_file``: 8 replicas of the default scene (6e4 flow steps) and of the scene
   file scenes/disks_D10_W50_N3000.yaml (1e5 steps), default measurement (blocks fitted to the run,
-  transient detected);
+  transient detected); ``default_t2e4``, ``default_file_t2e4``: the same runs measured after a fixed
+  transient of 2e4 steps (ten blocks of 4000 / 8000 steps), to see how much of the replica scatter
+  is the automatic choice of the steady start;
 * ``beverloo_small``: the 6-hole sweep D = 5..10 d (settle once) with five seed sets: k of the 3/2
   law fitted per seed set (``analysis.fit_beverloo`` weighted by the runs' ``flux_error``);
 * ``target``: coverage_target.yaml, 30 error-target replicas of the small scene (same seeds as
@@ -69,12 +71,20 @@ class SetDef:
     campaign: str
     kind: str
     prefixes: tuple = ()
+    measure: dict | None = None     # overrides of the campaign's measure section (a variant of the same runs)
+    figure: bool = True
 
 
 SETS = {
     "small": SetDef("coverage_small.yaml", "flux", (2, 4, 6, 9)),
     "default": SetDef("coverage_default.yaml", "flux", (2, 4, 6, 10)),
     "default_file": SetDef("coverage_default_file.yaml", "flux", (2, 4, 6, 10)),
+    # the same runs measured with the paper's fixed transient (2e4 steps after the hole opens) and ten
+    # blocks instead of the detected steady start: how much of the replica scatter is the detection
+    "default_t2e4": SetDef("coverage_default.yaml", "flux", (2, 4, 6, 10),
+                           {"transient_steps": 20000, "block_steps": 4000, "n_blocks": 10}, False),
+    "default_file_t2e4": SetDef("coverage_default_file.yaml", "flux", (2, 4, 6, 10),
+                                {"transient_steps": 20000, "block_steps": 8000, "n_blocks": 10}, False),
     "beverloo_small": SetDef("coverage_beverloo_small.yaml", "beverloo"),
     "target": SetDef("coverage_target.yaml", "target"),
 }
@@ -327,6 +337,21 @@ def beverloo_analysis(recs, min_ratio: float) -> tuple[dict, list]:
     return out, rows
 
 
+def same_length_prefixes(target, fixed_folder, measure) -> None:
+    """Add to each target-stopped record ``fixed_flux_same_blocks``: the flux of the fixed-length run with
+    the same seed over as many blocks as the target run ran (NaN if it has fewer): equal to the target
+    run's flux when the two runs followed the same trajectory up to the stop."""
+    by_seed = {(e.values or {}).get("seed"): e for e in CampaignFolder(fixed_folder).read_index().done_runs()}
+    for r in target:
+        e = by_seed.get(r.get("seed"))
+        r["fixed_flux_same_blocks"] = math.nan
+        if e is None or "flux" not in r:
+            continue
+        m = measure_run(e.name, e.folder, replace(measure, n_blocks=r["n_blocks"]))
+        if m.flux is not None and m.flux.flux.n_blocks == r["n_blocks"] and m.block_steps == r["block_steps"]:
+            r["fixed_flux_same_blocks"] = m.flux.flux.mean
+
+
 def target_analysis(recs, fixed) -> dict:
     """Error-target runs against fixed-length runs of the same scene (item 4): the difference of the
     mean fluxes (independent and paired by seed), where the runs stopped, and the coverage of the stopped
@@ -347,6 +372,11 @@ def target_analysis(recs, fixed) -> dict:
     pairs = [(r["flux"], by_seed[r["seed"]]["flux"]) for r in t if r["seed"] in by_seed]
     if len(pairs) >= 2:
         out["flux_minus_fixed_paired"] = paired_difference(*zip(*pairs))
+    same = [(r["flux"], r["fixed_flux_same_blocks"]) for r in t if math.isfinite(r.get("fixed_flux_same_blocks", math.nan))]
+    if same:
+        dd = np.array([a - b for a, b in same])
+        out["same_trajectory"] = {"n_compared": len(same), "n_identical": int(np.sum(np.abs(dd) < 1e-9)),
+                                  "max_abs_difference": float(np.max(np.abs(dd)))}
     fm = float(np.mean(_col(f, "flux")))
     x, e = np.array(_col(t, "flux")), np.array(_col(t, "flux_error"))
     out["coverage_of_fixed_mean"] = float(np.mean(np.abs(x - fm) <= e))
@@ -480,6 +510,8 @@ def run_missing(names, runs: Path, workers: int) -> dict:
         sd = SETS[name]
         spec = load_campaign(REPO / "campaigns" / sd.campaign)
         folder = runs / spec.name
+        if folder in {runs / load_campaign(REPO / "campaigns" / SETS[n].campaign).name for n in states}:
+            continue   # a variant of a campaign already handled
         st = states[name] = campaign_state(folder)
         if st in ("complete", "running"):
             print(f"{name}: {folder} {st}", flush=True)
@@ -498,6 +530,8 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
     for name in names:
         sd = SETS[name]
         spec = load_campaign(REPO / "campaigns" / sd.campaign)
+        if sd.measure:
+            spec = replace(spec, measure=replace(spec.measure, **sd.measure))
         folder = runs / spec.name
         if not CampaignFolder(folder).is_campaign:
             out["sets"][name] = {"missing": f"no campaign folder {spec.name}"}
@@ -521,6 +555,9 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
         res_by[name] = entry
         out["sets"][name] = entry
     if "target" in res_by and "small" in recs_by:
+        same_length_prefixes(recs_by["target"], runs / load_campaign(REPO / "campaigns" / SETS["small"].campaign).name,
+                             load_campaign(REPO / "campaigns" / SETS["small"].campaign).measure)
+        write_csv(recs_by["target"], results / "coverage_target.csv", CSV_KEYS + ("fixed_flux_same_blocks",))
         out["sets"]["target"].update(target_analysis(recs_by["target"], recs_by["small"]))
     if "small" in res_by and "target" in names:
         # the target campaign's stop rule replayed on the fixed-length runs (their first 9 blocks)
@@ -541,7 +578,7 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
             if series:
                 panels.append((title, series))
         panels += [(n, [(n, curves_by[n], res_by[n])]) for n in res_by
-                   if n not in shown and SETS[n].kind == "flux"]
+                   if n not in shown and SETS[n].kind == "flux" and SETS[n].figure]
         if panels:
             figure(panels, figure_path)
     return out
