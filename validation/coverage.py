@@ -452,6 +452,10 @@ def write_csv(rows, path: Path, keys=None) -> None:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
 
 
+def _span(ns) -> str:
+    return f"{min(ns)}" if min(ns) == max(ns) else f"{min(ns)}-{max(ns)}"
+
+
 def figure(panels, path: Path) -> None:
     """Error of the flux against run time: every run's ErrorCurve (thin), their mean (thick) and the
     replica sd of the flux at each prefix (points with the sd's sampling error); one panel per scene."""
@@ -475,7 +479,7 @@ def figure(panels, path: Path) -> None:
             if pts:
                 tt = [p["run_time"] for p in pts]
                 ax.errorbar(tt, [p["sd"] for p in pts], yerr=[p["sd_err"] for p in pts], fmt="o", color=c,
-                            mfc="white", capsize=3, label=f"{label}: replica sd ({pts[-1]['n']} replicas)")
+                            mfc="white", capsize=3, label=f"{label}: replica sd ({_span([p['n'] for p in pts])} replicas)")
         ax.set_xlabel("measured run time (time units after the steady start)")
         ax.set_ylabel("error of the mean flux (grains / time)")
         ax.set_title(title, fontsize="medium")
@@ -603,6 +607,11 @@ def summary_lines(out) -> list[str]:
                 continue
             lines.append(f"{name:16s} {q:10s} {st['n']:3d} {st['mean']:9.4f} {st['sd']:8.4f} {st['mean_error']:8.4f} "
                          f"{st['ratio']:5.2f} +- {st['ratio_err']:4.2f} {100 * st['coverage']:7.0f} % {st['chi2_dof']:8.2f}")
+        em = s.get("emulated_on_fixed_runs")
+        if em:
+            lines.append(f"  stop rule replayed on the fixed runs: stop - full {em['stop_minus_full']['difference']:+.4f} +- "
+                         f"{em['stop_minus_full']['error']:.4f} ({em['bias_in_units_of_error']:+.2f} +- "
+                         f"{em['bias_err_in_units_of_error']:.2f} errors); blocks {em['blocks']}")
         if name == "target" and "flux_minus_fixed" in s:
             d, p = s["flux_minus_fixed"], s.get("flux_minus_fixed_paired", {})
             lines.append(f"  target - fixed: {d['difference']:+.4f} +- {d['error']:.4f} (z {d['z']:+.2f}); paired "
