@@ -619,6 +619,30 @@ def summary_lines(out) -> list[str]:
     return lines
 
 
+ROWS = (("small", "flux", "flux"), ("small", "vy", "exit v_y"), ("small", "abs_vx", "exit \\|v_x\\|"),
+        ("default", "flux", "flux"), ("default", "vy", "exit v_y"),
+        ("default_file", "flux", "flux"), ("default_file", "vy", "exit v_y"),
+        ("default_t2e4", "flux", "flux"), ("default_t2e4", "vy", "exit v_y"),
+        ("default_file_t2e4", "flux", "flux"), ("default_file_t2e4", "vy", "exit v_y"),
+        ("beverloo_small", "k_vs_formal", "k vs formal"), ("beverloo_small", "k_vs_scaled", "k vs scaled"),
+        ("beverloo_small", "k_vs_headline", "k vs headline (range)"),
+        ("target", "flux", "flux (own errors)"), ("target", "vy", "exit v_y (own errors)"))
+
+
+def markdown_rows(out) -> list[str]:
+    """The table rows of docs/statistics.md section 6 (set, quantity, n, sd, mean error, ratio, coverage, goals)."""
+    lines = []
+    for name, q, label in ROWS:
+        st = out["sets"].get(name, {}).get(q)
+        if not st or st.get("n", 0) < 2:
+            continue
+        goal = ("met" if st["ratio_goal_met"] else "**not met**") + " / " + \
+               ("met" if st["coverage_goal_met"] else "**not met**")
+        lines.append(f"| {name} | {label} | {st['n']} | {st['sd']:.3g} | {st['mean_error']:.3g} | "
+                     f"{st['ratio']:.2f} ± {st['ratio_err']:.2f} | {100 * st['coverage']:.0f} % | {goal} |")
+    return lines
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=Path, default=REPO / "runs" / "coverage",
@@ -628,12 +652,15 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="local workers of each campaign")
     ap.add_argument("--results", type=Path, default=RESULTS)
     ap.add_argument("--figure", type=Path, default=FIGURE)
+    ap.add_argument("--markdown", action="store_true", help="also print the rows of docs/statistics.md's table")
     a = ap.parse_args(argv)
     runs = a.runs.resolve()
     if not a.analyze_only:
         run_missing(a.sets, runs, a.workers)
     out = analyze(a.sets, runs, a.results, a.figure)
     print("\n".join(summary_lines(out)))
+    if a.markdown:
+        print("\n".join(markdown_rows(out)))
     return 0
 
 
