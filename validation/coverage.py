@@ -629,6 +629,10 @@ ROWS = (("small", "flux", "flux"), ("small", "vy", "exit v_y"), ("small", "abs_v
         ("target", "flux", "flux (own errors)"), ("target", "vy", "exit v_y (own errors)"))
 
 
+def _num(x: float) -> str:
+    return f"{x:.3f}" if abs(x) >= 0.1 else f"{x:.3g}"
+
+
 def markdown_rows(out) -> list[str]:
     """The table rows of docs/statistics.md section 6 (set, quantity, n, sd, mean error, ratio, coverage, goals)."""
     lines = []
@@ -638,7 +642,7 @@ def markdown_rows(out) -> list[str]:
             continue
         goal = ("met" if st["ratio_goal_met"] else "**not met**") + " / " + \
                ("met" if st["coverage_goal_met"] else "**not met**")
-        lines.append(f"| {name} | {label} | {st['n']} | {st['sd']:.3g} | {st['mean_error']:.3g} | "
+        lines.append(f"| {name} | {label} | {st['n']} | {_num(st['sd'])} | {_num(st['mean_error'])} | "
                      f"{st['ratio']:.2f} ± {st['ratio_err']:.2f} | {100 * st['coverage']:.0f} % | {goal} |")
     return lines
 
