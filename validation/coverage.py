@@ -8,6 +8,7 @@ and analyses them with the package's own readers and measurement (``run_folder.C
     python validation/coverage.py --runs runs/coverage             # run what is missing, then analyse
     python validation/coverage.py --runs runs/coverage --analyze-only
     python validation/coverage.py --runs runs/coverage --sets small target --workers 1
+    python validation/coverage.py --runs runs/coverage --analyze-only --markdown   # + docs/statistics.md's table rows
 
 Sets (campaign files in campaigns/, run folders ``RUNS/<campaign name>``):
 
@@ -34,7 +35,7 @@ tests/test_coverage.py).
 
 Outputs: ``validation/results/coverage.json`` (every number), ``validation/results/coverage_<set>.csv``
 (one row per run) and ``coverage_<set>_prefixes.csv``, ``coverage_beverloo_small_k.csv`` (one row per
-seed set), and the figure ``docs/statistics_error_vs_time.png`` (the ErrorCurve of every run and
+seed set), ``coverage_target_emulated.csv`` (the stop rule replayed on the fixed runs), and the figure ``docs/statistics_error_vs_time.png`` (the ErrorCurve of every run and
 their mean, with the replica sd at each prefix). Methods and verdicts: docs/statistics.md
 ("Replicas / coverage"). Units: flux in grains per unit time, velocities length / time, time in the
 scene's unit.
