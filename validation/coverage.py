@@ -275,6 +275,11 @@ def flux_analysis(recs, pre) -> dict:
            "error_methods": sorted({r["flux_error_method"] for r in recs if "flux" in r})}
     rel = np.array(_col(recs, "flux_error")) / np.array(_col(recs, "flux"))
     out["flux_rel_error"] = {"mean": float(rel.mean()), "min": float(rel.min()), "max": float(rel.max())}
+    pre = dict(pre)
+    ok = [r for r in recs if "flux" in r]
+    if ok and pre:   # the full measurement is a point too (the runs with the most common block count)
+        nb = max(set(r["n_blocks"] for r in ok), key=[r["n_blocks"] for r in ok].count)
+        pre.setdefault(nb, [r for r in ok if r["n_blocks"] == nb])
     prefixes = {}
     for k, rs in sorted(pre.items()):
         st = replica_stats(_col(rs, "flux"), _col(rs, "flux_error"))
