@@ -177,8 +177,8 @@ def test_script_analysis_of_a_tiny_replica_campaign(tmp_path, monkeypatch):
     assert s["flux"]["sd"] == pytest.approx(np.std(flux, ddof=1), rel=1e-12)
     assert s["flux"]["mean_error"] == pytest.approx(np.mean(err), rel=1e-12)
     assert s["flux"]["ratio"] == pytest.approx(np.std(flux, ddof=1) / np.mean(err), rel=1e-12)
-    # prefixes: the first 2 and 4 blocks of the same windows (steady start unchanged)
-    assert set(s["prefixes"]) == {"2", "4"} and s["prefixes"]["2"]["run_time"] == pytest.approx(2 * 1000 * ms[0].summary.dt)
+    # prefixes: the first 2 and 4 blocks of the same windows (steady start unchanged), and the full 5
+    assert set(s["prefixes"]) == {"2", "4", "5"} and s["prefixes"]["2"]["run_time"] == pytest.approx(2 * 1000 * ms[0].summary.dt)
     m2 = measure_run(ms[0].name, ms[0].folder, type(spec.measure)(block_steps=1000, n_blocks=2, transient_steps=1000,
                                                                   sample_steps=250))
     rows = (tmp_path / "results" / "coverage_tiny_prefixes.csv").read_text().splitlines()
