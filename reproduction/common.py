@@ -143,7 +143,7 @@ def campaign_done(folder: Path) -> bool:
     """Every run of the campaign in ``folder`` finished (its index says so)."""
     from silo_lmp.run_folder.campaign import CampaignFolder
 
-    if not CampaignFolder(folder).is_campaign:
+    if not CampaignFolder(folder).has_index:
         return False
     runs = read_index(folder).runs
     return bool(runs) and all(r.status == "done" for r in runs)

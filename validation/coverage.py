@@ -501,7 +501,7 @@ def figure(panels, path: Path) -> None:
 def campaign_state(folder: Path) -> str:
     """'missing' (no index), 'complete' (every run done), 'running' (a live driver), 'incomplete'."""
     cf = CampaignFolder(folder)
-    if not cf.is_campaign:
+    if not cf.has_index:
         return "missing"
     idx = cf.read_index()
     c = idx.count()
@@ -543,7 +543,7 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
         if sd.measure:
             spec = replace(spec, measure=replace(spec.measure, **sd.measure))
         folder = runs / spec.name
-        if not CampaignFolder(folder).is_campaign:
+        if not CampaignFolder(folder).has_index:
             out["sets"][name] = {"missing": f"no campaign folder {spec.name}"}
             continue
         idx = CampaignFolder(folder).read_index()

@@ -390,6 +390,13 @@ class CampaignFolder:
         a user's folder holding their campaign.yaml is not a campaign folder)."""
         return self.marker is not None
 
+    @property
+    def has_index(self) -> bool:
+        """Whether the folder holds a campaign index to read (status, analysis, figures). Reading never
+        changes a folder, so it needs no marker: a campaign folder made before silo-lmp wrote campaign
+        markers is read but not resumed (``is_campaign`` decides what may be written or removed)."""
+        return self.index_file.is_file()
+
     def mark(self) -> Path:
         """Write (or refresh) the campaign marker: campaign.yaml with its SHA-256 (if written yet), index.json,
         and the sub-folders silo-lmp makes here. Files of someone else in the folder are not listed."""
