@@ -37,8 +37,8 @@ TINY = REPO / "campaigns" / "tiny.yaml"
 GONE_WITHIN_S = 5.0
 #: seconds a campaign may take to reach the moment asked for (cluster start-up on a loaded machine)
 REACH_S = 120
-#: a run is "mid-run" once its marker is this old (tiny runs of 20000 steps last several seconds)
-MIDRUN_S = 1.5
+#: a run is "mid-run" once its marker is this old (the tests' runs of 60000 steps last several seconds)
+MIDRUN_S = 1.0
 MOMENTS = ("handout", "startup", "midrun")
 
 
@@ -50,9 +50,10 @@ def _env():
 
 
 def _campaign_file(tmp_path: Path) -> Path:
-    """tiny.yaml with runs long enough (20000 flow steps) to be killed in the middle."""
+    """tiny.yaml with runs long enough (60000 flow steps, a few seconds) to be killed in the middle: with
+    20000 steps an unloaded machine finished a run before its marker was MIDRUN_S old."""
     data = yaml.safe_load(TINY.read_text())
-    data["scene"]["protocol"]["flow"]["steps"] = 20000
+    data["scene"]["protocol"]["flow"]["steps"] = 60000
     p = tmp_path / "kill.yaml"
     p.write_text(yaml.safe_dump(data))
     return p
