@@ -45,8 +45,11 @@ class RunTiming:
     @property
     def cpu_steps_per_s(self) -> float:
         """Steps per CPU second of the run loop (loop time x CPU use): insensitive to
-        time spent descheduled on a shared machine, not to cache or memory contention."""
-        return self.steps / (self.loop_time * self.cpu_use / 100.0)
+        time spent descheduled on a shared machine, not to cache or memory contention.
+        LAMMPS prints CPU use with one decimal: a loop of a few milliseconds can read 0.0 %;
+        then the loop time alone is used (as if at 100 % CPU)."""
+        use = self.cpu_use if self.cpu_use > 0 else 100.0
+        return self.steps / (self.loop_time * use / 100.0)
 
     @property
     def pair_steps_per_s(self) -> float:
