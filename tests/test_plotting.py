@@ -21,7 +21,7 @@ from silo_lmp.analysis import (ExitEvents, fit_beverloo, fit_exit_velocity, fit_
                                measure_flux, single_pass_curve, strata)
 from silo_lmp.analysis.stress_snapshot import StressSnapshot
 
-DT = 1e-3
+from support.events import DT, poisson_events as _events  # noqa: E402
 
 
 def _png(ax) -> None:
@@ -35,14 +35,6 @@ def _png(ax) -> None:
 def _labels(ax) -> list[str]:
     leg = ax.get_legend()
     return [t.get_text() for t in leg.get_texts()] if leg is not None else []
-
-
-def _events(seed=0, rate=20.0, t1=30.0):
-    rng = np.random.default_rng(seed)
-    t = np.sort(rng.uniform(0, t1, rng.poisson(rate * t1)))
-    n = t.size
-    return ExitEvents(t / DT, t, np.arange(n), rng.uniform(-3, 3, n), rng.normal(0, 0.5, n), rng.normal(-5, 1, n),
-                      dt=DT)
 
 
 def _given_ax():

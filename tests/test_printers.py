@@ -24,15 +24,7 @@ from silo_lmp.run_folder.campaign import CampaignIndex, RunEntry, RunResult
 from silo_lmp.runner.recap import analysis_flux, recap
 from support.runs import fake_summary, write_fake_run
 
-DT = 1e-3
-
-
-def _events(seed=0, rate=20.0, t1=30.0):
-    rng = np.random.default_rng(seed)
-    t = np.sort(rng.uniform(0, t1, rng.poisson(rate * t1)))
-    n = t.size
-    return ExitEvents(t / DT, t, np.arange(n), rng.uniform(-3, 3, n), rng.normal(0, 0.5, n), rng.normal(-5, 1, n),
-                      dt=DT)
+from support.events import DT, poisson_events as _events  # noqa: E402
 
 
 def _misfit():
