@@ -50,6 +50,7 @@ import math
 import subprocess
 import sys
 from dataclasses import dataclass, replace
+from datetime import date
 from pathlib import Path
 
 import numpy as np
@@ -80,6 +81,9 @@ SETS = {
     "small": SetDef("coverage_small.yaml", "flux", (2, 4, 6, 9)),
     "default": SetDef("coverage_default.yaml", "flux", (2, 4, 6, 10)),
     "default_file": SetDef("coverage_default_file.yaml", "flux", (2, 4, 6, 10)),
+    # 24 independent replicas of the scene file (1e5 flow steps, seeds 301-324: no seed, pile or
+    # step shared with the two sets above)
+    "default_long": SetDef("coverage_default_long.yaml", "flux", (2, 4, 6, 10)),
     # the same runs measured with the paper's fixed transient (2e4 steps after the hole opens) and ten
     # blocks instead of the detected steady start: how much of the replica scatter is the detection
     "default_t2e4": SetDef("coverage_default.yaml", "flux", (2, 4, 6, 10),
@@ -92,7 +96,7 @@ SETS = {
 #: the figure's panels: (title, [(set, label), ...]); other flux sets get a panel each
 PANELS = (("small scene: W 24 d, N 700, D 8 d", (("small", "9 blocks of 2e4 steps"),)),
           ("default scene: W 50 d, N 3000, D 10 d", (("default", "6e4 flow steps"),
-                                                      ("default_file", "scene file, 1e5 steps"))))
+                                                      ("default_long", "scene file, 1e5 steps"))))
 #: the goals of issue 20 item 5
 RATIO_GOAL = (0.8, 1.25)
 COVERAGE_GOAL = (0.68, 0.10)
@@ -533,9 +537,17 @@ def run_missing(names, runs: Path, workers: int) -> dict:
     return states
 
 
-def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None = FIGURE) -> dict:
-    """Measure and analyse the sets ``names`` found under ``runs``; write the JSON, CSVs and figure."""
+def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None = FIGURE,
+            merge: bool = False) -> dict:
+    """Measure and analyse the sets ``names`` found under ``runs``; write the JSON, CSVs and figure.
+
+    merge: keep the other sets of an existing coverage.json (measured earlier from run folders that
+    are not here; each keeps the ``measured`` date it had) and replace only the sets measured now; the
+    figure is then redrawn only if every set of its panels was measured now."""
     out = {"goals": {"ratio": list(RATIO_GOAL), "coverage": list(COVERAGE_GOAL)}, "sets": {}}
+    kept = {}
+    if merge and (results / "coverage.json").is_file():
+        kept = json.loads((results / "coverage.json").read_text()).get("sets", {})
     recs_by, curves_by, res_by = {}, {}, {}
     for name in names:
         sd = SETS[name]
@@ -562,6 +574,7 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
             res, rows = beverloo_analysis(recs, bev.min_ratio if bev else 5.0)
             entry.update(res)
             write_csv(rows, results / f"coverage_{name}_k.csv")
+        entry["measured"] = date.today().isoformat()
         res_by[name] = entry
         out["sets"][name] = entry
     if "target" in res_by and "small" in recs_by:
@@ -578,8 +591,14 @@ def analyze(names, runs: Path, results: Path = RESULTS, figure_path: Path | None
                             tspec.run.flow)
         write_csv(em.pop("rows"), results / "coverage_target_emulated.csv")
         out["sets"].setdefault("target", {})["emulated_on_fixed_runs"] = em
+    for name, entry in kept.items():
+        if name not in res_by:
+            out["sets"].setdefault(name, entry)
+    out["sets"] = {n: out["sets"][n] for n in [*SETS, *out["sets"]] if n in out["sets"]}   # the SETS order
     results.mkdir(parents=True, exist_ok=True)
     (results / "coverage.json").write_text(json.dumps(out, indent=1, default=_json) + "\n")
+    if merge and any(n not in res_by for _, members in PANELS for n, _ in members):
+        figure_path = None
     if figure_path is not None:
         panels, shown = [], set()
         for title, members in PANELS:
@@ -628,6 +647,8 @@ def summary_lines(out) -> list[str]:
 ROWS = (("small", "flux", "flux"), ("small", "vy", "exit v_y"), ("small", "abs_vx", "exit \\|v_x\\|"),
         ("default", "flux", "flux"), ("default", "vy", "exit v_y"),
         ("default_file", "flux", "flux"), ("default_file", "vy", "exit v_y"),
+        ("default_long", "flux", "flux"), ("default_long", "vy", "exit v_y"),
+        ("default_long", "abs_vx", "exit \\|v_x\\|"),
         ("default_t2e4", "flux", "flux"), ("default_t2e4", "vy", "exit v_y"),
         ("default_file_t2e4", "flux", "flux"), ("default_file_t2e4", "vy", "exit v_y"),
         ("beverloo_small", "k_vs_formal", "k vs formal"), ("beverloo_small", "k_vs_scaled", "k vs scaled"),
@@ -663,11 +684,14 @@ def main(argv=None) -> int:
     ap.add_argument("--results", type=Path, default=RESULTS)
     ap.add_argument("--figure", type=Path, default=FIGURE)
     ap.add_argument("--markdown", action="store_true", help="also print the rows of docs/statistics.md's table")
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the sets of the existing coverage.json that are not measured now (their run "
+                         "folders need not be here); the figure is redrawn only if all its sets are measured")
     a = ap.parse_args(argv)
     runs = a.runs.resolve()
     if not a.analyze_only:
         run_missing(a.sets, runs, a.workers)
-    out = analyze(a.sets, runs, a.results, a.figure)
+    out = analyze(a.sets, runs, a.results, a.figure, merge=a.merge)
     print("\n".join(summary_lines(out)))
     if a.markdown:
         print("\n".join(markdown_rows(out)))
