@@ -112,6 +112,35 @@ def test_replica_row_is_the_replicas_own_statistics_and_the_verdict_follows_the_
     assert replica_row("g", "flux", [1.0], [0.1])["verdict"].startswith("fewer than 2 replicas")
 
 
+def test_one_replica_statistics_for_the_campaign_table_and_the_coverage_benchmark():
+    """replicas.csv's row and coverage.json's dict are the same ``analysis.replicas.replica_stats``; a run
+    without an error is left out (counted), not turned into a NaN ratio; the result is read-only."""
+    import dataclasses
+    import importlib.util
+    import sys
+
+    from silo_lmp.analysis.replicas import ReplicaStats, replica_stats
+
+    x = [10.0, 11.0, 9.5, 10.5, 10.2, 12.0]
+    e = [0.6, 0.5, 0.7, 0.6, 0.6, None]
+    st = replica_stats(x, e)
+    assert isinstance(st, ReplicaStats) and st.n == 5 and st.n_excluded == 1
+    assert st.mean == pytest.approx(np.mean(x[:5])) and st.sd == pytest.approx(np.std(x[:5], ddof=1))
+    assert "1 replica without a value or an error left out" in st.verdict
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        st.n = 3
+    row = replica_row("g", "flux", x, e)
+    assert (row["n"], row["n_excluded"], row["ratio"], row["chi2"]) == (5, 1, st.ratio, st.chi2)
+    spec_ = importlib.util.spec_from_file_location("coverage_for_replicas", REPO / "validation" / "coverage.py")
+    cov = importlib.util.module_from_spec(spec_)
+    sys.modules[spec_.name] = cov
+    spec_.loader.exec_module(cov)
+    d = cov.replica_stats(x, e)
+    assert (d["n"], d["ratio"], d["ratio_err"], d["p"], d["coverage"]) == (5, st.ratio, st.ratio_err, st.p_value,
+                                                                           st.coverage)
+    assert st.ratio_err > st.ratio_uncertainty == pytest.approx(st.ratio / math.sqrt(8))
+
+
 @pytest.fixture(scope="module")
 def tiny_replicas(tmp_path_factory):
     out = tmp_path_factory.mktemp("rep") / "c"

@@ -30,8 +30,9 @@ with its own sampling uncertainty, the fraction of replicas whose 1-sigma interv
 replica mean (goal 68 +- 10 %; what honest errors give with n replicas is stated next to it),
 sum z^2 and the excess variance sd^2 - <error^2>. The flux is also measured on prefixes of the
 same runs (the first 2, 4, 6, ... blocks): replica sd against the mean reported error per run
-length, the points of the figure. Statistics: ``replica_stats`` (pure, tested in
-tests/test_coverage.py).
+length, the points of the figure. Statistics: ``silo_lmp.analysis.replicas.replica_stats`` (pure, the
+package's one implementation, also behind a campaign's analysis/replicas.csv; tested in tests/test_coverage.py
+and tests/test_replicas.py; tests/test_coverage_results.py recomputes coverage.json from the committed CSVs).
 
 Outputs: ``validation/results/coverage.json`` (every number), ``validation/results/coverage_<set>.csv``
 (one row per run) and ``coverage_<set>_prefixes.csv``, ``coverage_beverloo_small_k.csv`` (one row per
@@ -56,6 +57,8 @@ import numpy as np
 from scipy import stats as sps
 
 from silo_lmp.analysis import fit_beverloo
+from silo_lmp.analysis.replicas import ONE_SIGMA, expected_coverage  # noqa: F401  (re-exported)
+from silo_lmp.analysis.replicas import replica_stats as _replica_stats
 from silo_lmp.campaign import load_campaign
 from silo_lmp.reports.run_measure import measure_run
 from silo_lmp.run_folder.campaign import CampaignFolder
@@ -96,54 +99,31 @@ PANELS = (("small scene: W 24 d, N 700, D 8 d", (("small", "9 blocks of 2e4 step
 #: the goals of issue 20 item 5
 RATIO_GOAL = (0.8, 1.25)
 COVERAGE_GOAL = (0.68, 0.10)
-#: the 1-sigma probability of a normal
-ONE_SIGMA = float(sps.norm.cdf(1) - sps.norm.cdf(-1))
 
 
 # ---------------------------------------------------------------------------------------------
 # statistics (pure)
 
-def expected_coverage(n: int) -> float:
-    """Probability that an exact 1-sigma interval of a normal replica covers the mean of n such
-    replicas: x_i - mean has sd sigma sqrt(1 - 1/n), so P = 2 Phi(1 / sqrt(1 - 1/n)) - 1 (0.715 at n = 8,
-    0.691 at n = 30; 0.683 for n -> infinity)."""
-    return float(2 * sps.norm.cdf(1 / math.sqrt(1 - 1 / n)) - 1) if n > 1 else math.nan
+#: coverage.json's keys of one replica check (``analysis.replicas.ReplicaStats`` field -> key here)
+STATS_KEYS = {"n": "n", "mean": "mean", "sd": "sd", "sd_err": "sd_err", "sd_of_mean": "sd_of_mean",
+              "mean_error": "mean_error", "rms_error": "rms_error", "ratio": "ratio", "ratio_err": "ratio_err",
+              "coverage": "coverage", "n_cover": "n_cover", "coverage_sd": "coverage_sd",
+              "expected_coverage": "expected_coverage", "chi2": "chi2", "dof": "dof", "chi2_dof": "chi2_dof",
+              "p_value": "p", "excess_var": "excess_var", "excess_sd": "excess_sd"}
 
 
 def replica_stats(values, errors) -> dict:
-    """Replica check of per-run errors: values x_i of n independent replicas, their reported 1-sigma errors e_i.
-
-    mean, sd (ddof 1) and sd_err = sd / sqrt(2 (n - 1)) (the sd's sampling error for normal data);
-    mean_error, rms_error; ratio = sd / mean_error (goal 0.8-1.25) with ratio_err from the sd's sampling
-    error and that of the mean error (sd(e) / sqrt(n)), in quadrature on the log; coverage = fraction with
-    |x_i - mean| <= e_i (goal 0.68 +- 0.10), coverage_sd = sqrt(p (1 - p) / n) at p = 0.683 and
-    expected_coverage(n) (exact errors); chi2 = sum ((x_i - mean) / e_i)^2 for n - 1 dof and its p
-    (upper tail); excess_var = sd^2 - mean(e^2) (a variance the per-run errors do not see; negative:
-    the errors are larger than the scatter), excess_sd = sqrt(max(excess_var, 0)). NaN rows are dropped.
-    """
-    x = np.asarray(values, float)
-    e = np.asarray(errors, float)
-    ok = np.isfinite(x) & np.isfinite(e) & (e > 0)
-    x, e = x[ok], e[ok]
-    n = int(x.size)
-    if n < 2:
-        return {"n": n}
-    mean, sd = float(x.mean()), float(x.std(ddof=1))
-    me = float(e.mean())
-    se = float(e.std(ddof=1)) if n > 1 else 0.0
-    ratio = sd / me
-    ratio_err = ratio * math.sqrt(1 / (2 * (n - 1)) + (se / me) ** 2 / n)
-    cover = np.abs(x - mean) <= e
-    chi2 = float(np.sum(((x - mean) / e) ** 2))
-    ev = sd**2 - float(np.mean(e**2))
-    out = {"n": n, "mean": mean, "sd": sd, "sd_err": sd / math.sqrt(2 * (n - 1)), "sd_of_mean": sd / math.sqrt(n),
-           "mean_error": me, "rms_error": float(np.sqrt(np.mean(e**2))), "ratio": ratio, "ratio_err": ratio_err,
-           "coverage": float(cover.mean()), "n_cover": int(cover.sum()),
-           "coverage_sd": math.sqrt(ONE_SIGMA * (1 - ONE_SIGMA) / n), "expected_coverage": expected_coverage(n),
-           "chi2": chi2, "dof": n - 1, "chi2_dof": chi2 / (n - 1), "p": float(sps.chi2.sf(chi2, n - 1)),
-           "excess_var": ev, "excess_sd": math.sqrt(max(ev, 0.0))}
-    out["ratio_goal_met"] = bool(RATIO_GOAL[0] <= ratio <= RATIO_GOAL[1])
-    out["coverage_goal_met"] = bool(abs(out["coverage"] - COVERAGE_GOAL[0]) <= COVERAGE_GOAL[1])
+    """The replica check of per-run errors (``silo_lmp.analysis.replicas.replica_stats``, the package's one
+    implementation; its docstring defines every number) as coverage.json's dict: ``STATS_KEYS`` and the
+    goals of item 5, ``ratio_goal_met`` (0.8-1.25) and ``coverage_goal_met`` (68 +- 10 %); only ``n`` for
+    fewer than 2 usable replicas (pairs without a finite value and a positive error are dropped)."""
+    st = _replica_stats(values, errors)
+    if st.n < 2:
+        return {"n": st.n}
+    d = st.to_dict()
+    out = {key: d[field] for field, key in STATS_KEYS.items()}
+    out["ratio_goal_met"] = bool(RATIO_GOAL[0] <= st.ratio <= RATIO_GOAL[1])
+    out["coverage_goal_met"] = bool(abs(st.coverage - COVERAGE_GOAL[0]) <= COVERAGE_GOAL[1])
     return out
 
 

@@ -32,6 +32,7 @@ _EXPORTS = {
     "detect_equilibration": ".statistics", "error_vs_length": ".statistics",
     "statistical_inefficiency": ".statistics", "SeriesError": ".statistics", "series_error": ".statistics",
     "ErrorCurve": ".statistics", "ParamError": ".beverloo", "fit_uncertainty": ".beverloo",
+    "ReplicaStats": ".replicas", "replica_stats": ".replicas",
     "StressSnapshot": ".stress_snapshot", "grain_virial": ".stress_snapshot",
     "stress_snapshot": ".stress_snapshot",
     "GrainFrame": ".trajectory", "GrainTrajectory": ".trajectory", "open_trajectory": ".trajectory",

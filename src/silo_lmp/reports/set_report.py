@@ -41,6 +41,7 @@ from ..analysis.beverloo import MIN_RATIO, FitResult, fit_beverloo, fit_exit_vel
 from ..analysis.exits import read_exit_log
 from ..analysis.head import run_head
 from ..analysis.outputs import save_figure, write_csv, write_json
+from ..analysis.replicas import RATIO_HOLDS, replica_stats, replica_verdict  # noqa: F401  (replica_verdict: re-exported)
 from ..analysis.single_pass import single_pass_curve
 from ..run_folder import RunFolder
 from ..run_folder.campaign import ANALYSIS_SUMMARY, RUNS_TABLE, CampaignFolder, CampaignIndex
@@ -357,8 +358,6 @@ def _beverloo_fits(measured, beverloo, out: Path, figures: bool) -> dict:
 
 #: the replica key of a run's values (``campaign.spec.REPLICA_KEY``; reports does not import campaign)
 REPLICA_KEY = "replica"
-#: the per-run errors hold when the ratio replica sd / mean per-run error is within these bounds
-RATIO_HOLDS = (0.8, 1.25)
 #: the replica table's quantities: (name, value key, error key) of ``RunResult``
 REPLICA_QUANTITIES = (("flux", "flux", "flux_err"), ("vy", "vy", "vy_err"), ("abs_vx", "abs_vx", "abs_vx_err"))
 
@@ -381,60 +380,28 @@ def _replica_groups(measured) -> dict:
     return out
 
 
-#: a ratio outside RATIO_HOLDS is significant when it is more than this many of its own uncertainties away
-#: from the bound, or when the replicas' chi2 has p below P_REPLICA (too small errors) or above 1 - P_REPLICA
-RATIO_SIGMAS = 2.0
-P_REPLICA = 0.01
-
-
-def replica_verdict(ratio: float, unc: float, n: int, p: float = math.nan) -> str:
-    """In words: do the per-run errors hold against the replica sd? They hold when the ratio sd /
-    mean per-run error is within ``RATIO_HOLDS``; outside it, the verdict is firm when the ratio is
-    more than ``RATIO_SIGMAS`` of its own uncertainty (ratio / sqrt(2(n-1))) from the bound or the
-    replicas' chi2 p-value is below ``P_REPLICA`` (above 1 - P_REPLICA for too large errors), else
-    "consistent within the ratio's own uncertainty"."""
-    lo, hi = RATIO_HOLDS
-    if not math.isfinite(ratio):
-        return "no verdict: the per-run errors are missing"
-    if lo <= ratio <= hi:
-        return f"the per-run errors hold: replica sd / mean per-run error = {ratio:.2f}, within {lo:g}-{hi:g}"
-    if ratio > hi and (ratio - hi > RATIO_SIGMAS * unc or (math.isfinite(p) and p < P_REPLICA)):
-        return (f"the per-run errors are TOO SMALL: the replicas scatter {ratio:.2f} +- {unc:.2f} times the mean "
-                f"per-run error (chi2 p = {p:.2g}); quote the replica sd")
-    if ratio < lo and (lo - ratio > RATIO_SIGMAS * unc or (math.isfinite(p) and p > 1 - P_REPLICA)):
-        return (f"the per-run errors are too large (conservative): the replicas scatter only {ratio:.2f} +- "
-                f"{unc:.2f} times the mean per-run error")
-    return (f"the per-run errors are consistent with the replica sd within the ratio's own uncertainty "
-            f"({ratio:.2f} +- {unc:.2f} from {n} replicas), though outside {lo:g}-{hi:g}: more replicas would tell")
-
-
 def replica_row(group: str, quantity: str, x, e) -> dict:
-    """Replica statistics of values ``x`` with per-run errors ``e``: mean, sd (ddof 1), sd of the mean,
-    mean per-run error, ratio sd / mean error and its uncertainty ratio / sqrt(2(n-1)), chi2 of the
-    replicas about their mean with the per-run errors (n - 1 dof) and its p-value, the verdict."""
-    from scipy.stats import chi2 as chi2_dist
-
-    x, e = np.asarray(x, float), np.asarray(e, float)
-    n = int(x.size)
-    row = {"group": group, "quantity": quantity, "n": n, "mean": float(x.mean()) if n else math.nan}
-    if n < 2:
-        row["verdict"] = "fewer than 2 replicas: no spread"
+    """One row of replicas.csv: ``analysis.replicas.replica_stats`` of values ``x`` with per-run errors ``e``
+    (replica mean, sd, sd of the mean, mean per-run error, ratio sd / mean error with its uncertainty
+    ratio / sqrt(2(n-1)), chi2 of the replicas about their mean (n - 1 dof), p, coverage, excess variance,
+    the verdict), under the table's column names; runs without a value or an error are left out
+    (``n_excluded``)."""
+    st = replica_stats(x, e)
+    row = {"group": group, "quantity": quantity, "n": st.n, "mean": st.mean, "n_excluded": st.n_excluded,
+           "verdict": st.verdict}
+    if st.n < 2:
         return row
-    sd = float(x.std(ddof=1))
-    mean_err = float(e.mean())
-    ratio = sd / mean_err if mean_err > 0 else math.nan
-    unc = ratio / math.sqrt(2 * (n - 1)) if math.isfinite(ratio) else math.nan
-    ok = np.all(np.isfinite(e) & (e > 0))
-    chi2 = float(np.sum(((x - x.mean()) / e) ** 2)) if ok else math.nan
-    p = float(chi2_dist.sf(chi2, n - 1)) if ok else math.nan
-    row.update(sd=sd, sd_of_mean=sd / math.sqrt(n), mean_err=mean_err, ratio=ratio, ratio_uncertainty=unc, chi2=chi2,
-               dof=n - 1, p_value=p, verdict=replica_verdict(ratio, unc, n, p))
+    row.update(sd=st.sd, sd_of_mean=st.sd_of_mean, mean_err=st.mean_error, ratio=st.ratio,
+               ratio_uncertainty=st.ratio_uncertainty, chi2=st.chi2, dof=st.dof, p_value=st.p_value,
+               ratio_err=st.ratio_err, coverage=st.coverage, expected_coverage=st.expected_coverage,
+               excess_var=st.excess_var)
     return row
 
 
 #: replicas.csv's columns
 REPLICA_COLUMNS = ("group", "quantity", "n", "mean", "sd", "sd_of_mean", "mean_err", "ratio", "ratio_uncertainty",
-                   "chi2", "dof", "p_value", "verdict")
+                   "chi2", "dof", "p_value", "verdict", "n_excluded", "ratio_err", "coverage", "expected_coverage",
+                   "excess_var")
 
 
 def replica_table(measured, out: Path, pile: str = "own") -> dict:
