@@ -245,3 +245,21 @@ def measure_flux(events: ExitEvents, t_start: float, t_end: float, dt: float | N
                       t_stop, block_time, len(win), float(np.mean(win.vy)) if len(win) else float("nan"),
                       float(np.mean(np.abs(win.vx))) if len(win) else float("nan"), eq, err, fine, capped,
                       flux_err, vy_err, avx_err)
+
+
+def prefix_flux(events: ExitEvents, result: FluxResult, n_blocks: int) -> FluxResult:
+    """The measurement of the first ``n_blocks`` blocks of ``result``'s window, as a run that stopped
+    there measures them: the same steady start and block length, the flux error from
+    ``series_error`` on error bins fitted to that prefix (``measure_flux`` with the start given).
+    ``n_blocks`` equal to the result's own count gives its own numbers. events: the run's exits."""
+    nb_all = result.flux.n_blocks
+    if isinstance(n_blocks, bool) or not isinstance(n_blocks, (int, np.integer)) or not MIN_BLOCKS <= n_blocks <= nb_all:
+        raise OptionError(f"prefix_flux: n_blocks must be an integer from {MIN_BLOCKS} to the result's {nb_all}, "
+                          f"got {n_blocks!r}")
+    dt = events.dt
+    if dt is None:
+        raise OptionError("prefix_flux: the events carry no time step")
+    block_steps = int(round(result.block_time / dt))
+    t0 = result.t_steady
+    return measure_flux(events, t0, t0 + n_blocks * result.block_time, dt, block_steps=block_steps,
+                        n_blocks=int(n_blocks), steady=None, sample_steps=max(1, min(SAMPLE_STEPS, block_steps)))

@@ -35,7 +35,9 @@ def _write_fit_vs_wall(fits: list[dict], out_dir, figures: bool) -> None:
     if not good:
         return
     write_csv(out_dir / "fit_vs_wall.csv", {k: np.array([f[k] for f in good])
-                                            for k in ("fraction", "wall_s", "k", "k_err", "C", "C_err")})
+                                            for k in ("fraction", "wall_s", "k", "k_err", "C", "C_err", "k_formal", "C_formal",
+                                                      "k_method", "chi2_dof", "p_value", "blocks_min", "blocks_max",
+                                                      "n_unreliable")})
     if figures:
         from ..plotting.campaign import plot_fit_error_vs_wall
 
