@@ -192,8 +192,12 @@ def fig16_17() -> dict:
     fig16_single_pass.json) with its counting error, and chi2/dof of one common value across holes, for
     the paper's D^(3/2) scaling and for (D - k d)^(3/2). The counting error is Poisson, 1/sqrt(exits) of the
     early exits (the bins of docs/reproduction/fig16_single_pass.csv up to each measure's early scaled
-    time; one pass per hole, no replicas), so it is an estimate of the noise, not a replica spread."""
+    time; one pass per hole, no replicas), so it is an estimate of the noise, not a replica spread. The
+    common value is ``analysis.beverloo.fit_constant`` (``fit``: its formal, scaled and jackknife-over-holes
+    errors, the headline, chi2/dof, p and the warning, as every fit)."""
     from scipy.stats import chi2 as chi2_dist
+
+    from silo_lmp.analysis.beverloo import fit_constant
 
     js = json.loads((DOCS / "reproduction" / "fig16_single_pass.json").read_text())
     rows = _rows(DOCS / "reproduction" / "fig16_single_pass.csv")
@@ -218,9 +222,14 @@ def fig16_17() -> dict:
             mean = float(np.sum(w * v) / np.sum(w))
             chi2 = float(np.sum(w * (v - mean) ** 2))
             dof = int(m.sum() - 1)
+            fit = fit_constant(np.array(holes)[m], v, e)
+            assert math.isclose(fit.params["c"], mean, rel_tol=1e-12)     # the same weighted mean
             rec[label] = {"mean": mean, "relative_sd": float(np.std(v, ddof=1) / np.mean(v)),
                           "median_relative_counting_error": float(np.median(e / v)), "chi2_dof": chi2 / dof,
-                          "p_value": float(chi2_dist.sf(chi2, dof))}
+                          "p_value": float(chi2_dist.sf(chi2, dof)),
+                          "fit": record(fit, "docs/reproduction/fig16_single_pass.json",
+                                        f"one common early scaled flux over the holes ({label}), weighted by the "
+                                        "counting errors")}
         out[key] = rec
     return out
 

@@ -14,7 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from silo_lmp.analysis import ExitEvents, fit_beverloo, measure_flux, series_error
+from silo_lmp.analysis import ExitEvents, fit_beverloo, fit_exit_velocity, measure_flux, series_error
 from silo_lmp.analysis.lines import fit_lines, fit_text, fit_warning, series_text
 from silo_lmp.campaign.index import status_table
 from silo_lmp.commands.analyze import _report_line, beverloo_lines
@@ -86,6 +86,14 @@ def test_analyze_lines_show_the_flux_error_of_the_record():
     lines = beverloo_lines(res, 5.0)
     assert lines == fit_lines("Beverloo (D/d >= 5)", f.to_dict(), ("C", "k"))
     assert any(x.strip().startswith("WARNING: the model does not fit") for x in lines)
+    # the exit-velocity fit is printed the same way (headline, parts, warning)
+    D = np.arange(5.0, 15.0)
+    v = -2.0 * np.sqrt(D - 2.0) * (1 + 0.05 * np.sin(D))          # 5 % wiggle against errors of 0.2 %
+    vf = fit_exit_velocity(D, v, 0.002 * np.abs(v), k=2.0)
+    with_vy = beverloo_lines(SimpleNamespace(flux_fit=f, free_exponent_fit=None, vy_fit=vf), 5.0)
+    assert with_vy[len(lines):] == fit_lines("  exit v_y = A (D - k d)^1/2, k of the flux fit", vf.to_dict(), ("A",),
+                                             indent="    ")
+    assert any("WARNING" in x for x in with_vy[len(lines):])
 
 
 def test_run_recap_shows_the_analysis_flux_error(tmp_path):

@@ -14,7 +14,7 @@ Beverloo fits the **range** spread, half the spread of the parameter over fits w
 moved up by 0-2 holes and the upper cut down by 0-1 hole. The **headline** error (``errors``) is
 the largest; ``formal_errors`` keeps the formal one; chi2/dof, the p-value (weighted fits) and a
 warning when p < ``P_WARN``. ``n_bootstrap`` > 0 adds a case-resampling bootstrap of the points
-(fixed seed) to ``bootstrap``, for information (the headline uses the jackknife: deterministic,
+(whole holes drawn with replacement, each with all its seeds; fixed seed) to ``bootstrap``, for information (the headline uses the jackknife: deterministic,
 and defined for a handful of holes).
 
 Holes with D/d below ``min_ratio`` (default 5, as in the paper) are excluded.
@@ -22,7 +22,9 @@ d is the grain diameter: r_c for disks, the circumscribed 2.85 r_c for triangles
 Also: a free-exponent fit (C, k, beta), the exit-velocity fit
 v_y = A (D - k d)^(1/2) with k fixed from the flux fit (linear in A, closed
 form), the 3/2 law with k fixed (e.g. at the paper's value: how well it describes the data), and a
-straight line for mean |v_x| (Fig. 4). The liquid's head law v = (c1 H + c2)^(1/2) (Fig. 8) is a
+straight line for mean |v_x| (Fig. 4; also the clogging fit ln <s> = a + b D^2 on x = D^2), and a
+constant (``fit_constant``: the weighted mean of values that one number should describe, e.g. the
+single-pass collapse of Fig. 16, with chi2/dof saying whether it does). The liquid's head law v = (c1 H + c2)^(1/2) (Fig. 8) is a
 ``FitResult`` too (``analysis.head``).
 """
 
@@ -194,6 +196,8 @@ class FitResult:
             return p["A"] * np.clip(D - p["k"] * self.d, 0, None) ** VELOCITY_EXPONENT
         if self.model == "linear":
             return p["a"] + p["b"] * D
+        if self.model == "constant":
+            return np.full(D.shape, p["c"])
         if self.model == "torricelli":  # D is the head H here (analysis.head)
             return np.sqrt(np.clip(p["c1"] * D + p["c2"], 0, None))
         raise ValueError(self.model)
@@ -301,8 +305,11 @@ def fit_beverloo(D, flux, flux_err=None, d: float = 1.0, min_ratio: float = MIN_
     if n_bootstrap:
         rng = np.random.default_rng(seed)
         samples = []
+        holes = np.unique(Di)
+        members = [np.flatnonzero(Di == h) for h in holes]
         for _ in range(n_bootstrap):
-            pick = rng.integers(0, Di.size, Di.size)   # case resampling: holes drawn with replacement
+            # case resampling of whole points: holes drawn with replacement, each with all its seeds
+            pick = np.concatenate([members[j] for j in rng.integers(0, holes.size, holes.size)])
             if np.unique(Di[pick]).size < need:
                 continue
             try:
@@ -399,3 +406,35 @@ def fit_linear(D, y, err=None, d: float = 1.0, min_ratio: float = MIN_RATIO) -> 
     return _result("linear", ("a", "b"), {"a": float(p[0]), "b": float(p[1])},
                    {"a": float(np.sqrt(cov[0, 0])), "b": float(np.sqrt(cov[1, 1]))}, cov, chi2, dof, inc, d,
                    _safe(solve), D[inc], err is not None, 2 if err is not None else 3)
+
+
+def fit_constant(x, y, err=None) -> FitResult:
+    """One value for all points, y = c (weighted mean with errors, else the plain mean), with the same
+    uncertainty as every fit (``fit_uncertainty``: formal, scaled by sqrt(chi2/dof), jackknife over the
+    distinct x, headline = the largest; chi2/dof, p and a warning when p < ``P_WARN``: then the points
+    are not one value within their errors). x: what labels the points (e.g. the hole; replicas at one x
+    are left out together by the jackknife)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.shape != y.shape or x.ndim != 1:
+        raise ValueError("fit_constant: x and values must be 1-D arrays of the same length")
+    if err is not None:
+        err = np.asarray(err, dtype=float)
+        if err.shape != y.shape or np.any(~np.isfinite(err)) or np.any(err <= 0):
+            raise ValueError("fit_constant: errors must be finite, > 0 and one per point (None: unweighted)")
+    inc = np.isfinite(y) & np.isfinite(x)
+    need = 1 if err is not None else 2
+    if inc.sum() < need:
+        raise ValueError(f"fit_constant: {inc.sum()} finite points; need at least {need}")
+    xi, yi = x[inc], y[inc]
+    w = 1.0 / err[inc] ** 2 if err is not None else np.ones(yi.size)
+
+    def solve(m):
+        return np.array([float(np.sum(w[m] * yi[m]) / np.sum(w[m]))])
+
+    c = float(solve(np.ones(yi.size, bool))[0])
+    chi2 = float(np.sum(w * (yi - c) ** 2))
+    dof = int(yi.size - 1)
+    var = 1.0 / np.sum(w) if err is not None else (chi2 / dof if dof > 0 else np.nan) / yi.size
+    return _result("constant", ("c",), {"c": c}, {"c": float(np.sqrt(var))}, np.array([[var]]), chi2, dof, inc, 1.0,
+                   _safe(solve), xi, err is not None, need)

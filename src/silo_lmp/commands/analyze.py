@@ -276,13 +276,17 @@ def _report_line(name: str, r: RunReport) -> str:
 
 
 def beverloo_lines(res, min_ratio: float) -> list[str]:
-    """The printed lines of a set's Beverloo fits (``BeverlooReport``): the 3/2 fit and the free
-    exponent, each ``analysis.lines.fit_lines`` (headline errors, chi2/dof, p, parts, warning)."""
+    """The printed lines of a set's Beverloo fits (``BeverlooReport``): the 3/2 fit, the free
+    exponent and the exit v_y = A (D - k d)^(1/2) with the flux fit's k, each
+    ``analysis.lines.fit_lines`` (headline errors, chi2/dof, p, parts, warning)."""
     from ..analysis.lines import fit_lines
 
     lines = fit_lines(f"Beverloo (D/d >= {min_ratio:g})", res.flux_fit.to_dict(), ("C", "k"))
     if res.free_exponent_fit is not None:
         lines += fit_lines("  free exponent", res.free_exponent_fit.to_dict(), ("k", "beta"), indent="    ")
+    vy = getattr(res, "vy_fit", None)
+    if vy is not None:
+        lines += fit_lines("  exit v_y = A (D - k d)^1/2, k of the flux fit", vy.to_dict(), ("A",), indent="    ")
     return lines
 
 
