@@ -18,7 +18,8 @@ there is one, else from the dump), or a campaign's ``run_measure.Measured`` runs
   ``scene.model.settled_height``, N grain hull areas at packing 0.8 over W, ~50 % high for soft
   disks); ``head_source`` says which), one curve per hole;
 * single-pass curves (``single_pass``): ``single_pass_over_runs``;
-* with replicas (runs whose values carry ``replica``): ``replicas.csv`` and ``replicas`` (``replica_table``:
+* with replicas (runs whose values carry ``replica``): ``replicas.csv`` and ``replicas`` (``replica_table``, the
+  statistics of ``analysis.replicas.replica_stats``:
   per group, replica mean, sd, sd of the mean, mean per-run error, their ratio, chi2, p and a verdict), and
   per Beverloo group the fit of the replica means and the spread of k over replica sets
   (``beverloo_over_replicas``);
