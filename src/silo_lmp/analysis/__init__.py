@@ -16,7 +16,7 @@ import importlib
 _EXPORTS = {
     "FrameAnalysis": ".base",
     "FitResult": ".beverloo", "fit_beverloo": ".beverloo", "fit_exit_velocity": ".beverloo",
-    "fit_linear": ".beverloo", "fit_fixed_k": ".beverloo", "fit_liquid_velocity": ".head", "surface_heights": ".head",
+    "fit_linear": ".beverloo", "fit_fixed_k": ".beverloo", "fit_constant": ".beverloo", "fit_liquid_velocity": ".head", "surface_heights": ".head",
     "DumpIndex": ".dumpfile", "scan_dump": ".dumpfile", "write_dump": ".dumpfile",
     "DumpFormatError": ".errors", "ExitLogError": ".errors", "GeometryError": ".errors",
     "MissingColumnError": ".errors",
@@ -32,6 +32,7 @@ _EXPORTS = {
     "detect_equilibration": ".statistics", "error_vs_length": ".statistics",
     "statistical_inefficiency": ".statistics", "SeriesError": ".statistics", "series_error": ".statistics",
     "ErrorCurve": ".statistics", "ParamError": ".beverloo", "fit_uncertainty": ".beverloo",
+    "ReplicaStats": ".replicas", "replica_stats": ".replicas",
     "StressSnapshot": ".stress_snapshot", "grain_virial": ".stress_snapshot",
     "stress_snapshot": ".stress_snapshot",
     "GrainFrame": ".trajectory", "GrainTrajectory": ".trajectory", "open_trajectory": ".trajectory",
