@@ -55,6 +55,10 @@ def _same(committed: dict, fresh: dict, where: str) -> None:
         got = fresh[key]
         if isinstance(want, bool) or isinstance(want, int) and key in ("n", "n_cover", "dof", "blocks"):
             assert got == want, f"{where}.{key}: {got} != {want}"
+        elif key == "excess_sd" and isinstance(want, float):
+            # sqrt(sd^2 - <e^2>): near zero a rounding of sd^2 is amplified; compare the variances on the sd^2 scale
+            assert math.isclose(got ** 2, want ** 2, abs_tol=4 * RTOL * committed["sd"] ** 2), \
+                f"{where}.{key}: {got} != {want}"
         elif isinstance(want, (int, float)):
             assert math.isclose(got, want, rel_tol=RTOL, abs_tol=ATOL), f"{where}.{key}: {got} != {want}"
 
@@ -67,7 +71,7 @@ FLUX_SETS = [n for n, s in COMMITTED["sets"].items() if "prefixes" in s]
 
 
 def test_the_committed_json_has_the_sets_of_the_benchmark():
-    assert set(FLUX_SETS) == {"small", "default", "default_file", "default_t2e4", "default_file_t2e4"}
+    assert set(FLUX_SETS) == {"small", "default", "default_file", "default_long", "default_t2e4", "default_file_t2e4"}
     assert {"beverloo_small", "target"} <= set(COMMITTED["sets"])
 
 
