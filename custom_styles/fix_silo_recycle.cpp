@@ -306,10 +306,14 @@ void FixSiloRecycle::post_run()
 
 double FixSiloRecycle::inlet_speed() const
 {
-  if (!opt.vin_measured || recent_vy.empty()) return opt.vin;
-  double s = 0.0;
-  for (double v : recent_vy) s += v;
-  return s / recent_vy.size();
+  if (!opt.vin_measured) return opt.vin;
+  double v = opt.vin;    // the starting speed before any exit
+  if (!recent_vy.empty()) {
+    double s = 0.0;
+    for (double u : recent_vy) s += u;
+    v = s / recent_vy.size();
+  }
+  return opt.vmax ? std::min(v, *opt.vmax) : v;    // the cap applies to both (vmax keyword)
 }
 
 tagint FixSiloRecycle::grain_id(int i) const

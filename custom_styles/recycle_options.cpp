@@ -16,7 +16,8 @@ using namespace LAMMPS_NS;
 namespace {
 // keywords that take one number
 const char *const NUMBER_KEYS[] = {"base_y", "x_lo",    "x_hi",   "diameter", "drop",  "strip",
-                                   "gap",    "contact", "jitter", "park",     "rearm", "hold"};
+                                   "gap",    "contact", "jitter", "park",     "rearm", "hold",
+                                   "vmax"};
 
 bool is_number_key(const std::string &key)
 {
@@ -53,6 +54,7 @@ void LAMMPS_NS::parse_recycle_options(LAMMPS *lmp, const char *style, int narg, 
       else if (key == "jitter") opt.jitter = v;
       else if (key == "park") opt.park = v;
       else if (key == "rearm") opt.rearm = v;
+      else if (key == "vmax") opt.vmax = v;
       else opt.hold = v;
       iarg += 2;
     } else if (key == "sync") {
@@ -154,6 +156,11 @@ int LAMMPS_NS::validate_recycle_options(LAMMPS *lmp, const char *style, RecycleO
   if (opt.vin_window < 1)
     error->all(FLERR, "{}: vin measured window must be >= 1, got {}", style, opt.vin_window);
   if (opt.vin < 0.0) error->all(FLERR, "{}: inlet speed must be >= 0, got {}", style, opt.vin);
+  if (opt.vmax && !(*opt.vmax > 0.0))
+    error->all(FLERR, "{}: vmax must be > 0, got {}", style, *opt.vmax);
+  if (opt.vmax && !opt.vin_measured)
+    error->all(FLERR, "{}: vmax caps the measured inlet speed; with 'vin constant' leave it out",
+               style);
   if (opt.seed <= 0)
     error->all(FLERR, "{}: seed must be a positive integer, got {}", style, opt.seed);
   if (opt.sync < 1)

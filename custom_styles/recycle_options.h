@@ -37,6 +37,8 @@ struct RecycleOptions {
   bool vin_measured = true;     // inlet speed: mean abs(vy) at the crossing of the last exits
   int vin_window = 50;          // ... of this many exits
   double vin = 1.0;             // the speed before any exit (measured) or always (constant)
+  std::optional<double> vmax;   // cap on the measured inlet speed (none: no cap), so that a
+                                // fast outflow cannot feed itself back (docs/recycler.md)
   std::optional<double> gap;    // clearance above the landing height; default 0.05 diameter
   double contact = 0.0;         // minimum centre distance; 0 = r_i + r_j
   bool orient_random = true;    // rigid grains: random rotation when recycled

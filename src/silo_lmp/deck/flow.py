@@ -29,6 +29,26 @@ JAM_FALL_TIMES = 20.0
 UNJAM_SEED_OFFSET = 13
 
 
+#: cap on the measured entry speed in units of sqrt(g D) (``entry_speed_cap``)
+ENTRY_SPEED_CAP_FACTOR = math.sqrt(2.0)
+
+
+def entry_speed_cap(scene) -> float:
+    """Cap on the measured entry speed of recycled grains (``vmax`` of fix silo/recycle,
+    docs/recycler.md): sqrt(2 g D), the speed of a fall from rest through one hole width
+    D = container.hole.
+
+    The paper enters recycled grains "downward, similar in magnitude to the outflow velocity"
+    (Sec. III C); the fix measures it (mean abs(vy) of the last 50 exits). An orifice-controlled
+    flow leaves slower than a free fall from an arch spanning the hole, sqrt(g D) (0.73-0.98
+    sqrt(g D) at W = 50 d, D = 6-18 d, docs/validation.md), so the cap, sqrt(2) above that, does
+    not bind there. A faster outflow means the column falls as a plug: re-entering at its speed
+    hands the plug's momentum back to the top and feeds the acceleration; capped, the entry speed
+    no longer depends on the outflow beyond the cap (the measured range: docs/recycler.md).
+    """
+    return math.sqrt(ENTRY_SPEED_CAP_FACTOR ** 2 * scene.gravity * scene.container.hole)
+
+
 def jam_steps(layout: SiloLayout) -> int:
     """Default jam window in steps (a multiple of protocol.flow.every): protocol.flow.jam_time,
     else JAM_FALL_TIMES sqrt(d/g)."""
@@ -72,6 +92,7 @@ class RecyclerStage:
             rigid_fix="integrate" if g.model == "triangle" else None,
             drop=fl.drop_depth / g.diameter, strip=width / fl.strips,
             vin=fl.entry_speed, seed=s.seed + RECYCLE_SEED_OFFSET, log=EXIT_LOG,
+            vmax=entry_speed_cap(s) if fl.mode == "recycle" and fl.entry_speed is None else None,
             append=True if self.resume else None,
             comment=what + ("\n(its counts, random stream and exited grains are read from the restart file; the exit "
                             "log,\ncut at the restart step by silo-lmp, is continued)" if self.resume else ""),

@@ -51,7 +51,8 @@ class RecycleFix(Command):
     walls), ``diameter`` (grain diameter d). ``rigid_fix`` set -> grains are the bodies
     of that ``fix rigid/small`` (grain id = molecule id); otherwise each atom is a grain.
     ``vin`` a number means a constant inlet speed; otherwise it is measured (mean abs(vy)
-    of the last ``vin_window`` exits, starting at ``vin_initial``; give both or neither).
+    of the last ``vin_window`` exits, starting at ``vin_initial``; give both or neither),
+    capped at ``vmax`` if set (a measured speed only).
     Every other field left at None takes the fix's default (docs/recycler.md).
     """
 
@@ -68,6 +69,7 @@ class RecycleFix(Command):
     vin: float | None = None
     vin_window: int | None = None
     vin_initial: float | None = None
+    vmax: float | None = None
     gap: float | None = None
     contact: float | None = None
     orient: str | None = None
@@ -104,7 +106,7 @@ class RecycleFix(Command):
             raise ValueError(f"RecycleFix.orient: expected one of {ORIENTS}, got {self.orient!r}")
         if self.drop is not None and self.drop < 0:
             raise ValueError(f"RecycleFix.drop: expected >= 0 grain diameters, got {self.drop}")
-        for f in ("strip", "gap", "vin"):
+        for f in ("strip", "gap", "vin", "vmax"):
             v = getattr(self, f)
             if v is not None and not v > 0:
                 raise ValueError(f"RecycleFix.{f}: expected a positive number or None, got {v!r}")
@@ -117,6 +119,8 @@ class RecycleFix(Command):
             raise ValueError(f"RecycleFix.vin_window: a measured inlet speed needs vin=None, got vin={self.vin!r}")
         if self.vin_window is not None and (int(self.vin_window) != self.vin_window or self.vin_window < 1):
             raise ValueError(f"RecycleFix.vin_window: expected an integer >= 1 exits, got {self.vin_window!r}")
+        if self.vmax is not None and self.vin is not None:
+            raise ValueError(f"RecycleFix.vmax: caps a measured inlet speed, so it needs vin=None, got vin={self.vin!r}")
         if self.vin_initial is not None and self.vin_initial < 0:
             raise ValueError(f"RecycleFix.vin_initial: expected >= 0, got {self.vin_initial}")
         if self.jitter is not None and not 0 <= self.jitter <= 1:
@@ -157,6 +161,8 @@ class RecycleFix(Command):
             parts += ["vin", "constant", _num(self.vin)]
         elif self.vin_window is not None:
             parts += ["vin", "measured", str(int(self.vin_window)), _num(self.vin_initial)]
+        if self.vmax is not None:
+            parts += ["vmax", _num(self.vmax)]
         if self.gap is not None:
             parts += ["gap", _num(self.gap)]
         if self.contact is not None:
