@@ -85,6 +85,8 @@ BASE = [
         ("base_y 0 x_lo 0 x_hi 10 diameter 1 mode periodic", "periodic"),
         ("base_y 0 x_lo 0 x_hi 10 diameter 1 vin fast", "vin"),
         ("base_y 0 x_lo 0 x_hi 10 diameter 1 jitter 2", "jitter"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 vmax 0", "vmax"),
+        ("base_y 0 x_lo 0 x_hi 10 diameter 1 vin constant 2 vmax 3", "vmax"),
     ],
 )
 def test_bad_fix_arguments_name_the_key(args, words):

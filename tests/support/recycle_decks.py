@@ -197,7 +197,7 @@ class SiloDeck:
         if self.final_dump:
             L.append(f"write_dump all custom final.dump {cols} modify sort id format float %.15g")
         if self.use_recycler:
-            L.append('print "FINAL exits $(f_rec) recycled $(f_rec[2]) parked $(f_rec[3]) pending $(f_rec[4]) natoms $(atoms)"')
+            L.append('print "FINAL exits $(f_rec) recycled $(f_rec[2]) parked $(f_rec[3]) pending $(f_rec[4]) natoms $(atoms) vin $(f_rec[5])"')
         return "\n".join(L) + "\n"
 
 

@@ -11,6 +11,7 @@ The functions take a normalised ``Scene`` (they read it, they do not import its 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 from .errors import SceneError
 from .geometry import SETTLED_PACKING, SiloLayout, settled_height
@@ -173,6 +174,62 @@ def check_applies(s) -> None:
                              "written: use phases: [settle]")
 
 
+#: continuous feed in narrow silos (docs/recycler.md, "Narrow silos"; measured by
+#: validation/narrow_silo_feed.py: disks, granular walls, D = 5, 10, 20 d, W = 1.2-4 D, head about
+#: 4.9 D). Rows (largest D/d of the row, refuse below W/D with rotation, without rotation): a hole
+#: up to 5 d uses the D = 5 d row, up to 10 d the D = 10 d row, wider ones the D = 20 d row; each
+#: refusal limit is the smallest measured W/D at which that hole's feed was steady
+FEED_REFUSE = ((5.0, 1.2, 1.5), (10.0, 1.5, 2.0), (20.0, 2.0, 2.0))
+#: W >= this x D was steady at every measured hole, with and without rotation; below it: warning
+FEED_STEADY_RATIO = 2.0
+#: beyond the largest measured hole (d), W < FEED_UNMEASURED_RATIO D is warned about
+FEED_MEASURED_HOLE = FEED_REFUSE[-1][0]
+FEED_UNMEASURED_RATIO = 2.5
+
+
+def feed_refuse_ratio(hole_d: float, rotation: bool) -> tuple[float, float]:
+    """(W/D below which the feed is refused, the D/d it was measured at) for a hole of hole_d grain
+    diameters (``FEED_REFUSE``)."""
+    for top, with_rot, without in FEED_REFUSE:
+        if hole_d <= top:
+            return (with_rot if rotation else without), top
+    return FEED_REFUSE[-1][1 if rotation else 2], FEED_MEASURED_HOLE
+
+
+class NarrowSiloWarning(RuntimeWarning):
+    """A continuous feed in the measured marginal range of W/D (docs/recycler.md)."""
+
+
+def check_feed(s) -> None:
+    """The continuous feed needs a column that the hole, not its own fall, controls: refuse
+    container.width / container.hole in the measured unsafe range and warn in the marginal one
+    (docs/recycler.md, "Narrow silos")."""
+    g, c, fl = s.grains, s.container, s.protocol.flow
+    if fl.mode != "recycle" or c.hole <= 0:
+        return
+    ratio, hole_d = c.width / c.hole, c.hole / g.diameter
+    disks = g.model == "disk"
+    where = (f"container.width / container.hole = {c.width:g} / {c.hole:g} = {ratio:.3g} "
+             f"(D = {hole_d:.3g} d, grains.rotation = {str(bool(g.rotation)).lower()})")
+    if disks:
+        limit, at = feed_refuse_ratio(hole_d, bool(g.rotation))
+        if ratio < limit:
+            raise SceneError(
+                "container.width", c.width,
+                f"{where}: the continuous feed drifted or failed below W = {limit:g} D (measured at D = {at:g} d"
+                f"{'' if g.rotation else ' without rotation'}: the column falls as a plug, docs/recycler.md); "
+                f"use container.width >= {limit * c.hole:.4g} or a smaller container.hole, or protocol.flow.mode: single")
+    if ratio < FEED_STEADY_RATIO:
+        what = "measured steady only at some holes" if disks else "measured for disks only"
+        warnings.warn(f"{where}: marginal for the continuous feed below W = {FEED_STEADY_RATIO:g} D ({what}; "
+                      f"docs/recycler.md): check the flux's drift, or use container.width >= "
+                      f"{FEED_STEADY_RATIO * c.hole:.4g}", NarrowSiloWarning, stacklevel=2)
+    elif hole_d > FEED_MEASURED_HOLE and ratio < FEED_UNMEASURED_RATIO:
+        warnings.warn(f"{where}: the continuous feed was measured steady at W >= {FEED_STEADY_RATIO:g} D only "
+                      f"up to D = {FEED_MEASURED_HOLE:g} d (docs/recycler.md): check the flux's drift, or use "
+                      f"container.width >= {FEED_UNMEASURED_RATIO * c.hole:.4g}", NarrowSiloWarning, stacklevel=2)
+
+
 def check_cost(s) -> None:
     """Refuse scenes whose size would make the run hang for a long time without a word."""
     g, w = s.grains, s.container.walls
@@ -207,4 +264,4 @@ def check_fits(s) -> None:
 
 #: the checks ``Scene.check`` runs, in this order (the first refusal is reported)
 SCENE_CHECKS = (check_identity, check_container, check_fill_and_settle, check_flow, check_guards,
-                check_outputs, check_applies, check_cost, check_fits)
+                check_outputs, check_applies, check_feed, check_cost, check_fits)
