@@ -23,6 +23,9 @@ and on the per-exit series, blocking or autocorrelation, the larger). Verdict:
 * ``drifting``: finished with N constant but a drift beyond that;
 * ``failed``: a LAMMPS error (lost grain, escape guard, recycled grain above the box top) or N changed.
 
+The scenes skip the scene check that this measurement sets (``check_feed``, which refuses the unsafe
+range); every other check applies.
+
 Result: one JSON record per run (appended to --results as it finishes). ``--no-run`` recomputes the
 records of --results from the run folders in --work (the analysis only).
 """
@@ -45,7 +48,13 @@ from silo_lmp.analysis.flux import measure_flux
 from silo_lmp.deck import write_deck
 from silo_lmp.deck.flow import entry_speed_cap
 from silo_lmp.lmp import lammps_env
+from silo_lmp.scene import model as scene_model
 from silo_lmp.scene import scene_from_dict
+from silo_lmp.scene.checks import SCENE_CHECKS, check_feed
+
+# this script measures the range that scene/checks.py check_feed refuses (from this measurement),
+# so its scenes are validated by every scene check but that one
+scene_model.SCENE_CHECKS = tuple(c for c in SCENE_CHECKS if c is not check_feed)
 
 SEED = 12345
 THERMO = 1000
