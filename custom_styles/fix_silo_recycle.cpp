@@ -92,7 +92,7 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
   restart_global = 1;    // the global state goes into restart files (write_restart / restart)
 
   nexit = nrecycled = nparked = ncalls = 0;
-  last_vin = opt.vin;
+  last_vin = inlet_speed();    // the starting speed (capped by vmax)
   last_hmin = last_hmax = base_y;
   moved_to_park = 0;
   park_pitch = -1.0;

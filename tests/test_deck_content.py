@@ -106,6 +106,19 @@ def test_wall_types_render_their_commands():
     assert SiloLayout(disk(container=Container(width=15, hole=5, walls=Walls(type="elastic"))).normalised()).sides == []
 
 
+def test_the_measured_entry_speed_is_capped_at_sqrt_2_g_D():
+    """docs/recycler.md: the deck caps the measured entry speed (vmax) at sqrt(2 g D); a constant
+    entry speed and the modes without a feed get no cap."""
+    import math
+    s = disk()
+    cap = math.sqrt(2.0 * s.normalised().gravity * s.container.hole)
+    rec = lines(s)
+    assert has(rec, rf"^fix recycle grains silo/recycle .* vmax {cap!r}( |$)")
+    assert not has(lines(disk(protocol=Protocol(flow=Flow(entry_speed=3.0)))), r"vmax")
+    assert not has(lines(disk(protocol=Protocol(flow=Flow(mode="single")))), r"vmax")
+    assert not has(lines(disk(protocol=Protocol(flow=Flow(mode="periodic")))), r"vmax")
+
+
 def test_flow_modes():
     rec = lines(disk())
     assert has(rec, r"^fix recycle grains silo/recycle .*mode recycle") and has(rec, r'^run \$\{flow_n\} pre yes post no every 100 "silo_recycle recycle"$')

@@ -21,6 +21,7 @@ def test_render_writes_only_what_is_set():
     assert full == line + (" mode recycle place lowest drop 2.0 vin measured 50 1.0 orient random jitter 0.5"
                            " seed 5871 log exits.log append no sync 10")
     assert _fix(vin=2.0).render() == line + " vin constant 2.0"
+    assert _fix(vmax=14.0).render() == line + " vmax 14.0"
     assert RecycleRun(_fix(), 1000, 250).render() == 'run 1000 pre yes post no every 250 "silo_recycle recycle"'
     assert RecycleRun(_fix(mode="periodic"), 1000).render() == "run 1000"
 
@@ -41,6 +42,8 @@ def test_render_writes_only_what_is_set():
         (dict(vin_window=50), "vin_window"),
         (dict(vin=1.0, vin_window=50, vin_initial=1.0), "vin_window"),
         (dict(seed=0), "seed"),
+        (dict(vmax=0.0), "vmax"),
+        (dict(vin=1.0, vmax=5.0), "vmax"),
     ],
 )
 def test_bad_values_name_the_field(kw, field):
@@ -69,5 +72,9 @@ def test_rendered_line_is_accepted_by_lammps(tmp_path):
         lmp.command("unfix recycle")
         lmp.command(_fix().render())
         assert lmp.extract_fix("recycle", 0, 1, 4) == 1.0
+        # vmax caps the measured speed, the starting speed included
+        lmp.command("unfix recycle")
+        lmp.command(_fix(vin_window=50, vin_initial=3.0, vmax=2.5).render())
+        assert lmp.extract_fix("recycle", 0, 1, 4) == 2.5  # f_recycle[5] before any recycle: min(V0, vmax)
     finally:
         lmp.close()
