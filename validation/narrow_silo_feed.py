@@ -1,7 +1,7 @@
 """Where the continuous feed is steady in narrow silos (issue 22, item 2): W/D and W in d.
 
 Usage:  python validation/narrow_silo_feed.py --work DIR [--holes 5 10] [--ratios 1.2 1.5 2 2.5 3]
-            [--rotation on off] [--rules capped measured] [--walls granular] [--flow-steps 80000] [--results FILE]
+            [--rotation on off] [--rules capped measured] [--walls granular] [--head 5] [--flow-steps 80000] [--results FILE]
             [--no-run]
         (one LAMMPS run at a time; under the project's run slots: ``lmpslot python ...``)
 
@@ -68,8 +68,9 @@ Z_STEADY = 3.0
 HEAD_FACTOR = 5.0
 
 
-def scene(hole: float, width: float, rotation: bool, flow_steps: int, walls: str = "granular"):
-    g = {"model": "disk", "n": round(HEAD_FACTOR * hole * width)}
+def scene(hole: float, width: float, rotation: bool, flow_steps: int, walls: str = "granular",
+          head: float = HEAD_FACTOR):
+    g = {"model": "disk", "n": round(head * hole * width)}
     if not rotation:
         g.update(rotation=False, transverse=False)
     return scene_from_dict({
@@ -80,8 +81,9 @@ def scene(hole: float, width: float, rotation: bool, flow_steps: int, walls: str
     })
 
 
-def run_folder(work: Path, hole: float, ratio: float, rotation: bool, rule: str, walls: str = "granular") -> Path:
-    tail = "" if walls == "granular" else f"_{walls}"
+def run_folder(work: Path, hole: float, ratio: float, rotation: bool, rule: str, walls: str = "granular",
+               head: float = HEAD_FACTOR) -> Path:
+    tail = ("" if walls == "granular" else f"_{walls}") + ("" if head == HEAD_FACTOR else f"_head{head:g}")
     return work / f"D{hole:g}_r{ratio:g}_{'rot' if rotation else 'norot'}_{rule}{tail}"
 
 
@@ -171,32 +173,33 @@ def analyse(folder: Path, rec: dict, sc) -> dict:
 
 
 def run_one(work: Path, hole: float, ratio: float, rotation: bool, rule: str, flow_steps: int,
-            walls: str = "granular") -> dict:
+            walls: str = "granular", head: float = HEAD_FACTOR) -> dict:
     width = round(ratio * hole, 6)
-    sc = scene(hole, width, rotation, flow_steps, walls)
-    folder = run_folder(work, hole, ratio, rotation, rule, walls)
+    sc = scene(hole, width, rotation, flow_steps, walls, head)
+    folder = run_folder(work, hole, ratio, rotation, rule, walls, head)
     prepare(folder, sc, rule)
     t0 = time.monotonic()
     p = subprocess.run([str(Path(sys.executable).with_name("lmp")), "-in", "in.silo", "-log", "log.lammps"],
                        cwd=folder, capture_output=True, text=True, env=lammps_env())
     (folder / "stdout.txt").write_text(p.stdout + p.stderr)
-    rec = base_record(hole, ratio, width, rotation, rule, sc, flow_steps, walls)
+    rec = base_record(hole, ratio, width, rotation, rule, sc, flow_steps, walls, head)
     rec.update({"returncode": p.returncode, "wall_time_s": round(time.monotonic() - t0, 1), **parse(p.stdout + p.stderr)})
     rec.update(analyse(folder, rec, sc))
     return rec
 
 
-def base_record(hole, ratio, width, rotation, rule, sc, flow_steps, walls="granular") -> dict:
+def base_record(hole, ratio, width, rotation, rule, sc, flow_steps, walls="granular", head=HEAD_FACTOR) -> dict:
     return {"D": hole, "W_over_D": ratio, "W": width, "W_minus_D": round(width - hole, 6),
-            "rotation": rotation, "rule": rule, "walls": walls, "N": sc.grains.n, "seed": SEED,
-            "flow_steps": flow_steps}
+            "rotation": rotation, "rule": rule, "walls": walls, "head_factor": head, "N": sc.grains.n,
+            "seed": SEED, "flow_steps": flow_steps}
 
 
 def reanalyse(work: Path, rec: dict) -> dict:
-    walls = rec.get("walls", "granular")
-    sc = scene(rec["D"], rec["W"], rec["rotation"], rec["flow_steps"], walls)
-    folder = run_folder(work, rec["D"], rec["W_over_D"], rec["rotation"], rec["rule"], walls)
-    keep = base_record(rec["D"], rec["W_over_D"], rec["W"], rec["rotation"], rec["rule"], sc, rec["flow_steps"], walls)
+    walls, head = rec.get("walls", "granular"), rec.get("head_factor", HEAD_FACTOR)
+    sc = scene(rec["D"], rec["W"], rec["rotation"], rec["flow_steps"], walls, head)
+    folder = run_folder(work, rec["D"], rec["W_over_D"], rec["rotation"], rec["rule"], walls, head)
+    keep = base_record(rec["D"], rec["W_over_D"], rec["W"], rec["rotation"], rec["rule"], sc, rec["flow_steps"], walls,
+                       head)
     keep.update({"returncode": rec.get("returncode"), "wall_time_s": rec.get("wall_time_s")})
     keep.update(parse((folder / "stdout.txt").read_text()))
     keep.update(analyse(folder, keep, sc))
@@ -230,6 +233,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rotation", nargs="+", choices=["on", "off"], default=["on", "off"])
     ap.add_argument("--rules", nargs="+", choices=["capped", "measured"], default=["capped", "measured"])
     ap.add_argument("--walls", nargs="+", choices=["granular", "rough", "elastic", "periodic"], default=["granular"])
+    ap.add_argument("--head", type=float, default=HEAD_FACTOR, help="N = round(HEAD x D x W)")
     ap.add_argument("--flow-steps", type=int, default=80000)
     ap.add_argument("--results", type=Path, default=None, help="JSON-lines file the records are appended to")
     ap.add_argument("--no-run", action="store_true", help="re-analyse the --results records from --work")
@@ -247,7 +251,7 @@ def main(argv=None) -> int:
             for hole in a.holes:
                 for ratio in a.ratios:
                     for rot in a.rotation:
-                        rec = run_one(a.work, hole, ratio, rot == "on", rule, a.flow_steps, walls)
+                        rec = run_one(a.work, hole, ratio, rot == "on", rule, a.flow_steps, walls, a.head)
                         print(json.dumps(rec), flush=True)
                         if a.results:
                             with a.results.open("a") as fh:

@@ -216,8 +216,8 @@ def check_feed(s) -> None:
         if ratio < limit:
             raise SceneError(
                 "container.width", c.width,
-                f"{where}: the continuous feed drifted or failed below W = {limit:g} D (measured at D = {at:g} d"
-                f"{'' if g.rotation else ' without rotation'}: the column falls as a plug, docs/recycler.md); "
+                f"{where}: the continuous feed was not measured steady below W = {limit:g} D (D = {at:g} d"
+                f"{'' if g.rotation else ' without rotation'}; narrower, the column falls as a plug: docs/recycler.md); "
                 f"use container.width >= {limit * c.hole:.4g} or a smaller container.hole, or protocol.flow.mode: single")
     if ratio < FEED_STEADY_RATIO:
         what = "measured steady only at some holes" if disks else "measured for disks only"
