@@ -14,21 +14,19 @@ scene:
     flow: {mode: recycle, steps: 120000}
   outputs: {thermo: 1000}
 sweep:
-  zip:       # run order: the granular curve first, then t (every granular width), r, p, e
-    curve:                [g, g, g, g, g, g, g, t, t, t, t, t, t, t, r, r, r, r, r, p, p, p, p,
-                          e, e, e]
-    container.walls.type: [granular, granular, granular, granular, granular, granular, granular,
-                          granular, granular, granular, granular, granular, granular, granular,
-                          rough, rough, rough, rough, rough, periodic, periodic, periodic,
-                          periodic, elastic, elastic, elastic]
-    grains.rotation:      [true, true, true, true, true, true, true, false, false, false, false,
-                          false, false, false, true, true, true, true, true, true, true, true,
-                          true, true, true, true]
-    grains.transverse:    [true, true, true, true, true, true, true, false, false, false, false,
-                          false, false, false, true, true, true, true, true, true, true, true,
-                          true, true, true, true]
-    container.width:      [12, 15, 20, 30, 40, 60, 80, 12, 15, 20, 30, 40, 60, 80, 12, 20, 30,
-                          40, 60, 12, 20, 40, 60, 12, 20, 40]
+  zip:       # run order: the granular curve first, then t (every granular width from 20 d), r, p, e
+    # W = 12 d (all curves) and t at W = 15 d are left out: the continuous feed is not steady there
+    # (the column falls as a plug) and the scene check refuses them (docs/recycler.md, Narrow silos)
+    curve:                [g, g, g, g, g, g, t, t, t, t, t, r, r, r, r, p, p, p, e, e]
+    container.walls.type: [granular, granular, granular, granular, granular, granular,
+                          granular, granular, granular, granular, granular,
+                          rough, rough, rough, rough, periodic, periodic, periodic, elastic, elastic]
+    grains.rotation:      [true, true, true, true, true, true, false, false, false, false, false,
+                          true, true, true, true, true, true, true, true, true]
+    grains.transverse:    [true, true, true, true, true, true, false, false, false, false, false,
+                          true, true, true, true, true, true, true, true, true]
+    container.width:      [15, 20, 30, 40, 60, 80, 20, 30, 40, 60, 80, 20, 30, 40, 60, 20, 40, 60,
+                          20, 40]
   derived:
     grains.n: "round(50 * container.width)"     # N proportional to W: the same head for every W
   name: "{curve}_W{container.width:g}"
