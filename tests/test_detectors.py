@@ -218,3 +218,61 @@ def test_a_jammed_run_says_jammed_and_suggests_a_command_that_works(tmp_path, ca
     assert cmd[0] == "silo-lmp"
     assert cli_main(cmd[1:] + ["--quiet", "--no-figures"]) == 0
     assert (out / "analysis" / "run" / "analysis.json").is_file()
+
+
+def test_a_column_still_falling_within_the_limit_is_not_blamed_on_dt():
+    """A W = 4 d column of 300 disks kept KE per grain ~10-20 over its settle chunks at dt = 1e-3 and at
+    4e-4 alike (validation/results/stability_gaps.jsonl): within the stability limit the verdict says the
+    grains are still moving (a column still falling), refuses the write-up, and does not ask for a lower dt."""
+    from silo_lmp.deck.stability import analyze
+    from silo_lmp.scene import SiloLayout
+
+    narrow = Scene(name="det", grains=Grains(n=300), container=Container(width=4.0, hole=2.0)).normalised()
+    kes = [11, 33, 49, 56, 50, 46, 39, 29, 20, 17, 19, 19]
+    v = settle_verdict(settle_log(kes), RunContext(narrow, analyze(SiloLayout(narrow))))
+    assert v.state == "moving" and v.failed
+    assert "lower dt" not in v.message and "still falling" in v.message and "container.width" in v.message
+    # the same series above the limit is still blamed on the integration
+    import dataclasses
+
+    fast = dataclasses.replace(narrow, dt=3e-3).normalised()
+    v = settle_verdict(settle_log(kes), RunContext(fast, analyze(SiloLayout(fast))))
+    assert v.state == "boiling" and "lower dt" in v.message
+
+
+def test_frictional_piles_rest_far_lower_and_a_flat_ke_is_named_as_chatter():
+    """With static friction the default rest criterion is 1e-10 m g d (1e-9 for the paper's disks): the
+    flat KE of springs chattering at the cap (1e-7 ... 6e-7 measured) is not called at rest; the verdict
+    names the spring mode. Without friction it stays 1e-4 m g d (the paper's creeping piles)."""
+    from silo_lmp.deck.stability import analyze
+    from silo_lmp.scene import SiloLayout
+
+    fr = Scene(name="det", dt=1.1e-3, grains=Grains(n=300, friction_kt=1e5), container=Container(width=15, hole=5)).normalised()
+    assert fr.protocol.settle.rest_ke == pytest.approx(1e-9)
+    assert scene().protocol.settle.rest_ke == pytest.approx(REST)
+    kes = [30, 20, 5e-2, 4e-3, 3e-4, 9e-5, 1e-2, 1e-5, 6e-6, 5e-6, 4e-6, 3e-6, 2e-6, 1e-6, 1e-6, 9e-7, 8e-7,
+           7e-7, 7e-7, 6e-7]  # kt100000_dt0.0011
+    v = settle_verdict(settle_log(kes), RunContext(fr, analyze(SiloLayout(fr))))
+    assert v.state == "creeping" and "chatter at the Coulomb cap" in v.message and "tangential spring mode" in v.message
+
+
+def test_exit_speed_growth_is_reported_naming_hole_over_width():
+    """D = 14 d in W = 15 d: the exit speed grew 14.1 -> 20.9 over 10 time units of recycled flow (the
+    recycler re-enters grains at the exit speed); D = 5 d stayed at 4.0. Synthetic exit logs with those
+    speeds: the first is reported, the second not."""
+    from silo_lmp.run_folder.exit_log import EXIT_LOG_MAGIC
+    from silo_lmp.runner.detectors import exit_speed_growth
+
+    def log(v_start, v_end, steps=10000, n=600):
+        rows = [EXIT_LOG_MAGIC, "# columns: step id x vx vy"]
+        for i in range(n):
+            step = 1000 + round(i * (steps - 1000) / n)
+            v = v_start + (v_end - v_start) * i / (n - 1)
+            rows.append(f"{step} {i % 300 + 1} 0.0 0.0 {-v}")
+        return "\n".join(rows) + "\n"
+
+    opened = L.HOLE_OPENED.deck(step=0, atoms=300)
+    wide = Scene(name="det", grains=Grains(n=300), container=Container(width=15, hole=14.0)).normalised()
+    msg = exit_speed_growth(wide, opened, log(12.0, 21.0))
+    assert msg and "container.hole / container.width = 0.93" in msg and "energy grows" in msg
+    assert exit_speed_growth(scene(), opened, log(4.0, 4.06)) is None

@@ -70,8 +70,12 @@ def test_stability_check_includes_the_spring_mode(rotation):
     lim = [lim for lim in st.limits if lim.mode == "tangential spring mode"]
     assert len(lim) == 1
     rate = SPIN_RATE if rotation else SLIDE_RATE_NO_ROTATION
-    assert lim[0].dt_max == pytest.approx(verlet_limit(rate * kt, 0.0))
-    assert lim[0].keys == (("grains.friction_kt", kt),)
+    # the spring (lattice rate) with its dashpot gamma_s = 100 (typical pile, 4.5 of 6 contacts): a
+    # sticking contact is linear, both act on the same sliding coordinate
+    gs = 100.0
+    assert lim[0].dt_max == pytest.approx(verlet_limit(rate * kt, rate * 4.5 / 6 * gs))
+    assert lim[0].dt_max < 0.8 * verlet_limit(rate * kt, 0.0)
+    assert lim[0].keys == (("grains.friction_kt", kt), ("grains.gamma_s", gs))
     # no spring limit when the option is off
     assert not [x for x in analyze(SiloLayout(disk().normalised())).limits
                 if x.mode == "tangential spring mode"]
@@ -84,6 +88,35 @@ def test_stiff_spring_refused_at_the_paper_dt_naming_kt():
     assert "grains.friction_kt" in ei.value.keys
     h = 2.0 / math.sqrt(SPIN_RATE * kt)
     check_timestep(SiloLayout(disk(dt=0.5 * h, friction_kt=kt).normalised()), strict=True)
+
+
+def gaps_scene(dt, kt):
+    """validation/stability_gaps.py's frictional silo: 300 disks, W = 15, D = 5, fill packing 0.45."""
+    from silo_lmp.scene import Fill, Protocol
+
+    return Scene(name="gaps", dt=dt, grains=Grains(n=300, friction_kt=kt), container=Container(width=15, hole=5),
+                 protocol=Protocol(fill=Fill(packing=0.45))).normalised()
+
+
+SPRING_MEASURED = [  # k_t, dt that came to rest (KE per grain < 1e-12 within 20 time units), dt whose KE stayed
+    (1e5, 6e-4, 1.0e-3),  # flat (1e-7 ... 6e-7 per grain: the springs chatter at the Coulomb cap); gamma_s = 100
+    (1e5, 6e-4, 1.1e-3),
+    (1e4, 1.0e-3, 1.6e-3),
+    (1e3, 1.0e-3, 1.5e-3),
+]
+
+
+@pytest.mark.parametrize("kt,rests,flat", SPRING_MEASURED)
+def test_spring_mode_with_gamma_s_refuses_the_measured_chatter(kt, rests, flat):
+    """validation/results/stability_gaps.jsonl: with gamma_s left out the old limit 2 / sqrt(24 k_t / m)
+    accepted the flat piles (k_t = 1e5 at 0.78 and 0.85 of it); with the dashpot in the mode the check
+    accepts the dt that came to rest and refuses those that chattered."""
+    check_timestep(SiloLayout(gaps_scene(rests, kt)))
+    with pytest.raises(StabilityError) as ei:
+        check_timestep(SiloLayout(gaps_scene(flat, kt)))
+    assert "grains.friction_kt" in ei.value.keys and "never comes to rest" in str(ei.value)
+    if kt == 1e5:
+        assert flat < 2.0 / math.sqrt(SPIN_RATE * kt)   # the old limit accepted it
 
 
 def test_off_leaves_scene_files_and_campaign_hashes_unchanged(tmp_path):

@@ -142,3 +142,94 @@ def test_strong_enough_damping_keeps_the_two_body_impact_as_accuracy_only():
     assert linear_restitution(10.0, contact_stiffness(1.0, 2 ** (-1 / 6)), 0.5) < WEAK_RESTITUTION
     with pytest.warns(RuntimeWarning, match="impact"):
         check_timestep(SiloLayout(map_scene(5.4e-3, 10.0)))
+
+
+# -- the check's last gaps (docs/stability.md; cells in validation/results/stability_gaps.jsonl) ----------
+
+def liquid(n, dt, damping=1.0):
+    """The Fig. 8 liquid (campaigns/fig08_head.yaml): no rotation, no transverse force, gamma_n = 2,
+    settled with viscous damping, recycled flow, W = 50, D = 10."""
+    from silo_lmp.scene import Flow, Protocol, Settle
+
+    return Scene(name="liquid", dt=dt, grains=Grains(n=n, rotation=False, transverse=False, gamma_n=2.0),
+                 container=Container(width=50, hole=10),
+                 protocol=Protocol(flow=Flow(mode="recycle"), settle=Settle(damping=damping))).normalised()
+
+
+def test_flow_phase_impact_limit_applies_when_settling_is_damped():
+    """Settled with damping, the weakly damped liquid used to keep only the two-body accuracy limit; the
+    flow runs without the damping, so its own impact limit applies: a recycled grain entering at the
+    Torricelli exit speed sqrt(2 g H) drop_depth above the settled column and falling through it,
+    v^2 = 2 g H + 2 g (H + drop), recomputed here from the WCA energy independently."""
+    import math
+
+    from silo_lmp.physics.contact import distance_at_energy, wca_stiffness
+    from silo_lmp.physics.modes import verlet_limit
+    from silo_lmp.scene.geometry import settled_height
+
+    s = liquid(3000, 1e-3)
+    st = analyze(SiloLayout(s))
+    flow = [lim for lim in st.limits if lim.mode == "flow-phase impact mode of weakly damped grains"]
+    assert len(flow) == 1 and flow[0].kind == "stability"
+    assert ("protocol.settle.damping", 1.0) in flow[0].keys
+    H, g, drop = settled_height(s), 10.0, s.protocol.flow.drop_depth
+    v2 = 2 * g * H + 2 * g * (H + drop)
+    r = distance_at_energy(0.5 * v2, 1.0, 2 ** (-1 / 6), r_lo=0.3)
+    k = wca_stiffness(r, 1.0, 2 ** (-1 / 6))
+    assert flow[0].dt_max == pytest.approx(verlet_limit(3 * k / 0.5, 3 * 2.0 / 0.5), rel=1e-6)
+    assert st.binding is flow[0]
+
+
+def test_liquid_at_the_paper_dt_is_refused_where_it_failed_and_warned_where_it_drifted():
+    """Measured (docs/reproduction.md, Fig. 8): N = 4000 lost a grain at dt = 1e-3, N = 3000 ran 23 % slow
+    there; both converged at 5e-4. The check now refuses 4000 at 1e-3, warns for 3000 (within 10 % of
+    its limit) and accepts every N at 5e-4."""
+    with pytest.raises(StabilityError) as ei:
+        check_timestep(SiloLayout(liquid(4000, 1e-3)))
+    assert "protocol.settle.damping" in ei.value.keys and "flow-phase impact" in str(ei.value)
+    with pytest.warns(RuntimeWarning, match="within 10%"):
+        check_timestep(SiloLayout(liquid(3000, 1e-3)))
+    for n in (500, 1000, 2000, 3000, 4000):
+        assert analyze(SiloLayout(liquid(n, 5e-4))).dt_max > 5e-4 / 0.9
+
+
+def test_strongly_damped_grains_get_no_flow_phase_limit():
+    st = analyze(SiloLayout(small(1e-3)))
+    assert not [lim for lim in st.limits if "flow-phase" in lim.mode]
+
+
+def test_triangle_limit_has_the_measured_margin():
+    """The map's 60 triangles (W = 24, D = 9): gamma_n = 300 came to rest at 1.64e-3 and 1.845e-3 and
+    not at 2.05e-3 (KE per grain 1e-2 ... 1e-1, silently written up as 'settling'), 2.57e-3, 3.08e-3.
+    The old limit (2.05e-3) sat on the failure; the rigid-body pile factor moves it below."""
+    from silo_lmp.scene import Fill, Protocol
+
+    def tri(dt):
+        return Scene(name="t", dt=dt, grains=Grains(model="triangle", n=60, gamma_n=gamma),
+                     container=Container(width=24.0, hole=9.0), protocol=Protocol(fill=Fill(packing=0.45))).normalised()
+
+    gamma = 300.0
+    h = analyze(SiloLayout(tri(1e-3))).dt_max
+    assert 1.64e-3 < h < 1.845e-3 < 1.1 * h   # both came to rest: the check is at most 10 % strict there
+    for not_rest in (2.05e-3, 2.57e-3, 3.08e-3):  # did not come to rest: at >= 1.2 x the limit
+        assert not_rest >= 1.19 * h
+        with pytest.raises(StabilityError):
+            check_timestep(SiloLayout(tri(not_rest)))
+
+
+def test_accuracy_warnings_say_what_was_measured():
+    """g = 100 at dt = 1e-3: flux 10 +- 4 % low against dt = 2.5e-4 (stability_gaps); the warning says
+    so instead of 'damping removes the integration error'. mu > 1: the cap is not said to bound anything."""
+    heavy = Scene(name="h", grains=Grains(n=300), gravity=100.0, container=Container(width=15, hole=5)).normalised()
+    with pytest.warns(RuntimeWarning) as rec:
+        check_timestep(SiloLayout(heavy))
+    text = " ".join(str(w.message) for w in rec)
+    assert "two-body impact" in text and "flux 10 +- 4 % " in text and "removes the integration error" not in text
+    with pytest.warns(RuntimeWarning) as rec:
+        check_timestep(SiloLayout(small(5e-4, gamma_s=1000.0, mu=2.0)))
+    text = " ".join(str(w.message) for w in rec if "uncapped" in str(w.message))
+    assert text and "keeps it bounded" not in text and "does not bound" in text
+    with pytest.warns(RuntimeWarning) as rec:
+        check_timestep(SiloLayout(small(2e-3, gamma_s=1000.0, mu=0.5)))
+    text = " ".join(str(w.message) for w in rec if "uncapped" in str(w.message))
+    assert "keeps it bounded" not in text and "36 x" in text

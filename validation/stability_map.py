@@ -65,7 +65,8 @@ FLUX_FLOW, ENERGY_TIME = 10.0, 5.0
 CLASSES = ("stable", "elastic", "boiling", "overlap", "energy", "nan", "lost", "other")
 DETECTOR_CLASS = {"guard_overlap": "overlap", "guard_energy": "energy", "guard_heating": "energy",
                   "guard_nan": "nan", "nan_coords": "nan", "nan_thermo": "nan", "lost_atoms": "lost",
-                  "guard_escape": "lost", "rigid_missing": "lost", "boiling": "boiling", "elastic": "elastic", "not_at_rest": "boiling"}
+                  "guard_escape": "lost", "rigid_missing": "lost", "boiling": "boiling", "moving": "boiling", "elastic": "elastic",
+                  "not_at_rest": "boiling"}
 
 
 #: side-wall height for elastic grains (the fill top is at 36): undamped grains form a hot granular

@@ -66,7 +66,7 @@ from ..physics.modes import (
     verlet_limit,
 )
 from ..scene.errors import SceneError
-from ..scene.geometry import BASE_Y, SiloLayout
+from ..scene.geometry import BASE_Y, SiloLayout, settled_height
 
 __all__ = ["Limit", "StabilityAnalysis", "StabilityError", "analyze", "check_timestep", "describe",
            "wca_energy", "wca_force", "wca_stiffness"]
@@ -86,6 +86,13 @@ MU_CAP_MAX = 1.0
 #: the lattice has 6): the transverse limits use the typical pile (the stability map finds
 #: no failure below them; the lattice's would be 25 % stricter)
 MEAN_COORDINATION = 4.5
+#: rigid triangles: a body touches its neighbours at several corners and its rotation couples them, so
+#: its fastest pile mode is faster than the disks' lattice factor with the corner's contact mass says;
+#: measured (validation/stability_gaps.py, docs/stability.md): gamma_n = 300 triangles came to rest at
+#: 0.8 and 0.9 of the limit without this factor and not within 20 time units (KE per grain 1e-2..1e-1,
+#: written up as "settling") at 1.0, 1.25 and 1.5 of it. The pile factor of rigid bodies is raised by
+#: this much (stiffness and damping alike): the measured boundary then lies at 1.08-1.2 of dt_max
+RIGID_PILE_EXTRA = 1.2
 #: contacts at least this elastic (linear restitution at first contact) keep the fall energy
 ELASTIC_RESTITUTION = 0.9
 #: contacts at least this elastic carry a deep impact's integration error into the next contacts:
@@ -93,6 +100,12 @@ ELASTIC_RESTITUTION = 0.9
 #: restitution 0.33-0.88 (gamma = 0.5-4) below the two-body limit and never at <= 0.24 (gamma >= 5);
 #: 0.2 keeps a margin below the lowest failing restitution
 WEAK_RESTITUTION = 0.2
+
+#: what under-resolved deep impacts did to the flux, measured (docs/stability.md, "Accuracy against dt"):
+#: quoted by the two-body impact's accuracy limit
+IMPACT_ACCURACY_NOTE = ("measured: gamma = 10 disks' flux 24 % low at 1.2 x this limit and 42 % low at 1.8 x, "
+                        "within 2 % at 0.6 x; g = 100 disks at 1.4 x it (dt = 1e-3): flux 10 +- 4 % and exit "
+                        "speed 13 % low against dt = 2.5e-4")
 
 STABILITY = "stability"
 ACCURACY = "accuracy"
@@ -239,6 +252,39 @@ def _impact(layout: SiloLayout) -> tuple[float, float, tuple[tuple[str, object],
     return math.sqrt(v2), height, keys, where
 
 
+def _flow_impact(layout: SiloLayout) -> tuple[float, tuple[tuple[str, object], ...], str]:
+    """(speed, keys, where): the fastest grain expected to hit something during the flow, when the
+    settling damping is off. Periodic y: the same fall as while settling (the whole box). Recycler:
+    a grain re-enters protocol.flow.drop_depth above the settled column (height H) at the entry
+    speed -- the scene's protocol.flow.entry_speed, else the measured exit speed, which Torricelli's
+    free fall from the surface bounds by sqrt(2 g H) -- and falls through the column to the hole:
+    v^2 = v_in^2 + 2 g (H + drop). Single pass: a grain falling from the surface to the hole."""
+    s = layout.scene
+    g, fl = s.grains, s.protocol.flow
+    if layout.periodic_y:
+        speed, _, keys, where = _impact(layout)
+        return speed, keys, where
+    col = settled_height(s)
+    keys: tuple[tuple[str, object], ...] = (("gravity", s.gravity), ("grains.n", g.n),
+                                            ("container.width", s.container.width))
+    if fl.mode == "recycle":
+        drop = fl.drop_depth or 0.0
+        if fl.entry_speed is not None:
+            v_in2 = fl.entry_speed ** 2
+            entry = f"at protocol.flow.entry_speed = {fl.entry_speed:g}"
+            keys = (("protocol.flow.entry_speed", fl.entry_speed),) + keys
+        else:
+            v_in2 = 2.0 * s.gravity * col
+            entry = f"at the exit speed (at most sqrt(2 g H) = {math.sqrt(v_in2):.3g}, Torricelli)"
+        v2 = v_in2 + 2.0 * s.gravity * (col + drop)
+        where = (f"a recycled grain entering {entry} {drop:.3g} above the settled column (H = {col:.3g}) and "
+                 "falling through it to the hole")
+    else:
+        v2 = 2.0 * s.gravity * col
+        where = f"a grain falling from the top of the settled column (H = {col:.3g}) to the hole"
+    return math.sqrt(v2), keys, where
+
+
 def analyze(layout: SiloLayout) -> StabilityAnalysis:
     """Every mode's limit for the scene of ``layout`` (module docstring)."""
     s = layout.scene
@@ -260,12 +306,13 @@ def analyze(layout: SiloLayout) -> StabilityAnalysis:
 
     limits: list[Limit] = []
     # normal pile mode
-    w2 = NORMAL_PILE_FACTOR * k_load / m_r
-    c = NORMAL_PILE_FACTOR * g.gamma_n / m_r + viscous
+    pile = NORMAL_PILE_FACTOR * (RIGID_PILE_EXTRA if g.model == "triangle" else 1.0)
+    w2 = pile * k_load / m_r
+    c = pile * g.gamma_n / m_r + viscous
     h = verlet_limit(w2, c)
     if _dominant(h, w2, c) == "damping":
         keys: tuple = (("grains.gamma_n", g.gamma_n),)
-        if viscous > NORMAL_PILE_FACTOR * g.gamma_n / m_r:
+        if viscous > pile * g.gamma_n / m_r:
             keys = (("protocol.settle.damping", s.protocol.settle.damping),) + keys
         cause = "normal damping in a many-contact pile"
     else:
@@ -277,9 +324,11 @@ def analyze(layout: SiloLayout) -> StabilityAnalysis:
 
     # impact: the deepest contact, two-body (damped grains) or in a dense gas (elastic grains)
     restitution = linear_restitution(g.gamma_n, contact_stiffness(eps, sig), m_r)
-    elastic = restitution >= ELASTIC_RESTITUTION and viscous == 0.0
-    weak = not elastic and restitution >= WEAK_RESTITUTION and viscous == 0.0
-    factor = NORMAL_PILE_FACTOR if (elastic or weak) else 1.0
+    elastic_contacts = restitution >= ELASTIC_RESTITUTION
+    weak_contacts = not elastic_contacts and restitution >= WEAK_RESTITUTION
+    elastic = elastic_contacts and viscous == 0.0
+    weak = weak_contacts and viscous == 0.0
+    factor = pile if (elastic or weak) else 1.0
     w2 = factor * k_imp / m_r
     c = factor * g.gamma_n / m_r + viscous
     h = verlet_limit(w2, c)
@@ -297,8 +346,34 @@ def analyze(layout: SiloLayout) -> StabilityAnalysis:
                             "contacts of a bouncing many-contact pile"))
     else:
         limits.append(Limit("two-body impact", h, imp_keys + (("grains.epsilon", eps),),
-                            f"{cause}; the deepest contact lasts a few steps and damping removes the "
-                            "integration error, so this limit is kept for accuracy only", kind=ACCURACY))
+                            f"{cause}; beyond it the deepest impacts are under-resolved: the flux drifts with dt "
+                            f"({IMPACT_ACCURACY_NOTE})", kind=ACCURACY))
+    e_guard = e_imp
+
+    # the flow phase runs without the settling damping: elastic and weakly damped contacts get their
+    # many-contact impact limit there too, for the flow's own fastest impact (_flow_impact). Disks
+    # only: measured on the Fig. 8 liquid (docs/stability.md); the paper's triangles (settled with
+    # damping, restitution ~0.6) ran their Fig. 12/14 flows at dt = 1e-3, up to 1.5 x such a limit
+    if g.model == "disk" and (elastic_contacts or weak_contacts):
+        v_f, f_keys, f_where = _flow_impact(layout)
+        e_f = 0.5 * g.grain_mass * v_f * v_f
+        r_f = distance_at_energy(e_f, eps, sig, r_lo=R_SEARCH_LOAD)
+        k_f = wca_stiffness(r_f, eps, sig)
+        h_f = verlet_limit(NORMAL_PILE_FACTOR * k_f / m_r, NORMAL_PILE_FACTOR * g.gamma_n / m_r)
+        settle_limit = limits[-1].dt_max
+        if viscous > 0.0 or h_f < settle_limit:
+            e_guard = max(e_guard, e_f)
+            what = "elastic" if elastic_contacts else "weakly damped"
+            damped = (f"; protocol.settle.damping = {s.protocol.settle.damping:g} is off in the flow"
+                      if viscous > 0.0 else "")
+            keys = (("grains.gamma_n", g.gamma_n),)
+            if viscous > 0.0:
+                keys += (("protocol.settle.damping", s.protocol.settle.damping),)
+            limits.append(Limit(
+                f"flow-phase impact mode of {what} grains", h_f, keys + f_keys + (("grains.epsilon", eps),),
+                f"closest approach of {f_where}, speed {v_f:.3g}: k = {k_f:.3g} at r = {r_f / g.r_c:.3g} r_c; "
+                f"{what} contacts (restitution {restitution:.2f} at first contact, >= {WEAK_RESTITUTION:g}) carry a "
+                f"deep impact's integration error into the next contacts of the flowing pile{damped}"))
 
     # transverse (spin) mode, disks with Eqs. (5)-(6)
     if g.model == "disk" and g.transverse and g.gamma_s > 0 and g.mu > 0:
@@ -320,24 +395,39 @@ def analyze(layout: SiloLayout) -> StabilityAnalysis:
             limits.append(Limit("transverse mode", h, keys, cause))
         if g.mu <= MU_CAP_MAX or capped < g.gamma_s:
             h = verlet_limit(0.0, typical_rate * g.gamma_s / g.mass + viscous)
+            if g.mu <= MU_CAP_MAX:
+                beyond = (f"beyond it the sliding force overshoots and chatters at the Coulomb cap instead of damping "
+                          f"smoothly; with grains.mu = {g.mu:g} <= {MU_CAP_MAX:g} the capped force stays below the "
+                          "normal force (measured: no run failed up to 36 x this limit, gamma_s = 1000 at dt = 2e-3)")
+            else:
+                beyond = (f"beyond it the dashpot's force overshoots up to the Coulomb cap; with grains.mu = {g.mu:g} > "
+                          f"{MU_CAP_MAX:g} the cap exceeds the normal force and does not bound the chatter: the "
+                          "transverse mode's stability limit (mu gamma_n) is what keeps the run stable")
             limits.append(Limit("uncapped transverse mode", h, (("grains.gamma_s", g.gamma_s),),
-                                f"{what} of a typical pile; beyond it the sliding force chatters at the Coulomb "
-                                f"cap grains.mu = {g.mu:g}, which keeps it bounded, instead of damping smoothly",
-                                kind=ACCURACY))
+                                f"{what} of a typical pile; {beyond}", kind=ACCURACY))
 
     # tangential spring mode (static friction option): same matrix as the transverse damping
     if g.model == "disk" and g.friction_kt is not None:
         lattice_rate = SPIN_RATE if g.rotation else SLIDE_RATE_NO_ROTATION
         w2 = lattice_rate * g.friction_kt / g.mass
-        # gamma_s is left out: with the spring, spring + viscous force is capped by mu as before,
-        # so the viscous part keeps its own (accuracy) limit, the transverse mode above
-        h = verlet_limit(w2, viscous)
-        limits.append(Limit("tangential spring mode", h, (("grains.friction_kt", g.friction_kt),),
-                            "static-friction springs of a sticking many-contact pile"))
+        # a sticking contact is linear (below the cap): spring and dashpot act together on the same
+        # sliding coordinate, so gamma_s belongs to this mode's damping; the dashpot with the typical
+        # pile's coordination, as in the transverse mode (measured, docs/stability.md: k_t = 1e3-1e5
+        # come to rest at <= 1.0 of this limit and chatter at the cap, KE flat, at >= 1.35 of it)
+        gs = g.gamma_s if g.transverse else 0.0
+        c = lattice_rate * MEAN_COORDINATION / LATTICE_COORDINATION * gs / g.mass + viscous
+        h = verlet_limit(w2, c)
+        keys = (("grains.friction_kt", g.friction_kt),)
+        if gs > 0:
+            keys += (("grains.gamma_s", gs),)
+        limits.append(Limit("tangential spring mode", h, keys,
+                            f"static-friction springs with their dashpot (gamma_s = {gs:g}) in a sticking "
+                            "many-contact pile; beyond it they chatter at the Coulomb cap and the pile never "
+                            "comes to rest"))
 
     guard = s.protocol.guards.min_distance
     if guard is None:
-        guard = distance_at_energy(GUARD_ENERGY_FACTOR * e_imp, eps, sig)
+        guard = distance_at_energy(GUARD_ENERGY_FACTOR * e_guard, eps, sig)
     return StabilityAnalysis(tuple(limits), r_load, r_imp, k_load, k_imp, m_r, speed, e_imp, guard)
 
 

@@ -24,6 +24,9 @@ from ..scene.model import Scene
 #: a pile whose KE per grain stays above this fraction of m_grain g d without decaying boils: every
 #: grain would move at sqrt(0.2 g d), 1.4 d per time unit for the paper's disks -- no pile at all
 BOIL_FRACTION = 0.1
+#: below this fraction of the check's dt_max an agitated pile is not blamed on the integration (the
+#: stability map found no numerical failure below dt_max; WARN_FRACTION of the check warns above it)
+WITHIN_LIMIT = 0.9
 #: KE decaying by at least this factor per settle chunk (fit over the last half) is still settling
 DECAY_PER_CHUNK = 0.8
 #: fewer settle chunks than this cannot tell settling from boiling
@@ -62,9 +65,11 @@ class RunContext:
 
 @dataclass(frozen=True)
 class SettleVerdict:
-    """state: 'settled', 'settling' (still decaying), 'creeping' (just above rest_ke), 'elastic'
-    (undamped grains keep their energy), 'boiling' (agitated, not decaying) or 'unknown' (too few
-    chunks); message: a sentence."""
+    """state: 'settled', 'settling' (still decaying), 'creeping' (just above rest_ke; with static
+    friction: springs chattering at the cap), 'elastic' (undamped grains keep their energy), 'boiling'
+    (agitated, not decaying, dt near or above the stability limit), 'moving' (agitated, not decaying,
+    well within the limit: e.g. a column still falling) or 'unknown' (too few chunks); message: a
+    sentence."""
 
     state: str
     message: str
@@ -73,7 +78,16 @@ class SettleVerdict:
     @property
     def failed(self) -> bool:
         """Results of such a pile must not be written up."""
-        return self.state in ("boiling", "elastic")
+        return self.state in ("boiling", "elastic", "moving")
+
+
+def _limit_note(ctx: RunContext, mode: str) -> str:
+    """' (dt = 0.001 is 135% of the tangential spring mode's limit 0.00074)', or '' without the check."""
+    st = ctx.stability
+    lim = [x for x in st.limits if x.mode == mode] if st is not None else []
+    if not lim:
+        return ""
+    return f" (dt = {ctx.scene.dt:g} is {ctx.scene.dt / lim[0].dt_max:.0%} of the {mode}'s limit {lim[0].dt_max:.2g})"
 
 
 def settle_series(text: str) -> list[float]:
@@ -112,10 +126,18 @@ def settle_verdict(text: str, ctx: RunContext) -> SettleVerdict:
     level = sorted(tail)[len(tail) // 2]
     g = s.grains
     if level < BOIL_FRACTION * g.grain_mass * s.gravity * g.diameter:
+        if g.friction_kt is not None:
+            spring = _limit_note(ctx, "tangential spring mode")
+            return SettleVerdict("creeping", f"not at rest: with static friction (grains.friction_kt = "
+                                 f"{g.friction_kt:g}) a pile sticks and its KE falls without a floor, but here KE per "
+                                 f"grain stays ~{level:.3g} (rest_ke = {rest:.3g}) without decaying: the tangential "
+                                 f"springs chatter at the Coulomb cap{spring}; lower dt (measured: KE flat at 1.35 x "
+                                 "the spring mode's limit, falling to 1e-12 below it)", tuple(ke))
         return SettleVerdict("creeping", f"not at rest: the pile creeps above the rest criterion (KE per grain "
                              f"~{level:.3g}, rest_ke = {rest:.3g}) without decaying: raise protocol.settle.rest_ke "
                              "or add protocol.settle.damping", tuple(ke))
     state = "boiling"
+    within = ctx.stability is not None and s.dt < WITHIN_LIMIT * ctx.stability.dt_max
     if s.container.walls.type == "rough" and s.container.walls.rough_temperature > rest:
         cause = (f"the rough walls' temperature container.walls.rough_temperature = "
                  f"{s.container.walls.rough_temperature:g} keeps the grains agitated")
@@ -125,9 +147,24 @@ def settle_verdict(text: str, ctx: RunContext) -> SettleVerdict:
         cause = (f"the grains are weakly damped (restitution {ctx.restitution:.2f} at first contact, grains.gamma_n = "
                  f"{g.gamma_n:g}) and, within the stability limit, cool only slowly: add protocol.settle.damping, "
                  "raise grains.gamma_n or protocol.settle.max_chunks" + ctx.dt_note())
+    elif within:
+        # measured (docs/stability.md): a W = 4 d column stayed at KE per grain ~10-20 at dt = 1e-3 and 4e-4
+        # alike; below the check's limit no run of the stability map failed numerically
+        state = "moving"
+        from ..scene.geometry import SiloLayout
+
+        lay = SiloLayout(s)
+        col = (lay.fill_region[3] - lay.fill_region[1]) / g.diameter
+        width = s.container.width / g.diameter
+        cause = (f"the grains are still moving, not boiling: dt is within the stability limit{ctx.dt_note()}, so "
+                 f"lowering dt does not help; likely a column still falling (the fill stands {col:.3g} grain diameters "
+                 f"tall in a silo container.width = {width:.3g} grain diameters wide; narrow columns fall as plugs "
+                 "braked by the walls): raise "
+                 "protocol.settle.max_chunks or add protocol.settle.damping")
     else:
         cause = "it boils: the integration keeps pumping energy in; lower dt" + ctx.dt_note()
-    return SettleVerdict(state, f"the pile never settles: KE per grain stays ~{level:.3g} over the last "
+    lead = "the pile has not settled" if state == "moving" else "the pile never settles"
+    return SettleVerdict(state, f"{lead}: KE per grain stays ~{level:.3g} over the last "
                          f"{len(tail)} settle chunks (rest_ke = {rest:.3g}) without decaying; {cause}", tuple(ke))
 
 
@@ -259,3 +296,52 @@ def flow_outcome(text: str, dt: float, exit_log_text: str = "") -> FlowState:
     if empty:
         return FlowState("emptied", int(empty["step"]), last_exit_step(exit_log_text))
     return FlowState("flowing")
+
+
+#: the exit speed of a recycled flow growing by more than this between the first and the last third of
+#: the flow (its first time unit skipped) means energy is fed in: measured (validation/stability_gaps.py),
+#: D = 14 d in W = 15 d grew 1.49 x (14.1 -> 20.9) while D = 5 d stayed within 2 % (4.00 -> 4.06)
+EXIT_SPEED_GROWTH = 1.25
+#: fewest exits in each third for the comparison
+MIN_THIRD_EXITS = 20
+
+
+def exit_speed_growth(s: Scene, text: str, exit_log_text: str) -> str | None:
+    """A sentence if the recycled flow's exit speed grew (energy growth during the flow), else None.
+    The recycler re-enters every exited grain at the exit speed (protocol.flow.entry_speed unset), so a
+    pile that does not dissipate that energy (a hole spanning most of the width lets the column fall as
+    a plug) gains speed with every pass; the check's impact limits assume a bounded exit speed."""
+    if s.protocol.flow.mode != "recycle" or not exit_log_text:
+        return None
+    opened = HOLE_OPENED.find(text)
+    if not opened:
+        return None
+    from ..run_folder.exit_log import parse_exit_lines
+
+    try:
+        rows = parse_exit_lines(exit_log_text.splitlines())
+    except Exception:
+        return None
+    start = int(opened["step"])
+    skip = round(1.0 / s.dt)
+    t = [(step, -vy) for step, _, _, _, vy in rows if step - start >= skip]
+    if len(t) < 3 * MIN_THIRD_EXITS:
+        return None
+    lo, hi = t[0][0], t[-1][0]
+    span = (hi - lo) / 3.0
+    first = [v for step, v in t if step < lo + span]
+    last = [v for step, v in t if step >= hi - span]
+    if len(first) < MIN_THIRD_EXITS or len(last) < MIN_THIRD_EXITS:
+        return None
+    v1, v3 = sum(first) / len(first), sum(last) / len(last)
+    if v1 <= 0 or v3 < EXIT_SPEED_GROWTH * v1:
+        return None
+    c = s.container
+    entry = ("protocol.flow.entry_speed is unset, so the recycler re-enters grains at the exit speed"
+             if s.protocol.flow.entry_speed is None else
+             f"protocol.flow.entry_speed = {s.protocol.flow.entry_speed:g}")
+    return (f"energy grows during the flow: the exit speed rose from {v1:.3g} to {v3:.3g} ({v3 / v1:.2f} x) between "
+            f"the first and the last third of the flow; {entry}, and with container.hole / container.width = "
+            f"{c.hole / c.width:.2f} the pile does not dissipate it: the flux and exit speeds are not those of a "
+            "steady flow and the stability check's impact limits (which assume a bounded exit speed) may not hold")
+

@@ -42,7 +42,7 @@ from ..run_folder.ownership import OutputFolder
 from ..scene import SiloLayout, dump_scene, scene_to_dict
 from ..scene.errors import SceneError
 from ..scene.model import Scene
-from .detectors import RunContext, diagnose, flow_outcome, settle_verdict
+from .detectors import RunContext, diagnose, exit_speed_growth, flow_outcome, settle_verdict
 from .errors import RunError
 from .hooks import RUN_INPUT, RunHooks
 from .resume import ResumeError, cut_outputs, last_checkpoint
@@ -352,7 +352,11 @@ def _outcome(plan: _Plan, out: Path, info: LogInfo, log: str, ctx: RunContext,
         settle_state = verdict.state
         post.append(verdict.message)
     exits = out / F.EXIT_LOG
-    flow = flow_outcome(log, scene.dt, exits.read_text(errors="replace") if exits.is_file() else "")
+    exit_text = exits.read_text(errors="replace") if exits.is_file() else ""
+    flow = flow_outcome(log, scene.dt, exit_text)
+    growth = exit_speed_growth(scene, log, exit_text)
+    if growth:
+        post.append(growth)
     kicks = UNJAM_KICK.find_all(log)
     if kicks:
         post.append(f"{len(kicks)} jams restarted by a kick (protocol.flow.unjam; the log's 'kick' lines)")

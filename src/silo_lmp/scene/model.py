@@ -239,7 +239,8 @@ class Settle:
     """Fall with the hole plugged until at rest (Sec. III D).
 
     Rest criterion: translational kinetic energy per grain below ``rest_ke``
-    (epsilon; default 1e-4 m_grain g d), checked every ``chunk`` steps, at most
+    (epsilon; default 1e-4 m_grain g d, 1e-10 m_grain g d with static friction: docs/stability.md),
+    checked every ``chunk`` steps, at most
     ``max_chunks`` times. ``damping``: temporary viscous gamma (mass/time) on
     every grain disk during settling (None: model default).
     """
@@ -347,8 +348,15 @@ class Outputs:
 
 #: default unjam kick radius: D/2 + this many grain diameters around the hole centre
 UNJAM_RADIUS_DIAMETERS = 2.0
-#: default rest criterion: KE per grain below this fraction of m_grain g d
+#: default rest criterion: KE per grain below this fraction of m_grain g d, the energy that lifts a
+#: grain over its neighbour (the barrier of any rearrangement; the pile's potential energy per grain
+#: would grow with its height and let a tall pile move more). Sliding contacts (no static friction)
+#: never stop: the paper's "static piles creep", measured at 1e-6 ... 1e-5 m g d (docs/friction.md)
 REST_KE_FRACTION = 1.0e-4
+#: the same with static friction (grains.friction_kt): sticking contacts have a true rest, their KE
+#: falls without a floor (measured 3-10 x per time unit, to 1e-13 m g d within 20 time units), while
+#: springs chattering at the Coulomb cap keep it flat at 3e-9 ... 1e-4 m g d (docs/stability.md)
+REST_KE_FRACTION_STICKING = 1.0e-10
 
 
 @dataclass(frozen=True)
@@ -385,7 +393,8 @@ class Scene:
         if st.damping is None:
             st = dataclasses.replace(st, damping=d["settle_damping"])
         if st.rest_ke is None:
-            st = dataclasses.replace(st, rest_ke=REST_KE_FRACTION * g.grain_mass * grav * g.diameter)
+            frac = REST_KE_FRACTION if g.friction_kt is None else REST_KE_FRACTION_STICKING
+            st = dataclasses.replace(st, rest_ke=frac * g.grain_mass * grav * g.diameter)
         fl = self.protocol.flow
         fl = dataclasses.replace(
             fl,
