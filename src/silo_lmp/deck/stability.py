@@ -18,8 +18,8 @@ Modes (derivations in ``silo_lmp.physics.modes``):
   (from the top of the box in periodic-y mode) with the initial speeds' tail, all its
   kinetic energy into one contact with an immobile partner (undamped: the deepest
   possible overlap r_imp): w^2 = k(r_imp)/m_r, c = gamma_n/m_r. With damping the
-  deepest contact lasts a few steps and the damping removes the integration error: an
-  ACCURACY limit (warned, deliberately strict). Nearly elastic grains (linear
+  deepest contact lasts a few steps and the damping keeps the integration error from growing:
+  an ACCURACY limit (warned; beyond it the flux drifts, IMPACT_ACCURACY_NOTE). Nearly elastic grains (linear
   restitution at first contact >= ELASTIC_RESTITUTION, no settling damping) keep their
   fall energy: deep contacts then meet in a many-contact pile, w^2 = 3 k(r_imp)/m_r, and
   the limit guards STABILITY (the energy runs away beyond it). Weakly damped grains
@@ -28,6 +28,11 @@ Modes (derivations in ``silo_lmp.physics.modes``):
   under-resolved deep impact is carried into the next contacts of a dense, still bouncing pile
   instead of being damped within the contact (measured: gamma = 0.5-4 failed at 0.4-0.8 of the
   two-body limit, docs/stability.md).
+* **flow-phase impact** (disks): the settling damping is off in the flow, so elastic and weakly
+  damped disks settled with it get the many-contact impact limit at the flow's fastest impact
+  (``_flow_impact``: a recycled grain entering at the Torricelli exit speed above the settled
+  column and falling through it).
+* **rigid bodies** (triangles): the pile factor times RIGID_PILE_EXTRA (measured).
 * **transverse (spin) mode** of rotating disks: every disk spinning the same way,
   c = 4 z gamma_s / m for z contacts per disk (24 gamma_s/m in the lattice, z = 6;
   z gamma_s/m without rotation); the limit uses a typical pile, z = MEAN_COORDINATION.
@@ -43,9 +48,10 @@ Modes (derivations in ``silo_lmp.physics.modes``):
   the same sliding coordinate as gamma_s, so its lattice stiffness matrix is the transverse
   damping matrix with gamma_s -> k_t: w^2 = SPIN_RATE k_t / m (rotating disks; two-body:
   k_t / m_eff with m_eff = m/6, the pair's sliding mass), SLIDE_RATE_NO_ROTATION k_t / m
-  without rotation (gamma_s left out: spring + viscous force stay capped by mu, so the
-  viscous part keeps the transverse mode's own limit). The spring is capped by mu but a
-  sticking pile is linear, so this is a STABILITY limit.
+  without rotation, with the dashpot gamma_s in the damping (c = the typical pile's transverse
+  rate): a sticking contact is linear, spring and dashpot act together. The spring is capped by
+  mu but a sticking pile is linear, so this is a STABILITY limit (beyond it the springs chatter
+  at the cap and the pile never comes to rest).
 
 Run-time guard: the deck halts if any pair comes closer than the distance where the
 WCA energy is GUARD_ENERGY_FACTOR times the impact energy (always below r_imp).
