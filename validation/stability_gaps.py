@@ -37,6 +37,10 @@ from silo_lmp.runner.detectors import settle_series  # noqa: E402
 from silo_lmp.scene import Container, Fill, Flow, Grains, Protocol, Scene, Settle, SiloLayout  # noqa: E402
 
 
+#: the check's dt_max of the gamma_n = 300 triangles before the rigid-body pile factor
+TRI300_OLD_DT_MAX = 0.0020525104115017893
+
+
 def disk_scene(dt=1e-3, n=300, width=15.0, hole=5.0, gravity=None, rest_ke=None, **grains) -> Scene:
     return Scene(name="gaps", dt=dt, gravity=gravity, grains=Grains(n=n, **grains),
                  container=Container(width=width, hole=hole),
@@ -61,10 +65,12 @@ def cases():
             out.append((f"kt{kt:g}_dt{dt:g}", f"friction_kt = {kt:g}, gamma_s = 100",
                         disk_scene(dt=dt, friction_kt=kt, rest_ke=1e-12), 20.0, 1.0, 0.5))
     # triangles (the map's 60 in W = 24, D = 9) with gamma_n = 300 at multiples of the check's dt_max
+    # (ratios of the check's limit before its rigid-body factor, 0.0020525104115017893; fixed here so that the cells
+    # stay the same)
     base = tri_scene(gamma_n=300.0)
     for r in (0.8, 1.0, 1.25, 1.5):
-        out.append((f"tri_gamma300_r{r:g}", "triangles gamma_n = 300, dt = ratio x dt_max",
-                    dataclasses.replace(base, dt=r * analyze(SiloLayout(base)).dt_max).normalised(), 20.0, 2.0, 10.0))
+        out.append((f"tri_gamma300_r{r:g}", "triangles gamma_n = 300, dt = ratio x the old dt_max",
+                    dataclasses.replace(base, dt=r * TRI300_OLD_DT_MAX).normalised(), 20.0, 2.0, 10.0))
     # at fixed dt (the limit of the check before its rigid-body factor: 2.05e-3 for gamma_n = 300, 5.91e-3
     # for gamma_n = 100)
     for gamma, dt in ((300.0, 1.845e-3), (100.0, 4.73e-3), (100.0, 5.91e-3)):
