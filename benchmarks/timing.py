@@ -12,7 +12,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from lammps_log import RunTiming, all_runs
+from silo_lmp.run_folder.lammps_log import RunTiming, all_runs
 from silo_state import SiloSpec, motion_commands, neighbor_commands, pair_wca_commands
 from stiffness import ContactMatch
 

@@ -18,7 +18,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import bench_pair  # noqa: E402
-from lammps_log import all_runs  # noqa: E402
+from silo_lmp.run_folder.lammps_log import all_runs  # noqa: E402
 from pair_variants import VARIANTS, parse_candidate  # noqa: E402
 from silo_state import BASE_SPACING, FALL_DEPTH, SIDE_SPACING, SiloSpec, _box_top, _wall_sites  # noqa: E402
 from stiffness import WCA_CUT, match_contact, wca_force, wca_stiffness  # noqa: E402
@@ -177,7 +177,7 @@ def test_bench_pair_runs_end_to_end_on_a_tiny_silo(tmp_path):
 
 
 def _fake_run(style, steps_per_s, cpu_use):
-    from lammps_log import RunTiming
+    from silo_lmp.run_folder.lammps_log import RunTiming
     from timing import StyleRun
 
     t = RunTiming(loop_time=1000.0 / steps_per_s, steps=1000, atoms=10, procs=1, threads=1,

@@ -7,13 +7,10 @@ for N steps`` lines of its LAMMPS log (summed over all runs).
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 from ..run_folder import RunFolder
-
-#: LAMMPS's timing line after each run
-LOOP_TIME = re.compile(r"Loop time of\s+([0-9.eE+-]+)\s+on\s+\d+\s+procs\s+for\s+(\d+)\s+steps")
+from ..run_folder.lammps_log import runs_in
 
 
 def loop_time_per_step(log_file: str | Path) -> float | None:
@@ -21,11 +18,9 @@ def loop_time_per_step(log_file: str | Path) -> float | None:
     p = Path(log_file)
     if not p.is_file():
         return None
-    t = n = 0.0
-    for m in LOOP_TIME.finditer(p.read_text(errors="replace")):
-        t += float(m.group(1))
-        n += int(m.group(2))
-    return t / n if n > 0 else None
+    runs = runs_in(p.read_text(errors="replace"))
+    n = sum(r.steps for r in runs)
+    return sum(r.loop_time for r in runs) / n if n > 0 else None
 
 
 def wall_time_per_step(run: RunFolder) -> float | None:

@@ -17,6 +17,7 @@ from .errors import GeometryError, SummaryError
 from .flow_rules import EXIT_LOGGED_MODES, STEADY_FLOW_MODES
 from .geometry import RunGeometry
 from .jsonfile import atomic_write_text
+from .lammps_log import RunTimings
 
 #: format version of summary.json written by this silo-lmp
 SUMMARY_VERSION = 2
@@ -27,7 +28,7 @@ PILE_KEY = "pile"
 #: the summary's own top-level keys (anything else is an ``extra`` entry)
 KNOWN_KEYS = ("version", "scene", "seeds", "versions", "engine", "np", "variables", "steps", "settled", "atoms",
               "rest_ke_per_grain", "settle_state", "flow", "wall_time_s", "stability", "geometry", "files", "exits",
-              "warnings", "resumed")
+              "warnings", "resumed", "timing")
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,9 @@ class RunSummary:
     #: the resumes of a killed run, in order: {step, checkpoint, flow_chunk, exits} of each checkpoint the
     #: flow was continued from (``silo-lmp run --resume``); empty for a run that ran through
     resumed: tuple = ()
+    #: LAMMPS's timer breakdown per phase (fill, settle, flow) summed over the runs of log.lammps
+    #: (``run_folder.lammps_log``; None: a summary written before it was recorded)
+    timing: RunTimings | None = None
 
     # -- accessors (nobody digs in the scene dict) ------------------------------------------
     @property
@@ -201,7 +205,8 @@ class RunSummary:
              "settle_state": self.settle_state, "flow": asdict(self.flow),
              "wall_time_s": self.wall_time_s, "stability": asdict(self.stability),
              "geometry": self.geometry.to_dict(), "files": list(self.files), "exits": self.exits,
-             "warnings": list(self.warnings), "resumed": [dict(r) for r in self.resumed]}
+             "warnings": list(self.warnings), "resumed": [dict(r) for r in self.resumed],
+             "timing": self.timing.to_dict() if self.timing is not None else None}
         clash = sorted(set(self.extra) & set(d))
         if clash:
             raise SummaryError(f"summary extra entries {clash} would replace the summary's own keys")
@@ -242,7 +247,14 @@ class RunSummary:
                    settle_state=d.get("settle_state"),
                    resumed=tuple(dict(r) for r in (d.get("resumed") or ()) if isinstance(r, dict)),
                    flow=part("flow", FlowState) if isinstance(d.get("flow"), dict) else FlowState(),
+                   timing=_timing(d.get("timing"), source),
                    extra={k: v for k, v in d.items() if k not in KNOWN_KEYS})
+
+    def phase_timing(self, phase: str):
+        """LAMMPS's timer breakdown of one phase ("fill", "settle", "flow"): a ``PhaseTiming``
+        (sections_pct, seconds(section), builds_per_1000_steps, dangerous_builds, ...), None if the
+        phase did not run or the summary has no timing."""
+        return self.timing.phase(phase) if self.timing is not None else None
 
     def write(self, path: str | os.PathLike) -> Path:
         """Write as JSON atomically (temporary file in the same folder, then rename)."""
@@ -259,3 +271,14 @@ class RunSummary:
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise SummaryError(f"{p}: not valid JSON ({exc})") from None
         return cls.from_dict(data, source=str(p))
+
+
+def _timing(v, source: str) -> RunTimings | None:
+    if v is None:
+        return None
+    if not isinstance(v, dict) or not isinstance(v.get("phases", {}), dict):
+        raise SummaryError(f"{source}: 'timing' must be an object with 'phases', got {v!r}")
+    try:
+        return RunTimings.from_dict(v)
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise SummaryError(f"{source}: 'timing': {exc}") from None

@@ -43,6 +43,47 @@ def _files(out: Path, summary: RunSummary) -> str:
     return ", ".join(names + dirs)
 
 
+#: timer sections in the end summary's time lines, in this order (others LAMMPS printed follow)
+TIME_SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output", "Other")
+
+
+def _pct(p: float) -> str:
+    return f"{p:.0f} %" if p >= 10 else f"{p:.1f} %"
+
+
+def time_lines(summary: RunSummary) -> list[str]:
+    """The end summary's ``time`` lines: per phase, LAMMPS's timer breakdown (share of the run loop),
+    the loop time, neighbour builds per 1000 steps and dangerous builds, from summary.json's timing."""
+    t = summary.timing
+    if t is None:
+        return []
+    lines = []
+    for name, ph in t.phases.items():
+        if not ph.steps:
+            continue   # a phase of run 0 / run 1 checks only
+        head = f"  {'time' if not lines else '':<9} {name + ':':<7}"
+        if not ph.breakdown_steps:
+            lines.append(f"{head} {ph.loop_s:.3g} s run loop over {ph.steps} steps (no breakdown printed)")
+            continue
+        order = [n for n in TIME_SECTIONS if n in ph.sections_pct] + \
+                [n for n in ph.sections_pct if n not in TIME_SECTIONS]
+        text = f"{head} " + ", ".join(f"{n} {_pct(ph.sections_pct[n])}" for n in order)
+        text += f" of {ph.loop_s:.3g} s run loop"
+        rate = ph.builds_per_1000_steps
+        if rate is not None:
+            text += f"; {rate:.3g} neighbour builds / 1000 steps"
+            text += (f", {ph.dangerous_builds} dangerous" if ph.dangerous_builds is not None
+                     else ", dangerous builds not checked")
+        lines.append(text)
+        if ph.sampled:
+            lines.append(f"{'':<19}(breakdown of {ph.breakdown_steps} of its {ph.steps} steps: LAMMPS prints it "
+                         "after the last segment of each flow chunk only)")
+    if lines and t.parts > 1:
+        lines.append(f"{'':<19}(summed over the {t.parts} parts of the resumed run's log: each killed part up to "
+                     "its last checkpoint, then the continuation)")
+    return lines
+
+
 def recap(summary: RunSummary, out: str | Path, flux: dict | None = None, next_command: str | None = None) -> str:
     """The end-of-run text (several lines, no trailing newline).
 
@@ -84,6 +125,7 @@ def recap(summary: RunSummary, out: str | Path, flux: dict | None = None, next_c
             else:
                 lines.append(f"  flux      {flux['mean']:.4g} +- {flux['sem']:.2g} grains per unit time "
                              f"(sem of {flux['n_blocks']} blocks, from the {src})")
+    lines += time_lines(s)
     lines.append(f"  files     {out}/: {_files(out, s)}")
     if s.warnings:
         lines.append(f"  warnings  {len(s.warnings)}:")

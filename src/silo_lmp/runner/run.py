@@ -36,6 +36,7 @@ from ..progress import Progress, as_progress
 from ..run_folder import RunFolder, RunSteps, RunSummary, Seeds, Stability
 from ..run_folder.flow_rules import ENGINES, resolve_engine
 from ..run_folder.summary import FlowState
+from ..run_folder.lammps_log import RunTimings
 from ..run_folder import files as F
 from ..run_folder.log_lines import RESUMED, UNJAM_KICK
 from ..run_folder.ownership import OutputFolder
@@ -364,7 +365,7 @@ def _outcome(plan: _Plan, out: Path, info: LogInfo, log: str, ctx: RunContext,
 
 
 def _summary(plan: _Plan, out: Path, np: int, info: LogInfo, settle_state: str | None, flow: FlowState,
-             warns: list[str], wall: float, extra: dict) -> RunSummary:
+             warns: list[str], wall: float, extra: dict, log: str) -> RunSummary:
     """The run summary (summary.json, docs/CONTRACTS.md) of a finished run."""
     scene, stab = plan.scene, plan.stability
     return RunSummary(
@@ -382,7 +383,8 @@ def _summary(plan: _Plan, out: Path, np: int, info: LogInfo, settle_state: str |
         engine=plan.engine, np=np, variables=dict(plan.variables), versions=_versions(),
         exits=info.exits, warnings=tuple(warns),
         resumed=tuple({"step": int(r["step"]), "checkpoint": r["file"], "flow_chunk": int(r["chunk"]),
-                       "exits": int(r["exits"])} for r in RESUMED.find_all((out / F.LOG_FILE).read_text(errors="replace"))),
+                       "exits": int(r["exits"])} for r in RESUMED.find_all(log)),
+        timing=RunTimings.from_log(log),
         files=tuple(sorted(p.name for p in out.iterdir() if p.is_file() and not p.name.startswith("."))),
         extra=extra,
     )
@@ -446,7 +448,7 @@ def run_scene(scene: Scene, out: str | os.PathLike, np: int = 1, engine: str = "
         log = (out / F.LOG_FILE).read_text(errors="replace")
         settle_state, flow, post = _outcome(plan, out, info, log, ctx, monitor)
         summary = _summary(plan, out, np, info, settle_state, flow, plan.pre_run + monitor.warnings() + post,
-                           wall, {**(hooks.summary or {}), **(extra or {})})
+                           wall, {**(hooks.summary or {}), **(extra or {})}, log)
         summary.write(out / F.SUMMARY_FILE)
     del folder
     return RunFolder(out)
