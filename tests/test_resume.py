@@ -115,6 +115,10 @@ def check_resumed(ref: RunFolder, res: RunFolder, killed_after: int) -> None:
     # the same process: the flux within its error ...
     opened, final = s_ref.steps.hole_opened, s_ref.steps.final
     assert s_res.steps.final == final and s_res.steps.hole_opened == opened
+    # LAMMPS's timing sums both parts of the log: every step counted once, as in the run that ran through
+    assert s_res.timing.parts == 2 and s_ref.timing.parts == 1
+    assert s_res.timing.flow.steps == s_ref.timing.flow.steps == final - opened
+    assert s_res.timing.settle.steps == s_ref.timing.settle.steps
     f_ref, e_ref = block_flux(rows_ref, opened, final)
     f_res, e_res = block_flux(rows_res, opened, final)
     assert abs(f_res - f_ref) <= 3 * np.hypot(e_ref, e_res)

@@ -157,6 +157,10 @@ def test_run_scene_mpirun_two_ranks_recycle(tmp_path):
     out = tmp_path / "run2"
     summ = run_scene(small(steps=1500), out, np=2, echo=False).summary
     assert summ.engine == "lmp" and summ.np == 2 and summ.settled
+    # LAMMPS's timer breakdown of both phases, from the 2-rank log (docs/CONTRACTS.md "timing")
+    flow = summ.timing.flow
+    assert flow.procs == 2 and flow.steps == summ.flow_steps == 1500 and summ.timing.settle.procs == 2
+    assert flow.sections_s["Comm"] > 0 and sum(flow.sections_pct.values()) == pytest.approx(100, abs=0.1)
     assert (out / "exits.log").read_text().startswith("# silo-lmp exit log v1")
 
 

@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 
 from silo_lmp.analysis import read_exit_log
+from silo_lmp.run_folder.log_lines import HOLE_OPENED
 from silo_lmp.runner import run_scene
 from silo_lmp.analysis.statistics import series_error
 from silo_lmp.runner.blocks import (MIN_EFFECTIVE_FOR_TARGET, FlowBudget, budget_hooks, budget_variables, flux_error,
                                     target_met)
 from silo_lmp.scene import Container, Flow, Grains, Protocol, Scene
+from support.timing import assert_matches, between, independent_sums
 
 #: 150 disks, W = 12, D = 4.5: about 15 exits per 1000 steps, so ~25 % per-block spread; 0.1 needs ~7-10 blocks
 SCENE = Scene(name="b", grains=Grains(n=150), container=Container(width=12, hole=4.5),
@@ -49,6 +51,10 @@ def test_runs_until_the_target_then_stops(tmp_path):
     assert nb == fb["blocks"] and err.rel_error == pytest.approx(fb["rel_error"], rel=1e-12)
     assert err.n_eff == pytest.approx(fb["n_eff"], rel=1e-12)
     assert all(h2["wall_s"] >= h1["wall_s"] for h1, h2 in zip(hist, hist[1:]))
+    # LAMMPS's timer breakdown of the flow sums every chunk the runner ran after the deck
+    log = (tmp_path / "t" / "log.lammps").read_text()
+    assert_matches(s.timing.flow, independent_sums(between(log, HOLE_OPENED.regex, None)))
+    assert s.timing.flow.steps == fb["flow_steps"] and s.timing.flow.breakdown_steps > 0
 
 
 def test_stop_rule_bias_on_poisson_streams():

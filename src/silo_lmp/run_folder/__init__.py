@@ -10,6 +10,8 @@
 - ``log_lines``, ``dump_columns``: the deck's ``silo-lmp:`` log lines and the dump
   columns, shared by the deck writer, the runner and the reader;
 - ``exit_log``: the recycler's exit-log format and its one parser;
+- ``lammps_log``: the one reader of LAMMPS's end-of-run reports in a log (loop time, timer
+  breakdown, neighbour builds) and their sums per phase (summary.json "timing");
 - ``campaign``: a campaign folder (``CampaignFolder``) and its typed index (``CampaignIndex``);
 - ``jsonfile``: the one atomic writer and JSON sanitiser;
 - ``flow_rules``: rules shared by whoever runs or measures a flow (steady modes, fitted blocks,
@@ -18,7 +20,7 @@
 This package imports nothing else of silo-lmp at import time (every layer may use it).
 """
 
-from . import dump_columns, exit_log, files, flow_rules, jsonfile, log_lines, ownership
+from . import dump_columns, exit_log, files, flow_rules, jsonfile, lammps_log, log_lines, ownership
 from .campaign import CampaignFolder, CampaignIndex
 from .errors import ExitLogError, FolderInTheWay, GeometryError, SummaryError
 from .folder import RunFolder, is_run_folder
@@ -30,5 +32,5 @@ __all__ = [
     "CampaignFolder", "CampaignIndex", "ExitLogError", "exit_log", "flow_rules", "jsonfile",
     "FolderInTheWay", "GRAIN_MODELS", "GeometryError", "Marker", "OutputFolder", "RunFolder", "RunGeometry",
     "RunSteps", "RunSummary", "SUMMARY_VERSION", "Seeds", "Stability", "SummaryError", "dump_columns", "files",
-    "is_run_folder", "log_lines", "ownership", "read_marker",
+    "is_run_folder", "lammps_log", "log_lines", "ownership", "read_marker",
 ]
