@@ -52,6 +52,10 @@ def check_recap(stdout: str, run, summary: dict) -> None:
     assert f"settled   at step {steps['settle']}" in stdout
     assert (f"flow      steps {steps['hole_opened']} to {steps['final']} "
             f"({steps['final'] - steps['hole_opened']} steps), {summary['exits']} exits") in stdout
+    for phase in ("settle", "flow"):   # LAMMPS's timer breakdown, as summary.json's timing has it
+        t = summary["timing"]["phases"][phase]
+        assert re.search(rf"{phase}:\s+Pair \S+ %, .* of {t['loop_s']:.3g} s run loop; "
+                         rf"{t['builds_per_1000_steps']:.3g} neighbour builds / 1000 steps", stdout)
     files = re.search(r"files\s+(\S+)/: (.*)", stdout)
     assert files.group(1) == str(run)
     listed = set(files.group(2).split(", "))
