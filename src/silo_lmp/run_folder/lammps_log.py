@@ -253,8 +253,8 @@ def sum_runs(runs: list[RunTiming]) -> PhaseTiming:
 
 
 def _round(t: float) -> float:
-    """Seconds summed from LAMMPS's printed times (6 significant digits each): rounded to 1 us."""
-    return round(t, 6)
+    """Seconds summed from LAMMPS's printed times (5-6 significant digits each): 7 significant digits."""
+    return float(f"{t:.7g}")
 
 
 def runs_by_phase(text: str) -> tuple[dict[str, list[RunTiming]], int]:
