@@ -227,12 +227,12 @@ def test_campaign_keeps_a_resumable_folder(tmp_path):
     task = {"kind": "run", "folder": str(folder), "options": {"flow": None}}
     assert not resumable(task)                      # no checkpoint
     line = CHECKPOINT.deck(file=F.CHECKPOINT_FILES[0], step=9000, steps=24000, start=7000, jam=1000, chunk=2,
-                           chunks=1, exits=30, kicks=0)
+                           chunks=1, exits=30, kicks=0, wall=12.5)
     (folder / F.CHECKPOINT_INDEX).write_text(line + "\n")
     assert not resumable(task)                      # listed, but its file is gone
     (folder / F.CHECKPOINT_FILES[0]).write_bytes(b"restart")
     assert resumable(task)
-    assert not resumable({**task, "options": {"flow": {"target_error": 0.01}}})   # an error target: from zero
+    assert resumable({**task, "options": {"flow": {"target_error": 0.01}}})   # an error target resumes too
     assert not resumable({**task, "kind": "pile"})
     (folder / F.CHECKPOINT_INDEX).write_text(line[:40] + "\n")   # a line cut by the kill does not count
     assert not resumable(task)

@@ -107,7 +107,7 @@ def resumable(task: dict) -> bool:
     from ..runner.resume import last_checkpoint
 
     folder = Path(task["folder"])
-    return (task.get("kind") == "run" and not (task.get("options") or {}).get("flow") and folder.is_dir()
+    return (task.get("kind") == "run" and folder.is_dir()
             and last_checkpoint(folder) is not None and not RunFolder(folder).is_complete)
 
 

@@ -33,9 +33,10 @@ def run_one(scene: Scene, folder, options: dict, pile_folder=None, campaign: dic
         variables = budget_variables()
     kw = dict(np=options["ranks"], engine=options["engine"], variables=variables, echo=False, hooks=hooks,
               progress=RUN_PROGRESS)
-    if not options.get("flow") and last_checkpoint(folder) is not None:
-        # a run killed mid-flow (wall time, node lost): continue from its last checkpoint; a folder that
-        # cannot be resumed (another scene, a finished run, an exit log that does not match) runs from zero
+    if last_checkpoint(folder) is not None:
+        # a run killed mid-flow (wall time, node lost; a fixed length or an error target): continue from its
+        # last checkpoint; a folder that cannot be resumed (another scene or error target, a finished run, an
+        # exit log that does not match) runs from zero
         try:
             return run_scene(scene, Path(folder), resume=True, **kw)
         except ResumeError:

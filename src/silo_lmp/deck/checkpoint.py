@@ -62,13 +62,13 @@ def setup(layout: SiloLayout, resume: bool = False) -> list[Command]:
         return [Setting("variable", ("ckpt_chunks", "equal", "${resume_ckpt_chunks}"),
                         comment="checkpoints as in the run this continues: every ${resume_ckpt_chunks} flow chunks")]
     if every == "auto":
-        return [Setting("variable", ("ckpt_chunks", "equal",
+        return wall_knob(False) + [Setting("variable", ("ckpt_chunks", "equal",
                                      f"$(ternary({RESTART_WALL_S:g}*v_settle_rate>v_jam_steps,round({RESTART_WALL_S:g}*v_settle_rate/v_jam_steps),1))"),
                         comment=f"checkpoints for resuming a killed run (protocol.flow.restart_every = auto): "
                                 f"about every {RESTART_WALL_S:g} s of\nwall time at the settle phase's speed, in "
                                 f"whole flow chunks; written in turn to {' and '.join(CHECKPOINT_FILES)},\n"
                                 f"each listed in {CHECKPOINT_INDEX} once complete")]
-    return [Setting("variable", ("ckpt_chunks", "equal", f"$(ceil({every}/v_jam_steps))"),
+    return wall_knob(False) + [Setting("variable", ("ckpt_chunks", "equal", f"$(ceil({every}/v_jam_steps))"),
                     comment=f"checkpoints for resuming a killed run (protocol.flow.restart_every = {every} steps, "
                             f"in whole flow chunks);\nwritten in turn to {' and '.join(CHECKPOINT_FILES)}, each "
                             f"listed in {CHECKPOINT_INDEX} once complete")]
@@ -84,6 +84,19 @@ def at_chunk_end(layout: SiloLayout) -> list[Command]:
     kicks = "${unjam_k}" if layout.scene.protocol.flow.unjam is not None else "0"
     line = CHECKPOINT.deck(file=name, step="$(step)", steps="${flow_steps}", start="${flow_start}",
                            jam="${jam_steps}", chunk="${flow_i}",
-                           chunks="${ckpt_chunks}", exits="$(f_recycle)", kicks=kicks)
+                           chunks="${ckpt_chunks}", exits="$(f_recycle)", kicks=kicks, wall=WALL_SO_FAR)
     return [If("$(v_flow_i%v_ckpt_chunks) == 0 && ${flow_i} < ${flow_chunks}",
-               (f"write_restart {name}", f"print '{line}' append {CHECKPOINT_INDEX}"))]
+               (f"write_restart {name}", "variable ckpt_wall timer", f"print '{line}' append {CHECKPOINT_INDEX}"))]
+
+
+#: the run's wall time at a checkpoint, s: LAMMPS's timer (seconds since this LAMMPS started, taken once the
+#: restart file is written) plus the parts before (knob resume_wall: 0 in a run from the start)
+WALL_SO_FAR = "$(v_resume_wall+v_ckpt_wall:%.3f)"
+
+
+def wall_knob(resume: bool) -> list[Command]:
+    """``resume_wall``: the wall time of the parts a resumed run continues (0 in in.silo)."""
+    if resume:
+        return []   # a knob of the resume deck (set by silo-lmp run --resume)
+    return [Setting("variable", ("resume_wall", "equal", 0),
+                    comment="wall time of earlier parts (a resumed run continues them: deck/resume.silo)")]

@@ -82,7 +82,7 @@ class RecyclerStage:
         return [fix,
                 *thermo_output((f"f_{fix.fix_id}",), comment="thermo: + cumulative exits (the recycler's count)"),
                 Print(RESUMED.deck(step="$(step)", file="${resume_file}", chunk="${resume_chunk}",
-                                   exits="$(f_recycle)") if self.resume
+                                   exits="$(f_recycle)", wall="${resume_wall}") if self.resume
                       else FLOW_START.deck(steps="${flow_steps}", step="$(step)")),
                 *self.chunked(RecycleRun(fix, steps="${flow_n}", every=self.layout.scene.protocol.flow.every))]
 
@@ -101,8 +101,8 @@ class RecyclerStage:
             _immediate("flow_start", "${resume_start}" if self.resume else "$(step)"),
             Variable("flow_chunks", "equal", "ceil(v_flow_steps/v_jam_steps)"),
             *checkpoint.setup(self.layout, self.resume),
-            Variable("flow_i", "loop", ("$(v_resume_chunk+1) " if self.resume else "")
-                     + "$(ternary(v_flow_chunks>1,v_flow_chunks,1))"),
+            Variable("flow_i", "loop", "$(v_resume_chunk+1) $(ternary(v_flow_chunks>v_resume_chunk+1,v_flow_chunks,"
+                     "v_resume_chunk+1))" if self.resume else "$(ternary(v_flow_chunks>1,v_flow_chunks,1))"),
             _immediate("exits_prev", "$(f_recycle)"),
             Label("flow_loop"),
             _immediate("flow_n", f"$(ternary(v_jam_steps<{rest},v_jam_steps,{rest}))"),

@@ -23,7 +23,7 @@ from .knobs import DECK_DIR_KNOB
 from . import control, flow, motion, outputs, system
 
 #: knobs of the resume deck, set by ``silo-lmp run --resume`` from the checkpoint's line
-RESUME_KNOBS = ("resume_file", "resume_chunk", "resume_start", "resume_kicks", "resume_ckpt_chunks")
+RESUME_KNOBS = ("resume_file", "resume_chunk", "resume_start", "resume_kicks", "resume_ckpt_chunks", "resume_wall")
 
 
 def header(layout: SiloLayout) -> list[Command]:
@@ -41,8 +41,8 @@ def knobs(layout: SiloLayout) -> list[Command]:
     keep = [c for c in sys_knobs if not isinstance(c, Variable) or c.name in (DECK_DIR_KNOB, "flow_steps", "jam_steps")]
     return keep + [
         Blank(comment="the checkpoint (set by silo-lmp run --resume): restart file, flow chunks done, first step of "
-                      "the flow,\nunjam kicks so far, flow chunks between checkpoints"),
-        *[Variable(k, "index", "unset") for k in RESUME_KNOBS],
+                      "the flow,\nunjam kicks so far, flow chunks between checkpoints, wall time of the run up to it (s)"),
+        *[Variable(k, "index", "0" if k == "resume_wall" else "unset") for k in RESUME_KNOBS],
     ]
 
 

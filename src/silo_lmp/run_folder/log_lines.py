@@ -74,9 +74,18 @@ EMPTIED = LogLine("silo empty at step {step}: all {n} grains have exited")
 #: a checkpoint of the flow (protocol.flow.restart_every, deck/checkpoint.py), printed after write_restart
 #: closed the file, into the log and appended to checkpoints.txt: the restart file, its step, the flow's length
 #: and chunk length (the deck knobs flow_steps, jam_steps), its first step, the flow chunks done, the chunks
-#: between checkpoints, the recycler's exit count and the unjam kicks so far
+#: between checkpoints, the recycler's exit count, the unjam kicks so far and the run's wall time up to the
+#: checkpoint (s; LAMMPS's timer, summed over the parts of a resumed run)
 CHECKPOINT = LogLine("checkpoint {file} at step {step}: flow of {steps} steps from step {start} in chunks of "
                      "{jam} steps, chunk {chunk} done (a checkpoint every {chunks} chunks), {exits} exits, "
-                     "{kicks} jams restarted")
-#: the first line a resumed flow prints (deck/resume.py): where it continues from
-RESUMED = LogLine("resumed at step {step} from {file}: flow chunk {chunk} done, {exits} exits")
+                     "{kicks} jams restarted, {wall} s of wall time")
+#: the first line a resumed flow prints (deck/resume.py): where it continues from and the wall time of the
+#: parts before (s, up to that checkpoint)
+RESUMED = LogLine("resumed at step {step} from {file}: flow chunk {chunk} done, {exits} exits, "
+                  "{wall} s of wall time before")
+#: an error-target flow (runner/blocks.py): its start (the budget and the run's wall time then, s) and each check of the
+#: target (flow steps, blocks, flux per time unit, relative error, effective samples, reliable, run's wall time)
+BUDGET_START = LogLine("error-target flow from step {step}: target {target}, blocks of {block} steps after "
+                       "{transient} steps, checked from {min} blocks, at most {max} steps; {wall} s of wall time before")
+BUDGET_CHECK = LogLine("error-target check at step {step}: flow of {steps} steps, {blocks} blocks, flux {flux}, "
+                       "relative error {rel}, {neff} effective samples, reliable {reliable}, {wall} s of wall time")

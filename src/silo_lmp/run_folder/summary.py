@@ -27,7 +27,7 @@ PILE_KEY = "pile"
 #: the summary's own top-level keys (anything else is an ``extra`` entry)
 KNOWN_KEYS = ("version", "scene", "seeds", "versions", "engine", "np", "variables", "steps", "settled", "atoms",
               "rest_ke_per_grain", "settle_state", "flow", "wall_time_s", "stability", "geometry", "files", "exits",
-              "warnings", "resumed")
+              "warnings", "resumed", "wall_time_parts_s")
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ class RunSummary:
     steps: RunSteps
     settled: bool | None                #: at rest before the hole opened (None: the deck never checked)
     atoms: int | None                   #: atoms when the hole opened (grains + walls + plug)
-    wall_time_s: float                  #: wall-clock seconds of the LAMMPS run
+    wall_time_s: float                  #: wall-clock seconds of the LAMMPS run (all its parts if it was resumed)
     stability: Stability
     engine: str = "python"              #: "python" (in-process) or "lmp" (subprocess)
     np: int = 1                         #: MPI ranks
@@ -102,6 +102,9 @@ class RunSummary:
     #: the resumes of a killed run, in order: {step, checkpoint, flow_chunk, exits} of each checkpoint the
     #: flow was continued from (``silo-lmp run --resume``); empty for a run that ran through
     resumed: tuple = ()
+    #: the wall time of each part of the run, s: one part for a run that ran through; for a resumed run the
+    #: killed parts up to the checkpoint each was continued from, then the last part (they sum to wall_time_s)
+    wall_time_parts_s: tuple = ()
 
     # -- accessors (nobody digs in the scene dict) ------------------------------------------
     @property
@@ -201,7 +204,8 @@ class RunSummary:
              "settle_state": self.settle_state, "flow": asdict(self.flow),
              "wall_time_s": self.wall_time_s, "stability": asdict(self.stability),
              "geometry": self.geometry.to_dict(), "files": list(self.files), "exits": self.exits,
-             "warnings": list(self.warnings), "resumed": [dict(r) for r in self.resumed]}
+             "warnings": list(self.warnings), "resumed": [dict(r) for r in self.resumed],
+             "wall_time_parts_s": list(self.wall_time_parts_s or (self.wall_time_s,))}
         clash = sorted(set(self.extra) & set(d))
         if clash:
             raise SummaryError(f"summary extra entries {clash} would replace the summary's own keys")
@@ -241,6 +245,8 @@ class RunSummary:
                    exits=d.get("exits"), warnings=tuple(d.get("warnings") or ()),
                    settle_state=d.get("settle_state"),
                    resumed=tuple(dict(r) for r in (d.get("resumed") or ()) if isinstance(r, dict)),
+                   wall_time_parts_s=tuple(float(w) for w in (d.get("wall_time_parts_s") or ())
+                                           if isinstance(w, (int, float)) and not isinstance(w, bool)),
                    flow=part("flow", FlowState) if isinstance(d.get("flow"), dict) else FlowState(),
                    extra={k: v for k, v in d.items() if k not in KNOWN_KEYS})
 

@@ -39,16 +39,19 @@ flow started (s), flux (grains / time), its relative error and effective samples
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from typing import TYPE_CHECKING
 
+from pathlib import Path
+
+from ..deck.checkpoint import WALL_SO_FAR, writes_checkpoints
 from ..deck.writer import build
-from ..run_folder.files import EXIT_LOG
-from ..run_folder.log_lines import FLOW_DONE, JAMMED
+from ..run_folder.files import CHECKPOINT_FILES, CHECKPOINT_INDEX, EXIT_LOG, LOG_FILE
+from ..run_folder.log_lines import BUDGET_CHECK, BUDGET_START, CHECKPOINT, FLOW_DONE, JAMMED
+from ..scene.geometry import SiloLayout
 from ..scene.model import Scene
 from .hooks import RunHooks
 
@@ -158,8 +161,62 @@ def flow_command(scene: Scene) -> str:
     return lines[0]
 
 
+def _checkpoint_file(k: int, every: int) -> str:
+    """The restart file of the checkpoint after flow chunk ``k``: the deck's two files in turn (deck/checkpoint.py)."""
+    a = CHECKPOINT_FILES[0].split(".")
+    return f"{a[0]}.{(k // every) % 2 + 1}.{a[2]}"
+
+
+def _number(text: str):
+    """A value printed in a BUDGET_CHECK line: None, a bool, an int or a float (printed with repr: exact)."""
+    if text in ("None", "True", "False"):
+        return {"None": None, "True": True, "False": False}[text]
+    v = float(text)
+    return int(v) if text.lstrip("-").isdigit() else v
+
+
+def _budget_fields(budget: FlowBudget) -> dict:
+    return {"target": repr(float(budget.target_error)), "block": budget.block_steps, "transient": budget.transient,
+            "min": budget.min_blocks, "max": budget.max_steps}
+
+
+def restored_checks(log_text: str, budget: FlowBudget, dt: float, where: str = "log.lammps") -> tuple[float, list]:
+    """(the run's wall time when the error-target flow started, s; the checks done, as history entries) from
+    the log of a killed error-target run cut at its checkpoint; ResumeError if it was another budget."""
+    from .resume import ResumeError
+
+    start = BUDGET_START.find(log_text)
+    if start is None:
+        raise ResumeError(f"{where}: no error-target flow started in the killed run (it ran a fixed length); "
+                          "resume it without an error target, or rerun without --resume")
+    was = {k: start[k] for k in ("target", "block", "transient", "min", "max")}
+    now = {k: str(v) for k, v in _budget_fields(budget).items()}
+    if was != now:
+        diff = ", ".join(f"{k} {was[k]} -> {now[k]}" for k in was if was[k] != now[k])
+        raise ResumeError(f"{where}: the killed run had another error target ({diff}); resume with the same "
+                          "target, or rerun without --resume")
+    w0 = float(start["wall"])
+    history = []
+    for c in BUDGET_CHECK.find_all(log_text):
+        steps = int(c["steps"])
+        history.append({"flow_steps": steps, "time": steps * dt, "wall_s": round(float(c["wall"]) - w0, 3),
+                        "blocks": int(c["blocks"]), "flux": _number(c["flux"]), "rel_error": _number(c["rel"]),
+                        "n_eff": _number(c["neff"]), "reliable": bool(_number(c["reliable"]))})
+    return w0, history
+
+
 def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
-    """Hooks for ``run_scene``; run it with ``variables={"flow_steps": 0}`` (``budget_variables``)."""
+    """Hooks for ``run_scene``; run it with ``variables={"flow_steps": 0}`` (``budget_variables``).
+
+    Checkpoints (the scene's ``protocol.flow.restart_every``, as in the deck's own flow loop): the
+    deck's ``ckpt_chunks`` gives the interval in flow chunks (jam windows); after every that many
+    chunks, unless the flow ends there, ``write_restart`` and a CHECKPOINT line in checkpoints.txt
+    (the deck's two files in turn). The budget's state is the flow steps done (the checkpoint's step
+    minus the hole's opening), the chunks done (the line's chunk) and the checks done, printed
+    into the log as they happen (BUDGET_CHECK lines, kept when ``--resume`` cuts the log at the
+    checkpoint). ``run_scene(..., resume=True)`` with these hooks runs the resume deck (no flow:
+    ``flow_steps`` 0), then this loop from that state: the same chunks, the same checks, the same
+    stop as the run that was not killed."""
     budget.check()
     scene = scene.normalised()
     if scene.protocol.flow.mode not in STEADY_FLOW_MODES:
@@ -170,46 +227,76 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
                          "jams (clogging statistics) are not one: drop run.flow (fixed length) or the unjam")
     line = flow_command(scene)
     dt = scene.dt
+    checkpointed = writes_checkpoints(SiloLayout(scene))
+
+    def wall_now(lmp) -> float:
+        """The run's wall time (s): LAMMPS's timer plus the parts before (the knob resume_wall)."""
+        lmp.command("variable budget_t timer")
+        before = lmp.extract_variable("resume_wall") if lmp.has_id("variable", "resume_wall") else None
+        return float(lmp.extract_variable("budget_t")) + (float(before) if before not in (None, "", "unset") else 0.0)
 
     def after_deck(lmp) -> dict:
-        t_flow = time.perf_counter()
-        opened = int(lmp.extract_global("ntimestep"))
         lmp.command("variable jam_window equal ${jam_steps}")   # the deck's jam window (steps)
         window = int(lmp.extract_variable("jam_window"))
         # the recycler's exit count (the deck's f_recycle), read without re-parsing the exit log
         lmp.command("variable budget_exits equal f_recycle")
-        done, history, err, nb = 0, [], None, 0
+        resumed = lmp.has_id("variable", "resume_file")   # the resume deck defines it, in.silo does not
+        step = int(lmp.extract_global("ntimestep"))
         checks = [budget.transient + c * budget.block_steps for c in budget.check_blocks()]
+        if resumed:   # continue the killed run from its checkpoint (run_scene ... resume=True)
+            opened = int(lmp.extract_variable("resume_start"))
+            chunk = int(lmp.extract_variable("resume_chunk"))
+            w0, history = restored_checks(Path(LOG_FILE).read_text(errors="replace"), budget, dt)
+            done = step - opened
+        else:
+            opened, chunk, done, history = step, 0, 0, []
+            w0 = wall_now(lmp)
+            lmp.command(f'print "{BUDGET_START.deck(step=opened, wall=f"{w0:.3f}", **_budget_fields(budget))}"')
+        every = int(lmp.extract_variable("ckpt_chunks")) if checkpointed else 0
+        i = len(history)     # the next check
         reason = "max_steps"
-        exits = 0
-        for target_steps in checks:
-            n = min(target_steps, budget.max_steps) - done
-            ran = 0
-            while ran < n:   # the deck's jam windows: a whole window without an exit is a jam
-                w = min(window, n - ran)
-                lmp.command(f"variable flow_n equal {w}")
-                lmp.command(line)
-                ran += w
-                before, exits = exits, int(round(lmp.extract_variable("budget_exits")))
-                if w == window and exits == before:
-                    lmp.command(f'print "{JAMMED.deck(step="$(step)", steps=w, exits=exits)}"')
-                    reason = "jammed"
+        exits = int(round(lmp.extract_variable("budget_exits")))
+        err, nb = None, 0
+        while i < len(checks):
+            end = min(checks[i], budget.max_steps)
+            w = min(window, end - done)   # the deck's jam windows: a whole window without an exit is a jam
+            lmp.command(f"variable flow_n equal {w}")
+            lmp.command(line)
+            done += w
+            chunk += 1
+            before, exits = exits, int(round(lmp.extract_variable("budget_exits")))
+            jammed = w == window and exits == before
+            if jammed:
+                lmp.command(f'print "{JAMMED.deck(step="$(step)", steps=w, exits=exits)}"')
+                reason = "jammed"
+            if done >= end or jammed:
+                lmp.command(f'print "{FLOW_DONE.deck(step="$(step)")}"')
+                err, nb = flux_error(exit_steps(EXIT_LOG), opened, done, budget)  # cwd: the run folder
+                ok = err is not None and err.mean > 0 and math.isfinite(err.rel_error)
+                wall = wall_now(lmp)
+                h = {"flow_steps": done, "time": done * dt, "wall_s": round(wall - w0, 3),
+                     "blocks": nb if err is not None else 0,
+                     "flux": err.mean / dt if err is not None else None,
+                     "rel_error": err.rel_error if ok else None,
+                     "n_eff": err.n_eff if err is not None and math.isfinite(err.n_eff) else None,
+                     "reliable": err.reliable if err is not None else False}
+                history.append(h)
+                lmp.command('print "' + BUDGET_CHECK.deck(
+                    step="$(step)", steps=done, blocks=h["blocks"], flux=repr(h["flux"]), rel=repr(h["rel_error"]),
+                    neff=repr(h["n_eff"]), reliable=repr(bool(h["reliable"])), wall=f"{wall:.3f}") + '"')
+                i += 1
+                if jammed:
                     break
-            lmp.command(f'print "{FLOW_DONE.deck(step="$(step)")}"')
-            done += ran
-            err, nb = flux_error(exit_steps(EXIT_LOG), opened, done, budget)  # cwd: the run folder
-            ok = err is not None and err.mean > 0 and math.isfinite(err.rel_error)
-            history.append({"flow_steps": done, "time": done * dt, "wall_s": round(time.perf_counter() - t_flow, 3),
-                            "blocks": nb if err is not None else 0,
-                            "flux": err.mean / dt if err is not None else None,
-                            "rel_error": err.rel_error if ok else None,
-                            "n_eff": err.n_eff if err is not None and math.isfinite(err.n_eff) else None,
-                            "reliable": err.reliable if err is not None else False})
-            if reason == "jammed":
-                break
-            if target_met(err, nb, budget):
-                reason = "target"
-                break
+                if target_met(err, nb, budget):
+                    reason = "target"
+                    break
+            if every and i < len(checks) and chunk % every == 0:   # never after the flow's last chunk
+                name = _checkpoint_file(chunk, every)
+                lmp.command(f"write_restart {name}")
+                lmp.command("variable ckpt_wall timer")
+                ck = CHECKPOINT.deck(file=name, step="$(step)", steps="${flow_steps}", start=opened, jam=window,
+                                     chunk=chunk, chunks=every, exits="$(f_recycle)", kicks=0, wall=WALL_SO_FAR)
+                lmp.command(f"print '{ck}' append {CHECKPOINT_INDEX}")
         last = history[-1]
         return {"flow_budget": {
             "target_error": budget.target_error, "block_steps": budget.block_steps, "min_blocks": budget.min_blocks,
@@ -219,10 +306,24 @@ def budget_hooks(scene: Scene, budget: FlowBudget) -> RunHooks:
             "flux_sem": last["flux"] * last["rel_error"] if last["rel_error"] is not None else None,
             "rel_error": last["rel_error"], "n_eff": last["n_eff"], "reliable": last["reliable"],
             "error_method": "analysis.statistics.series_error", "min_effective": MIN_EFFECTIVE_FOR_TARGET,
-            "check_growth": CHECK_GROWTH, "flow_wall_s": round(time.perf_counter() - t_flow, 3),
+            "check_growth": CHECK_GROWTH, "flow_wall_s": round(wall_now(lmp) - w0, 3),
             "history": history}}
 
-    return RunHooks(after_deck=after_deck)
+    def resume_check(out: Path, ck) -> None:
+        """The killed run in ``out`` ran this error target and its checks fit the schedule (else ResumeError)."""
+        from .resume import ResumeError
+
+        log = Path(out) / LOG_FILE
+        text = log.read_text(errors="replace") if log.is_file() else ""
+        i = text.rfind(ck.line)
+        _, history = restored_checks(text[: i if i >= 0 else len(text)], budget, dt, str(log))
+        checks = [min(budget.transient + c * budget.block_steps, budget.max_steps) for c in budget.check_blocks()]
+        done = [h["flow_steps"] for h in history]
+        if done != checks[:len(done)] or len(done) >= len(checks) or (done and done[-1] > ck.step - ck.start):
+            raise ResumeError(f"{log}: the error-target checks of the killed run ({done}) are not this target's "
+                              f"schedule ({checks[:len(done) + 1]} ...); rerun without --resume")
+
+    return RunHooks(after_deck=after_deck, resume_check=resume_check)
 
 
 def budget_variables() -> dict:

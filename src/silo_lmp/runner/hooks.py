@@ -11,7 +11,11 @@
   engine only: e.g. the error-target flow, ``silo_lmp.runner.blocks``);
 * ``summary``: fixed entries added to summary.json (``RunSummary.extra``);
 * ``writes``: names of the files the hooks write at the top of the run folder (declared to
-  the folder's ownership rules like the run's own outputs).
+  the folder's ownership rules like the run's own outputs);
+* ``resume_check(out, checkpoint)``: set when ``after_deck`` can continue a resumed flow
+  (``run_scene(..., resume=True)`` runs the resume deck, then ``after_deck``): called before
+  anything is cut, raises ``runner.resume.ResumeError`` if the folder cannot be continued by
+  these hooks (e.g. an error target other than the killed run's).
 
 The deck itself is never changed: a plain ``lmp -in in.silo`` still runs the scene.
 """
@@ -33,12 +37,13 @@ class RunHooks:
     after_deck: Callable[[object], dict | None] | None = None
     summary: dict | None = None
     writes: tuple = ()
+    resume_check: Callable[[Path, object], None] | None = None
 
     def merged(self, other: "RunHooks") -> "RunHooks":
         """Both sets of hooks (at most one ``prepared`` and one ``after_deck``)."""
-        for k in ("prepared", "after_deck"):
+        for k in ("prepared", "after_deck", "resume_check"):
             if getattr(self, k) is not None and getattr(other, k) is not None:
                 raise ValueError(f"two {k} hooks cannot be combined")
         return RunHooks(self.prepared or other.prepared, tuple(self.commands) + tuple(other.commands),
                         self.after_deck or other.after_deck, {**(self.summary or {}), **(other.summary or {})},
-                        tuple(self.writes) + tuple(other.writes))
+                        tuple(self.writes) + tuple(other.writes), self.resume_check or other.resume_check)

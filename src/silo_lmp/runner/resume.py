@@ -49,11 +49,12 @@ class Checkpoint:
     exits: int       #: the recycler's count at that step
     kicks: int       #: unjam kicks so far
     line: str        #: the line as printed
+    wall: float = 0.0   #: the run's wall time up to it, s (summed over the parts before)
 
     def knobs(self) -> dict:
         """The resume deck's knobs (deck/resume.py)."""
         return {"resume_file": self.file, "resume_chunk": self.chunk, "resume_start": self.start,
-                "resume_kicks": self.kicks, "resume_ckpt_chunks": self.chunks}
+                "resume_kicks": self.kicks, "resume_ckpt_chunks": self.chunks, "resume_wall": f"{self.wall:.3f}"}
 
 
 def checkpoints(out: str | os.PathLike) -> list[Checkpoint]:
@@ -67,8 +68,18 @@ def checkpoints(out: str | os.PathLike) -> list[Checkpoint]:
         if m:   # a line cut by a kill does not match
             d = m.groupdict()
             found.append(Checkpoint(d["file"], int(d["step"]), int(d["start"]), int(d["chunk"]), int(d["chunks"]),
-                                    int(d["steps"]), int(d["jam"]), int(d["exits"]), int(d["kicks"]), line.strip()))
+                                    int(d["steps"]), int(d["jam"]), int(d["exits"]), int(d["kicks"]), line.strip(),
+                                    _seconds(d["wall"])))
     return found
+
+
+def _seconds(text: str) -> float:
+    """A wall time printed by LAMMPS (s); 0 for a token that is not a finite number >= 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        return 0.0
+    return v if v >= 0 and v < float("inf") else 0.0
 
 
 def last_checkpoint(out: str | os.PathLike) -> Checkpoint | None:

@@ -45,7 +45,7 @@ from ..scene.model import Scene
 from .detectors import RunContext, diagnose, flow_outcome, settle_verdict
 from .errors import RunError
 from .hooks import RUN_INPUT, RunHooks
-from .resume import ResumeError, cut_outputs, last_checkpoint
+from .resume import ResumeError, _seconds, cut_outputs, last_checkpoint
 from .monitor import GuardLimits, LogFollower, LogInfo, RunMonitor, parse_log  # noqa: F401 (re-exported)
 
 #: exception classes the lammps module raises for a LAMMPS error (lammps.core: a bare Exception, or
@@ -257,9 +257,9 @@ def _resume_point(plan: _Plan, out: Path, hooks: RunHooks):
     """The checkpoint a killed run in ``out`` continues from; ResumeError if there is none to resume."""
     from ..scene import load_scene
 
-    if hooks.after_deck is not None or hooks.commands:
-        raise ResumeError("--resume: runs with commands or a loop after the deck (an error target, a settled "
-                          "pile's data) cannot be resumed; rerun without --resume")
+    if hooks.commands or (hooks.after_deck is not None and hooks.resume_check is None):
+        raise ResumeError("--resume: runs with commands or a loop after the deck that cannot continue a resumed "
+                          "flow (a settled pile's data) cannot be resumed; rerun without --resume")
     if not writes_checkpoints(plan.layout):
         raise ResumeError("--resume: the scene writes no checkpoints (protocol.flow.restart_every = none, or no "
                           "flow); rerun without --resume")
@@ -287,6 +287,8 @@ def _resume_point(plan: _Plan, out: Path, hooks: RunHooks):
         if int(knobs[name]) != was:
             raise ResumeError(f"--var {name}={knobs[name]}: the killed run in {out} had {name} = {was}; resume with "
                               f"--var {name}={was} (the same as the killed run), or rerun without --resume")
+    if hooks.resume_check is not None:   # e.g. the error target's own state (runner.blocks)
+        hooks.resume_check(out, ck)
     return ck
 
 
@@ -363,10 +365,24 @@ def _outcome(plan: _Plan, out: Path, info: LogInfo, log: str, ctx: RunContext,
     return settle_state, flow, post
 
 
+def wall_parts(before: list[float], last: float) -> list[float]:
+    """The wall time of each part of a run (s): ``before`` are the run's wall times at the checkpoints it was
+    resumed from, in order (each summed over the parts before it), ``last`` the last part's."""
+    parts, prev = [], 0.0
+    for w in before:
+        parts.append(max(0.0, w - prev))
+        prev = max(prev, w)
+    return parts + [last]
+
+
 def _summary(plan: _Plan, out: Path, np: int, info: LogInfo, settle_state: str | None, flow: FlowState,
              warns: list[str], wall: float, extra: dict) -> RunSummary:
     """The run summary (summary.json, docs/CONTRACTS.md) of a finished run."""
     scene, stab = plan.scene, plan.stability
+    resumed = tuple({"step": int(r["step"]), "checkpoint": r["file"], "flow_chunk": int(r["chunk"]),
+                     "exits": int(r["exits"]), "wall_time_s": _seconds(r["wall"])}
+                    for r in RESUMED.find_all((out / F.LOG_FILE).read_text(errors="replace")))
+    parts = wall_parts([r["wall_time_s"] for r in resumed], wall)
     return RunSummary(
         scene=scene_to_dict(scene),
         geometry=plan.layout.run_geometry(),
@@ -375,14 +391,13 @@ def _summary(plan: _Plan, out: Path, np: int, info: LogInfo, settle_state: str |
         steps=RunSteps(settle=info.settle_steps, hole_opened=info.hole_opened_step, final=info.final_step),
         settled=info.settled, atoms=info.atoms, rest_ke_per_grain=info.rest_ke_per_grain,
         settle_state=settle_state, flow=flow,
-        wall_time_s=round(wall, 3),
+        wall_time_s=round(sum(parts), 3), wall_time_parts_s=tuple(round(w, 3) for w in parts),
         stability=Stability(dt=scene.dt, dt_max=stab.dt_max, omega_max=stab.omega_max,
                             guard_distance=stab.guard_distance,
                             limit=f"{stab.binding.mode}: {stab.binding.named()}"),
         engine=plan.engine, np=np, variables=dict(plan.variables), versions=_versions(),
         exits=info.exits, warnings=tuple(warns),
-        resumed=tuple({"step": int(r["step"]), "checkpoint": r["file"], "flow_chunk": int(r["chunk"]),
-                       "exits": int(r["exits"])} for r in RESUMED.find_all((out / F.LOG_FILE).read_text(errors="replace"))),
+        resumed=resumed,
         files=tuple(sorted(p.name for p in out.iterdir() if p.is_file() and not p.name.startswith("."))),
         extra=extra,
     )
