@@ -143,8 +143,13 @@ def test_resume_refuses_another_error_target(reference, tmp_path):
     run_and_kill(out, 2)
     with pytest.raises(ResumeError, match="another error target"):
         run_scene(SCENE, out, engine="python", hooks=_budget(target_error=0.05), variables=VARS, resume=True)
-    with pytest.raises(ResumeError, match="flow_steps"):    # the fixed-length run of the same scene
-        run_scene(SCENE, out, engine="python", variables={"jam_steps": CHUNK}, resume=True)
+    # the fixed-length run of the same scene (silo-lmp run --resume): refused, naming the error target
+    for v in ({"jam_steps": CHUNK}, VARS):
+        with pytest.raises(ResumeError, match="had an error target"):
+            run_scene(SCENE, out, engine="python", variables=v, resume=True)
+    # nothing was cut: the folder still resumes with its own target
+    res = run_scene(SCENE, out, engine="python", hooks=_budget(), variables=VARS, resume=True)
+    assert res.exit_log.read_bytes() == reference.exit_log.read_bytes()
 
 
 def test_campaign_rerun_of_a_killed_error_target_run_resumes(tmp_path):

@@ -32,8 +32,12 @@ running a clogged silo to ``max_steps``.
 
 The summary gets ``flow_budget``: the target, why it stopped, the error reached (rel_error,
 n_eff, reliable) and, per check, flow steps, simulated time (time units), wall time since the
-flow started (s), flux (grains / time), its relative error and effective samples. Plain-``lmp`` decks keep a fixed length
+flow started (s; summed over the parts of a resumed run), flux (grains / time), its relative error and effective samples. Plain-``lmp`` decks keep a fixed length
 (``protocol.flow.steps``): the loop needs Python between the runs.
+
+A killed error-target run resumes mid-flow (``budget_hooks``; docs/CONTRACTS.md): the loop writes
+the scene's checkpoints between chunks and prints its start and each check into the log
+(``BUDGET_START``, ``BUDGET_CHECK``), from which ``run_scene(..., resume=True)`` restores it.
 """
 
 from __future__ import annotations

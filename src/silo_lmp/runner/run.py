@@ -37,7 +37,7 @@ from ..run_folder import RunFolder, RunSteps, RunSummary, Seeds, Stability
 from ..run_folder.flow_rules import ENGINES, resolve_engine
 from ..run_folder.summary import FlowState
 from ..run_folder import files as F
-from ..run_folder.log_lines import RESUMED, UNJAM_KICK
+from ..run_folder.log_lines import BUDGET_START, RESUMED, UNJAM_KICK
 from ..run_folder.ownership import OutputFolder
 from ..scene import SiloLayout, dump_scene, scene_to_dict
 from ..scene.errors import SceneError
@@ -282,6 +282,12 @@ def _resume_point(plan: _Plan, out: Path, hooks: RunHooks):
     if ck is None:
         raise ResumeError(f"{out}: no finished checkpoint ({F.CHECKPOINT_INDEX}): the run was killed before its "
                           "first one; rerun without --resume")
+    log = out / F.LOG_FILE
+    if hooks.resume_check is None and log.is_file() and BUDGET_START.find(log.read_text(errors="replace")):
+        raise ResumeError(f"{log}: the killed run had an error target (its flow was driven block after block from "
+                          "Python, runner.blocks): rerun its campaign, which resumes it, or resume it in Python with "
+                          "run_scene(..., hooks=budget_hooks(scene, FlowBudget(...)), variables=budget_variables(), "
+                          "resume=True) and the same target; or rerun without --resume")
     knobs = {"flow_steps": plan.scene.protocol.flow.steps, "jam_steps": jam_steps(plan.layout), **plan.variables}
     for name, was in (("flow_steps", ck.flow_steps), ("jam_steps", ck.jam_steps)):
         if int(knobs[name]) != was:
