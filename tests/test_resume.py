@@ -100,6 +100,10 @@ def check_resumed(ref: RunFolder, res: RunFolder, killed_after: int) -> None:
     s_ref, s_res = ref.summary, res.summary
     assert len(s_res.resumed) == 1
     ck = s_res.resumed[0]
+    # the wall time of both parts: the killed one up to its checkpoint (its line), then the resumed one
+    assert len(s_res.wall_time_parts_s) == 2 and s_res.wall_time_parts_s[0] == pytest.approx(ck["wall_time_s"], abs=1e-3)
+    assert 0 < s_res.wall_time_parts_s[0] and s_res.wall_time_s == pytest.approx(sum(s_res.wall_time_parts_s), abs=2e-3)
+    assert s_ref.wall_time_parts_s == (s_ref.wall_time_s,)
     assert ck["flow_chunk"] >= killed_after - 1   # the last finished checkpoint (maybe one more was being written)
     S = ck["step"]
     rows_ref, rows_res = read_exit_rows(ref.exit_log), read_exit_rows(res.exit_log)

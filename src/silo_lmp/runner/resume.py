@@ -69,11 +69,11 @@ def checkpoints(out: str | os.PathLike) -> list[Checkpoint]:
             d = m.groupdict()
             found.append(Checkpoint(d["file"], int(d["step"]), int(d["start"]), int(d["chunk"]), int(d["chunks"]),
                                     int(d["steps"]), int(d["jam"]), int(d["exits"]), int(d["kicks"]), line.strip(),
-                                    _seconds(d["wall"])))
+                                    wall_seconds(d["wall"])))
     return found
 
 
-def _seconds(text: str) -> float:
+def wall_seconds(text: str) -> float:
     """A wall time printed by LAMMPS (s); 0 for a token that is not a finite number >= 0."""
     try:
         v = float(text)

@@ -45,7 +45,7 @@ from ..scene.model import Scene
 from .detectors import RunContext, diagnose, flow_outcome, settle_verdict
 from .errors import RunError
 from .hooks import RUN_INPUT, RunHooks
-from .resume import ResumeError, _seconds, cut_outputs, last_checkpoint
+from .resume import ResumeError, wall_seconds, cut_outputs, last_checkpoint
 from .monitor import GuardLimits, LogFollower, LogInfo, RunMonitor, parse_log  # noqa: F401 (re-exported)
 
 #: exception classes the lammps module raises for a LAMMPS error (lammps.core: a bare Exception, or
@@ -386,7 +386,7 @@ def _summary(plan: _Plan, out: Path, np: int, info: LogInfo, settle_state: str |
     """The run summary (summary.json, docs/CONTRACTS.md) of a finished run."""
     scene, stab = plan.scene, plan.stability
     resumed = tuple({"step": int(r["step"]), "checkpoint": r["file"], "flow_chunk": int(r["chunk"]),
-                     "exits": int(r["exits"]), "wall_time_s": _seconds(r["wall"])}
+                     "exits": int(r["exits"]), "wall_time_s": wall_seconds(r["wall"])}
                     for r in RESUMED.find_all((out / F.LOG_FILE).read_text(errors="replace")))
     parts = wall_parts([r["wall_time_s"] for r in resumed], wall)
     return RunSummary(
