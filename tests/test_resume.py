@@ -100,6 +100,10 @@ def check_resumed(ref: RunFolder, res: RunFolder, killed_after: int) -> None:
     s_ref, s_res = ref.summary, res.summary
     assert len(s_res.resumed) == 1
     ck = s_res.resumed[0]
+    # the wall time of both parts: the killed one up to its checkpoint (its line), then the resumed one
+    assert len(s_res.wall_time_parts_s) == 2 and s_res.wall_time_parts_s[0] == pytest.approx(ck["wall_time_s"], abs=1e-3)
+    assert 0 < s_res.wall_time_parts_s[0] and s_res.wall_time_s == pytest.approx(sum(s_res.wall_time_parts_s), abs=2e-3)
+    assert s_ref.wall_time_parts_s == (s_ref.wall_time_s,)
     assert ck["flow_chunk"] >= killed_after - 1   # the last finished checkpoint (maybe one more was being written)
     S = ck["step"]
     rows_ref, rows_res = read_exit_rows(ref.exit_log), read_exit_rows(res.exit_log)
@@ -231,12 +235,12 @@ def test_campaign_keeps_a_resumable_folder(tmp_path):
     task = {"kind": "run", "folder": str(folder), "options": {"flow": None}}
     assert not resumable(task)                      # no checkpoint
     line = CHECKPOINT.deck(file=F.CHECKPOINT_FILES[0], step=9000, steps=24000, start=7000, jam=1000, chunk=2,
-                           chunks=1, exits=30, kicks=0)
+                           chunks=1, exits=30, kicks=0, wall=12.5)
     (folder / F.CHECKPOINT_INDEX).write_text(line + "\n")
     assert not resumable(task)                      # listed, but its file is gone
     (folder / F.CHECKPOINT_FILES[0]).write_bytes(b"restart")
     assert resumable(task)
-    assert not resumable({**task, "options": {"flow": {"target_error": 0.01}}})   # an error target: from zero
+    assert resumable({**task, "options": {"flow": {"target_error": 0.01}}})   # an error target resumes too
     assert not resumable({**task, "kind": "pile"})
     (folder / F.CHECKPOINT_INDEX).write_text(line[:40] + "\n")   # a line cut by the kill does not count
     assert not resumable(task)
