@@ -64,16 +64,16 @@ def parse_args(doc: str, campaign: str, default_runs: str, extra=None, argv=None
     return a
 
 
-def run(args) -> float | None:
-    """Run (or resume) the campaign into args.runs; returns the driver's wall time in seconds (None with
-    --no-run: a redraw measures nothing)."""
+def run(args, spec=None) -> float | None:
+    """Run (or resume) the campaign into args.runs (``spec``: a ``CampaignSpec`` to run instead of the file
+    args.campaign); returns the driver's wall time in seconds (None with --no-run: a redraw measures nothing)."""
     if args.no_run:
         return None
     from silo_lmp.campaign import load_campaign
     from silo_lmp.campaign.driver import run_campaign
 
     t0 = time.time()
-    res = run_campaign(load_campaign(args.campaign), args.runs, workers=args.workers)
+    res = run_campaign(spec if spec is not None else load_campaign(args.campaign), args.runs, workers=args.workers)
     failed = [r.name for r in res.index.runs if r.status != "done"]
     if failed:
         print(f"not finished: {', '.join(failed)} (see {args.runs}/index.json)")
