@@ -102,7 +102,7 @@ def _report(steps: int, loop: float, pair: float, builds: int) -> str:
 def test_phases_follow_the_deck_markers_and_a_resumed_log_sums_its_parts():
     settle = SETTLE_START.deck(rest="0.001", chunk="100", chunks="5")
     opened = HOLE_OPENED.deck(step="200", atoms="10")
-    resumed = RESUMED.deck(step="400", file="checkpoint.1.restart", chunk="2", exits="3")
+    resumed = RESUMED.deck(step="400", file="checkpoint.1.restart", chunk="2", exits="3", wall="1.5")
     text = "\n".join([_report(1, 0.1, 0.05, 0), settle, _report(100, 1.0, 0.5, 3), _report(100, 1.0, 0.7, 5),
                       opened, _report(200, 2.0, 1.2, 10), resumed, _report(300, 3.0, 2.4, 20)]) + "\n"
     runs, parts = runs_by_phase(text)

@@ -210,7 +210,7 @@ class RunSummary:
              "geometry": self.geometry.to_dict(), "files": list(self.files), "exits": self.exits,
              "warnings": list(self.warnings), "resumed": [dict(r) for r in self.resumed],
              "timing": self.timing.to_dict() if self.timing is not None else None,
-             "wall_time_parts_s": list(self.wall_time_parts_s or (self.wall_time_s,))}
+             "wall_time_parts_s": list(self.wall_time_parts_s)}
         clash = sorted(set(self.extra) & set(d))
         if clash:
             raise SummaryError(f"summary extra entries {clash} would replace the summary's own keys")
