@@ -259,7 +259,9 @@ def test_frictional_piles_rest_far_lower_and_a_flat_ke_is_named_as_chatter():
 def test_exit_speed_growth_is_reported_naming_hole_over_width():
     """D = 14 d in W = 15 d: the exit speed grew 14.1 -> 20.9 over 10 time units of recycled flow (the
     recycler re-enters grains at the exit speed); D = 5 d stayed at 4.0. Synthetic exit logs with those
-    speeds: the first is reported, the second not."""
+    speeds: the first is reported, the second not. (A hole of 0.93 W is now refused for a continuous
+    feed by the scene check, docs/recycler.md; the detector stays as the run's own guard, here on a
+    scene the check accepts, W = 30 d, D = 14 d.)"""
     from silo_lmp.run_folder.exit_log import EXIT_LOG_MAGIC
     from silo_lmp.runner.detectors import exit_speed_growth
 
@@ -272,7 +274,7 @@ def test_exit_speed_growth_is_reported_naming_hole_over_width():
         return "\n".join(rows) + "\n"
 
     opened = L.HOLE_OPENED.deck(step=0, atoms=300)
-    wide = Scene(name="det", grains=Grains(n=300), container=Container(width=15, hole=14.0)).normalised()
+    wide = Scene(name="det", grains=Grains(n=300), container=Container(width=30, hole=14.0)).normalised()
     msg = exit_speed_growth(wide, opened, log(12.0, 21.0))
-    assert msg and "container.hole / container.width = 0.93" in msg and "energy grows" in msg
+    assert msg and "container.hole / container.width = 0.47" in msg and "energy grows" in msg
     assert exit_speed_growth(scene(), opened, log(4.0, 4.06)) is None
