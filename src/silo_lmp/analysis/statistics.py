@@ -215,6 +215,83 @@ def series_error(series, sample_time: float | None = None,
                        float(e_b), float(e_a), level, nblk, std, reliable, tuple(notes), sample_time)
 
 
+def _autocorr_times(x: np.ndarray) -> np.ndarray:
+    """``_autocorr_time`` of every column of ``x`` (n, k) at once: emcee's estimator (FFT autocorrelation,
+    Sokal's window with c = SOKAL_C) written for columns; equal to emcee's column by column (tested)."""
+    n = x.shape[0]
+    m = 1 << int(math.ceil(math.log2(max(n, 1))))
+    f = np.fft.fft(x - x.mean(axis=0), n=2 * m, axis=0)
+    acf = np.fft.ifft(f * np.conjugate(f), axis=0)[:n].real
+    with np.errstate(invalid="ignore", divide="ignore"):
+        acf = acf / acf[0]
+    taus = 2.0 * np.cumsum(acf, axis=0) - 1.0
+    inside = np.arange(n)[:, None] < SOKAL_C * taus
+    win = np.where(inside.all(axis=0), n - 1, np.argmin(inside, axis=0))
+    return taus[win, np.arange(x.shape[1])]
+
+
+def _blocking_columns(x: np.ndarray):
+    """``_blocking`` of every column of ``x`` (n, k) at once: (SE at the plateau, plateau found)."""
+    from scipy.stats import chi2
+
+    ses, rhos, ns = [], [], []
+    y = x
+    while y.shape[0] >= MIN_BLOCKS_TESTED:
+        dy = y - y.mean(axis=0)
+        var = np.einsum("ij,ij->j", dy, dy)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rho = np.where(var > 0, np.einsum("ij,ij->j", dy[:-1], dy[1:]) / var, 0.0)
+        n = y.shape[0]
+        ses.append(np.sqrt(var / (n - 1) / n))
+        rhos.append(rho)
+        ns.append(n)
+        h = n // 2
+        y = 0.5 * (y[: 2 * h : 2] + y[1 : 2 * h : 2])
+    se, rho, nk = np.array(ses), np.array(rhos), np.array(ns)          # (levels, k), (levels,)
+    terms = nk[:, None] * rho * rho
+    mj = np.cumsum(terms[::-1], axis=0)[::-1]
+    dof = len(nk) - np.arange(len(nk))
+    ok = mj < chi2.ppf(BLOCKING_CONFIDENCE, dof)[:, None]
+    found = ok.any(axis=0)
+    j = np.argmax(ok, axis=0)
+    # at or above the plateau level j: the largest SE among levels with enough blocks (or level j itself)
+    lev = np.arange(len(nk))[:, None]
+    eligible = (lev >= j) & ((nk[:, None] >= MIN_PLATEAU_BLOCKS) | (lev == j))
+    plateau = np.where(eligible, se, -1.0).max(axis=0)
+    return np.where(found, plateau, se.max(axis=0)), found
+
+
+def series_errors(series, axis: int = 0):
+    """Mean and error of the mean of many time series at once (e.g. every cell of a field map), by the
+    rules of ``series_error`` (blocking with Jonsson's plateau and the integrated autocorrelation time,
+    the larger error; anticorrelated series: blocking's), vectorised over the other axes.
+
+    series: samples along ``axis``. Returns (mean, error) arrays of the remaining shape; fewer than
+    MIN_SERIES samples give NaN errors, a constant series 0. Equal to ``series_error`` applied to each
+    series (tested).
+    """
+    a = np.moveaxis(np.asarray(series, dtype=float), axis, 0)
+    if not np.all(np.isfinite(a)):
+        raise ValueError("series_errors: the series have NaN or infinite samples")
+    shape = a.shape[1:]
+    x = a.reshape(a.shape[0], -1)
+    n = x.shape[0]
+    mean = x.mean(axis=0) if n else np.full(x.shape[1], np.nan)
+    if n < MIN_SERIES:
+        return mean.reshape(shape), np.full(shape, np.nan)
+    std = x.std(axis=0, ddof=1)
+    live = std > 0
+    err = np.zeros(x.shape[1])
+    if live.any():
+        xl = x[:, live]
+        naive = std[live] / math.sqrt(n)
+        e_b = _blocking_columns(xl)[0] if n >= MIN_BLOCKS_TESTED else naive
+        tau = _autocorr_times(xl)
+        e_a = np.sqrt(np.maximum(tau, 0.0)) * naive
+        err[live] = np.where((tau >= 1.0) & (e_a > e_b), e_a, e_b)
+    return mean.reshape(shape), err.reshape(shape)
+
+
 @dataclass(frozen=True)
 class BlockStats:
     """Mean, sample standard deviation and standard error over blocks (same units as the data)."""

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-from ..run_folder.dump_columns import STRESS_COLUMNS, STRESS_COMPUTE_ID, WALL_FORCE_COLUMNS, lammps_attributes
-from ..run_folder.files import WALL_FORCES_FILE
+from ..run_folder.dump_columns import (CONTACT_COLUMNS, CONTACT_PAIR_ATTRIBUTES, CONTACT_PAIR_ID,
+                                      CONTACT_PROPERTY_ATTRIBUTES, CONTACT_PROPERTY_ID, STRESS_COLUMNS,
+                                      STRESS_COMPUTE_ID, WALL_FORCE_COLUMNS, lammps_attributes)
+from ..run_folder.files import CONTACTS_FILE, WALL_FORCES_FILE
 from ..scene.geometry import SiloLayout
 from .commands import Blank, Command, Compute, Group, Setting
 
 DUMP_ID = "silo"
 #: dump of the container disks' forces (outputs.wall_forces; docs/CONTRACTS.md)
 WALL_DUMP_ID = "walls"
+#: local dump of every contact (outputs.contacts; docs/CONTRACTS.md)
+CONTACT_DUMP_ID = "contacts"
 
 
 def _dump(layout: SiloLayout) -> list[Command]:
@@ -32,7 +36,26 @@ def _dump(layout: SiloLayout) -> list[Command]:
     ]
     if layout.scene.outputs.wall_forces:
         cmds += _wall_dump(layout)
+    if layout.scene.outputs.contacts:
+        cmds += _contact_dump(layout)
     return cmds
+
+
+def _contact_dump(layout: SiloLayout) -> list[Command]:
+    """Every contact at the grain dump's steps (outputs.contacts): ids, types, branch vector, forces."""
+    d = layout.scene.outputs.dump
+    prop = [f"c_{CONTACT_PROPERTY_ID}[{k + 1}]" for k in range(len(CONTACT_PROPERTY_ATTRIBUTES))]
+    pair = [f"c_{CONTACT_PAIR_ID}[{k + 1}]" for k in range(len(CONTACT_PAIR_ATTRIBUTES))]
+    names = [w for k, nm in enumerate(CONTACT_COLUMNS) for w in ("colname", k + 1, nm)]
+    return [
+        Blank(comment="every contact (pairs within the WCA cutoff, both computes walk the same neighbour list):\n"
+                      "atom ids and types, branch vector x_i - x_j, normal (Eqs. 3-4) and transverse (Eq. 5) force\n"
+                      "on i; for the coarse-grained stress (contact term along the branch vector)"),
+        Compute(CONTACT_PROPERTY_ID, "all", "property/local", CONTACT_PROPERTY_ATTRIBUTES),
+        Compute(CONTACT_PAIR_ID, "all", "pair/local", CONTACT_PAIR_ATTRIBUTES),
+        Setting("dump", (CONTACT_DUMP_ID, "all", "local", d.every, CONTACTS_FILE, *prop, *pair)),
+        Setting("dump_modify", (CONTACT_DUMP_ID, *names)),
+    ]
 
 
 def _wall_dump(layout: SiloLayout) -> list[Command]:
@@ -67,6 +90,8 @@ def dumps_before_flow(layout: SiloLayout) -> list[Command]:
             cmds.append(Setting("undump", (DUMP_ID,)))
             if s.outputs.wall_forces:
                 cmds.append(Setting("undump", (WALL_DUMP_ID,)))
+            if s.outputs.contacts:
+                cmds.append(Setting("undump", (CONTACT_DUMP_ID,)))
     if s.outputs.restart is not None and s.protocol.flow.mode != "none":
         cmds.append(Setting("restart", (s.outputs.restart.every, s.outputs.restart.file),
                             comment="restart files during the flow"))
@@ -82,7 +107,8 @@ def dumps_on_resume(layout: SiloLayout) -> list[Command]:
     cmds: list[Command] = []
     if d is not None and "flow" in d.phases:
         cmds += _dump(layout)
-        ids = (DUMP_ID, WALL_DUMP_ID) if s.outputs.wall_forces else (DUMP_ID,)
+        ids = ((DUMP_ID,) + ((WALL_DUMP_ID,) if s.outputs.wall_forces else ())
+               + ((CONTACT_DUMP_ID,) if s.outputs.contacts else ()))
         cmds += [Setting("dump_modify", (i, "append", "yes", "delay", "$(step+1)"),
                          comment="appended after the frames up to the restart step" if i == DUMP_ID else None)
                  for i in ids]

@@ -38,3 +38,17 @@ def lammps_attributes(scene_columns) -> list[str]:
     for c in scene_columns:
         out += SCENE_COLUMN_ATTRIBUTES.get(c, (c,))
     return out
+
+
+#: ids of the deck's per-contact computes (``outputs.contacts``): ``compute property/local`` (the pair's
+#: atom ids and types) and ``compute pair/local`` (branch vector, normal force, pair style extras)
+CONTACT_PROPERTY_ID = "cprop"
+CONTACT_PAIR_ID = "cpair"
+#: ``compute property/local`` attributes of the contact dump, in order
+CONTACT_PROPERTY_ATTRIBUTES = ("patom1", "patom2", "ptype1", "ptype2")
+#: ``compute pair/local`` attributes: dx dy = x_i - x_j (the branch vector from j to i), fx fy = the normal
+#: force on i (WCA + normal damping, Eqs. 3-4), p3 p4 = the transverse force on i (Eq. 5; pair_gran_wca's
+#: single() extras: p1 WCA, p2 damping, p3-p5 transverse force x y z, p6 |v_s|)
+CONTACT_PAIR_ATTRIBUTES = ("dx", "dy", "fx", "fy", "p3", "p4")
+#: column names of the contact dump (``dump_modify colname``), read by ``analysis.contacts``
+CONTACT_COLUMNS = ("i", "j", "itype", "jtype", "dx", "dy", "fnx", "fny", "ftx", "fty")

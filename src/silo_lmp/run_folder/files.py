@@ -35,6 +35,8 @@ CHECKPOINT_INDEX = "checkpoints.txt"
 RESUME_DECK_FILE = "resume.silo"
 #: the container disks' force dump (``outputs.wall_forces``)
 WALL_FORCES_FILE = "walls.lammpstrj"
+#: the per-contact dump (``outputs.contacts``): forces and branch vectors of every contact
+CONTACTS_FILE = "contacts.lammpstrj"
 #: sub-folder written by ``silo-lmp run --analyze``
 ANALYSIS_DIR = "analysis"
 #: the analysis summary of one run (``silo-lmp analyze``)

@@ -74,6 +74,10 @@ class RunFolder:
         return self.path / F.WALL_FORCES_FILE
 
     @property
+    def contacts_file(self) -> Path:
+        return self.path / F.CONTACTS_FILE
+
+    @property
     def analysis_dir(self) -> Path:
         return self.path / F.ANALYSIS_DIR
 

@@ -79,6 +79,8 @@ def run_outputs(scene: Scene) -> tuple[tuple[str, ...], tuple[str, ...]]:
         (patterns if "*" in f or "%" in f else names).append(f)
     if o.wall_forces:
         names.append(F.WALL_FORCES_FILE)
+    if o.contacts:
+        names.append(F.CONTACTS_FILE)
     if writes_checkpoints(SiloLayout(scene)):
         names += [*F.CHECKPOINT_FILES, F.CHECKPOINT_INDEX]
     return tuple(names), tuple(patterns)
@@ -248,9 +250,10 @@ def _plan(scene: Scene, engine: str, variables: dict | None, check_dt: bool) -> 
 
 
 def _dump_files(scene: Scene) -> list[str]:
-    """The run's text dumps (grains, wall forces)."""
+    """The run's text dumps (grains, wall forces, contacts)."""
     o = scene.outputs
-    return ([o.dump.file] if o.dump is not None else []) + ([F.WALL_FORCES_FILE] if o.wall_forces else [])
+    return (([o.dump.file] if o.dump is not None else []) + ([F.WALL_FORCES_FILE] if o.wall_forces else [])
+            + ([F.CONTACTS_FILE] if o.contacts else []))
 
 
 def _resume_point(plan: _Plan, out: Path, hooks: RunHooks):

@@ -44,7 +44,8 @@ def pile_scene(scene: Scene, hole: float, name: str | None = None) -> Scene:
     return scene.replace({"name": name or f"{scene.name}_pile", "container.hole": hole,
                           "protocol.flow.mode": "none", "protocol.flow.steps": 0, "protocol.flow.entry_speed": None,
                           "protocol.flow.unjam": None, "protocol.flow.jam_time": None,
-                          "outputs.dump": None, "outputs.restart": None, "outputs.wall_forces": False})
+                          "outputs.dump": None, "outputs.restart": None, "outputs.wall_forces": False,
+                          "outputs.contacts": None})
 
 
 def pile_key_dict(scene: Scene) -> dict:

@@ -142,6 +142,10 @@ def check_outputs(s) -> None:
             raise SceneError("outputs.wall_forces", True,
                              f"needs side walls made of disks (container.walls.type = granular), "
                              f"got container.walls.type = {walls}")
+    if o.contacts and o.dump is None:
+        raise SceneError("outputs.contacts", True,
+                         "needs outputs.dump (the contacts are written at the dump's steps and phases, and the "
+                         "coarse-graining needs the grains' positions and velocities from it)")
     check_output_names(o)
     if o.restart is not None:
         _positive_int("outputs.restart.every", o.restart.every, "a positive step interval")

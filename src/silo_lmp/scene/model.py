@@ -337,12 +337,19 @@ class Outputs:
     force the grains exert on them (fx fy, force units epsilon/length), at the
     grain dump's steps and phases, to ``walls.lammpstrj``: the side-wall pressure
     of Sec. IV C (Figs. 10-11). Needs ``dump`` and granular side walls.
+
+    contacts: also dump every contact (grain-grain, grain-wall disk, grain-base, grain-plug) at the
+    grain dump's steps and phases, to ``contacts.lammpstrj`` (a LAMMPS local dump): the atom ids and
+    types of the pair, the branch vector x_i - x_j and the normal and transverse force on i, for the
+    coarse-grained stress fields (``analysis.coarse_grain``, docs/analysis.md). Needs ``dump``. Left
+    out of scene files while unset (None and false are the same: no contact dump).
     """
 
     thermo: int | None = None
     dump: Dump | None = None
     restart: Restart | None = None
     wall_forces: bool = False
+    contacts: bool | None = field(default=None, metadata={OMIT_IF_NONE: True})
 
 
 #: default unjam kick radius: D/2 + this many grain diameters around the hole centre

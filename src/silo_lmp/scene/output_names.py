@@ -44,5 +44,8 @@ def check_output_names(outputs) -> None:
         if outputs.wall_forces and _clash(name, F.WALL_FORCES_FILE):
             raise SceneError(key, name, f"a name other than {F.WALL_FORCES_FILE!r} (the wall-force dump, "
                                         "outputs.wall_forces)")
+        if outputs.contacts and _clash(name, F.CONTACTS_FILE):
+            raise SceneError(key, name, f"a name other than {F.CONTACTS_FILE!r} (the contact dump, "
+                                        "outputs.contacts)")
     if len(names) == 2 and _clash(names[0][1], names[1][1]):
         raise SceneError(names[1][0], names[1][1], f"a name other than outputs.dump.file = {names[0][1]!r}")
