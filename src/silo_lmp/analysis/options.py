@@ -20,7 +20,7 @@ FLAGS = {
     "map_stride": "--stride", "bin_size": "--bin", "cg": "--cg", "cg_width": "--cg-width",
     "inertia": "--inertia", "paths_frames": "--paths-frames",
     "profile_dy": "--profile-dy", "columns": "--column", "stress_kinetic": "--stress-kinetic",
-    "bin_time": "--single-pass",
+    "bin_time": "--single-pass", "fields": "--fields", "kernel": "--kernel", "kernel_width": "--width",
 }
 #: most bins of a coarse-grained map: about 20 fields of 8-byte values are kept per bin,
 #: so this is ~160 MB; the default grid (bins of one grain diameter) of a W = 50 silo has ~10^4
@@ -84,6 +84,14 @@ def check_run_options(o) -> None:
         raise _err("cg_width", None, "the gaussian kernel needs a width (length units)")
     if o.cg == "bin" and o.cg_width is not None:
         raise _err("cg_width", o.cg_width, "only the gaussian kernel (--cg gaussian) has a width")
+    fields = getattr(o, "fields", ())
+    for f in fields:
+        if f != "cg":
+            raise _err("fields", f, "must be cg (kernel coarse-graining with the contact stress)")
+    if getattr(o, "kernel", "gaussian") not in ("gaussian", "lucy"):
+        raise _err("kernel", o.kernel, "must be gaussian or lucy")
+    if fields:
+        check_number("kernel_width", o.kernel_width)
     if o.stress_kinetic not in ("auto", "included", "excluded"):
         raise _err("stress_kinetic", o.stress_kinetic, "must be auto, included or excluded")
     if not isinstance(o.columns, dict):

@@ -137,7 +137,8 @@ def _prepare(args, i, dump, run_dir, logs):
                       columns=parse_pairs(args.column, "--column", "NAME=DUMPCOLUMN (e.g. omegaz=c_spin)"), stress_kinetic=_stress_kinetic(args.stress_kinetic, run_dir),
                       formats=("png", "pdf") if args.pdf else ("png",),
                       figures=not (args.no_figures or args.no_run_figures), overwrite=args.overwrite,
-                      accept_log=args.accept_log)
+                      accept_log=args.accept_log, fields=tuple(args.fields or ()), kernel=args.kernel,
+                      kernel_width=args.width)
     return geom, log, name, opts
 
 
@@ -354,6 +355,13 @@ def add_arguments(p) -> None:
     m.add_argument("--bin", type=float, help="map bin size (default d)")
     m.add_argument("--cg", choices=("bin", "gaussian"), default="bin")
     m.add_argument("--cg-width", type=float, help="Gaussian kernel width")
+    m.add_argument("--fields", action="append", choices=("cg",),
+                   help="cg: kernel coarse-grained density, velocity, kinetic and contact stress with errors "
+                        "(contact stress needs a run with outputs.contacts; docs/analysis.md)")
+    m.add_argument("--width", type=float, default=2.0, metavar="W",
+                   help="kernel width w of --fields cg, in grain diameters d (default 2)")
+    m.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
+                   help="kernel of --fields cg: gaussian (cut at 3 w) or lucy (cutoff 3 w)")
     m.add_argument("--paths-frames", type=int, default=50, help="window (frames) of the trajectory plots")
     m.add_argument("--pressure-profile", action="store_true", help="pressure against depth (pile at rest)")
     m.add_argument("--profile-dy", type=float)

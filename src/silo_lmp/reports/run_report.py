@@ -79,6 +79,9 @@ class RunOptions:
     figures: bool = True
     overwrite: bool = False           # replace outputs edited since; write beside files of someone else
     accept_log: bool = False          # analyze with an exit log the checks judge to be another run's
+    fields: tuple = ()                # extra field analyses: "cg" (kernel coarse-graining with contact stress)
+    kernel: str = "gaussian"          # kernel of --fields cg (gaussian or lucy)
+    kernel_width: float = 2.0         # its width w in grain diameters d
 
     def __post_init__(self):
         check_run_options(self)
@@ -290,6 +293,8 @@ def _analyze(traj, g, out, exit_log, run, o, walls=None) -> RunReport:
         first = 0
     if o.maps:
         summary["maps"] = _maps(traj, g, o, out, figs, first, walls)
+    if "cg" in o.fields:
+        summary["coarse_grained"] = _coarse_grained(traj, g, o, out, figs, first, run)
     summary["paths"] = _paths(traj, g, o, out, figs)
     if traj.has("sxx") and traj.has("syy") and traj.has("sxy"):
         summary["stress_snapshot"] = _snapshot(traj, g, o, out, figs)
@@ -335,6 +340,50 @@ def _grid(traj, g, o, first=0) -> Grid:
     top = max(float(np.max(traj.frame(k).y)) for k in sample) + g.grain_diameter
     y_hi = min(float(traj.index.box_hi[:, 1].max()), top)
     return Grid.regular(x_lo, x_hi, y_lo, y_hi, b)
+
+
+def _coarse_grained(traj, g, o, out, figs, first, run) -> dict:
+    """--fields cg: kernel coarse-grained fields with the contact stress (analysis.coarse_grain), time-averaged
+    over the same frames as the maps; cg_fields.npz (every array), cg_fields.csv, cg_*.png."""
+    import time
+
+    from ..analysis.coarse_grain import CoarseGrainedFields, default_grid
+    from ..analysis.contacts import ContactDump
+
+    w = o.kernel_width * g.grain_diameter
+    cont = ContactDump(run.contacts_file) if run is not None and run.contacts_file.is_file() else None
+    t0 = time.process_time()
+    cg = CoarseGrainedFields(traj, default_grid(traj, g, w, o.kernel), o.kernel, w, cont)
+    cg.compute(start=first, step=o.map_stride, progress=o.progress)
+    cpu = time.process_time() - t0
+    r = cg.results
+    arrays = {k: np.asarray(v) for k, v in r.items() if isinstance(v, np.ndarray)}
+    np.savez_compressed(out / "cg_fields.npz", **arrays)
+    X, Y = np.meshgrid(cg.x_centres, cg.y_centres, indexing="ij")
+    cols = {"x": X.ravel(), "y": Y.ravel(), "density": r.density.ravel(), "density_error": r.density_error.ravel(),
+            "ux": r.velocity[..., 0].ravel(), "uy": r.velocity[..., 1].ravel(),
+            "pressure": r.pressure.ravel(), "pressure_error": r.pressure_error.ravel()}
+    if r.contacts_included:
+        for a, b, nm in ((0, 0, "xx"), (0, 1, "xy"), (1, 0, "yx"), (1, 1, "yy")):
+            cols[f"stress_{nm}"] = r.stress[..., a, b].ravel()
+            cols[f"stress_{nm}_error"] = r.stress_error[..., a, b].ravel()
+    write_csv(out / "cg_fields.csv", cols)
+    info = {"kernel": r.kernel, "width": r.width, "width_d": o.kernel_width, "cutoff": r.cutoff,
+            "bin_size": float(np.diff(cg.x_edges)[0]), "n_frames": int(r.n_frames),
+            "first_step": int(traj.steps[first]), "contacts": bool(r.contacts_included),
+            "contacts_per_frame": float(r.contacts_per_frame), "cpu_seconds": cpu,
+            "files": ["cg_fields.npz", "cg_fields.csv"]}
+    if not r.contacts_included:
+        info["note"] = ("no contact dump (a run with outputs.contacts): densities, velocity and kinetic stress "
+                        "only, the pressure is the kinetic one")
+    if o.figures:
+        import matplotlib.pyplot as plt
+
+        for field, comp, fname in (("pressure", None, "cg_pressure"), ("density", None, "cg_density")):
+            fig, ax = plt.subplots(figsize=(5, 6))
+            cg.plot(field, ax=ax, component=comp, label=f"{field} ({r.kernel}, w = {o.kernel_width:g} d)")
+            figs += save_figure(fig, out / fname, o.formats)
+    return info
 
 
 def _maps(traj, g, o, out, figs, first=0, walls=None) -> dict:

@@ -1,0 +1,428 @@
+"""Kernel coarse-graining of grains and contacts into continuum fields (docs/analysis.md, "Coarse-grained
+fields").
+
+Goldhirsch, Granular Matter 12, 239 (2010); Weinhart, Thornton, Luding & Bokhove, Granular Matter 14,
+289 (2012) (the method of MercuryCG). With a normalised kernel phi of width w (per unit area, 2D):
+
+* mass density   rho(r)  = sum_i m_i phi(r - R_i)
+* momentum       p(r)    = sum_i m_i v_i phi(r - R_i);  velocity u = p / rho
+* kinetic stress s^k(r)  = sum_i m_i v'_i v'_i phi(r - R_i), v'_i = v_i - u(r) (the local mean velocity
+  at the field point, frame by frame) = sum m v v phi - rho u u
+* contact stress s^c_ab(r) = sum over contacts, for each grain k of the contact (force f_k on it, contact
+  point c, grain centre R_k): f_k,a (R_k - c)_b int_0^1 phi(r - c - s (R_k - c)) ds. For two disks the
+  two arms make the branch line from R_j to R_i with f_ij (x) (R_i - R_j) (Weinhart's Eq. 33); a wall
+  (container disk, base, plug) is no grain and contributes no arm: the grain's arm ends at the contact
+  point (the walls' part, ``contact_stress_walls``).
+* wall force density t(r) = sum over grain-wall contacts f_k phi(r - c) (the walls' force on the grains)
+
+Signs: stress is positive in compression (like a pressure); then the momentum balance at rest reads
+div(s) = rho g + t (d s_ab / d r_b = rho g_a + t_a, g = (0, -g)), exactly, for any kernel: d/dr_b of the
+line integral is phi at the ends of the line. Units: density mass/area, stress force/length (2D).
+
+Kernels (``kernel``, width ``width`` = w in length units, cutoff c):
+
+* "gaussian": exp(-r^2 / 2 w^2), cut at c = 3 w (``cutoff``) and renormalised on the disc r < c
+  (1 / (2 pi w^2 (1 - exp(-c^2 / 2 w^2))));
+* "lucy": (5 / pi c^2) (1 + 3 r/c) (1 - r/c)^3 for r < c, c = 3 w (standard deviation per axis
+  0.299 c = 0.90 w, near the Gaussian's w).
+
+Fields are evaluated at the centres of a regular ``Grid`` (bin size about w / 2 or finer for derivatives),
+per frame, then averaged over frames; the error of each time average is ``statistics.series_errors``
+per grid cell (blocking and autocorrelation time over the frames, as ``series_error``). Line integrals
+by Gauss-Legendre quadrature with nodes at most w / 2 apart along each arm.
+
+Implementation: numpy, vectorised. Every point (grain centre or quadrature node) is scattered onto the
+grid cells within the cutoff (a stencil of about (2c/h)^2 cells, by ``np.bincount``), in chunks;
+no compiled code (numba is not a dependency; the cost is dominated by the kernel evaluations, which
+numpy does at memory speed, see docs/analysis.md for the measured speed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .base import FrameAnalysis
+from .fields import Grid
+from .statistics import series_errors
+
+KERNELS = ("gaussian", "lucy")
+#: cutoff c of each kernel in units of its width w
+CUTOFF_WIDTHS = {"gaussian": 3.0, "lucy": 3.0}
+#: largest spacing of the quadrature nodes along an arm, in units of w
+QUAD_SPACING_WIDTHS = 0.5
+#: points scattered at once (memory: about CHUNK x stencil cells x 24 bytes)
+CHUNK = 2048
+
+# per-frame channels (float32 time series, float64 sums)
+_CH = ("rho", "px", "py", "kxx", "kxy", "kyy", "cxx", "cxy", "cyx", "cyy",
+       "wxx", "wxy", "wyx", "wyy", "tx", "ty")
+_IDX = {nm: k for k, nm in enumerate(_CH)}
+
+
+class Kernel:
+    """A normalised 2D kernel phi(r) (per area) of width w, zero beyond ``cutoff``."""
+
+    def __init__(self, name: str, width: float):
+        if name not in KERNELS:
+            raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {name!r}")
+        if not (isinstance(width, (int, float)) and math.isfinite(width) and width > 0):
+            raise ValueError(f"kernel width must be a positive number (length units), got {width!r}")
+        self.name, self.width = name, float(width)
+        self.cutoff = CUTOFF_WIDTHS[name] * self.width
+        c, w = self.cutoff, self.width
+        if name == "gaussian":
+            self._norm = 1.0 / (2.0 * math.pi * w * w * (1.0 - math.exp(-0.5 * c * c / (w * w))))
+        else:
+            self._norm = 5.0 / (math.pi * c * c)
+
+    def __call__(self, r2: np.ndarray) -> np.ndarray:
+        """phi at squared distances r2 (zero at and beyond the cutoff)."""
+        c, w = self.cutoff, self.width
+        inside = r2 < c * c
+        if self.name == "gaussian":
+            v = self._norm * np.exp(-0.5 * r2 / (w * w))
+        else:
+            s = np.sqrt(r2) / c
+            v = self._norm * (1.0 + 3.0 * s) * (1.0 - s) ** 3
+        return np.where(inside, v, 0.0)
+
+
+def _regular_step(edges: np.ndarray, name: str) -> float:
+    d = np.diff(edges)
+    if not np.allclose(d, d[0], rtol=1e-9, atol=0.0):
+        raise ValueError(f"CoarseGrainedFields: the grid's {name} must be evenly spaced (Grid.regular)")
+    return float(d[0])
+
+
+class _Scatter:
+    """Kernel sums on the grid's centres: ``fields(px, py, weights)`` -> (nw, nx, ny)."""
+
+    def __init__(self, grid: Grid, kernel: Kernel):
+        self.grid, self.kernel = grid, kernel
+        self.xc, self.yc = grid.x_centres, grid.y_centres
+        self.hx = _regular_step(grid.x_edges, "x bins")
+        self.hy = _regular_step(grid.y_edges, "y bins")
+        self.nx, self.ny = grid.shape
+        self.ox = np.arange(-int(math.ceil(kernel.cutoff / self.hx)), int(math.ceil(kernel.cutoff / self.hx)) + 1)
+        self.oy = np.arange(-int(math.ceil(kernel.cutoff / self.hy)), int(math.ceil(kernel.cutoff / self.hy)) + 1)
+
+    def fields(self, px, py, weights: np.ndarray) -> np.ndarray:
+        """weights (nw, P): out[k] = sum_p weights[k, p] phi(centre - (px_p, py_p))."""
+        nw = weights.shape[0]
+        out = np.zeros((nw, self.nx * self.ny))
+        if px.size == 0:
+            return out.reshape(nw, self.nx, self.ny)
+        ix0 = np.rint((px - self.xc[0]) / self.hx).astype(np.int64)
+        iy0 = np.rint((py - self.yc[0]) / self.hy).astype(np.int64)
+        # points whose stencil misses the grid entirely contribute nothing
+        keep = ((ix0 + self.ox[-1] >= 0) & (ix0 + self.ox[0] < self.nx) &
+                (iy0 + self.oy[-1] >= 0) & (iy0 + self.oy[0] < self.ny))
+        idx = np.flatnonzero(keep)
+        for s in range(0, idx.size, CHUNK):
+            sel = idx[s:s + CHUNK]
+            ix = ix0[sel, None] + self.ox[None, :]
+            iy = iy0[sel, None] + self.oy[None, :]
+            okx = (ix >= 0) & (ix < self.nx)
+            oky = (iy >= 0) & (iy < self.ny)
+            ixc, iyc = np.clip(ix, 0, self.nx - 1), np.clip(iy, 0, self.ny - 1)
+            dx2 = (self.xc[ixc] - px[sel, None]) ** 2
+            dy2 = (self.yc[iyc] - py[sel, None]) ** 2
+            r2 = dx2[:, :, None] + dy2[:, None, :]
+            ok = okx[:, :, None] & oky[:, None, :] & (r2 < self.kernel.cutoff ** 2)
+            flat = (ixc[:, :, None] * self.ny + iyc[:, None, :])[ok]
+            phi = self.kernel(r2)
+            for k in range(nw):
+                out[k] += np.bincount(flat, weights=(phi * weights[k, sel, None, None])[ok],
+                                      minlength=self.nx * self.ny)
+        return out.reshape(nw, self.nx, self.ny)
+
+
+def _grain_lookup(fr):
+    """(grain index by atom id (-1: not a grain atom), atom x by id, atom y by id) of a GrainFrame."""
+    ids = np.asarray(fr.atoms["id"], dtype=np.int64)
+    mm = fr.member_mask if fr.member_mask is not None else np.ones(ids.size, bool)
+    mi = fr.member_index if fr.member_index is not None else np.arange(int(mm.sum()))
+    top = int(ids.max()) + 1 if ids.size else 1
+    gidx = np.full(top, -1, dtype=np.int64)
+    gidx[ids[mm]] = mi
+    ax = np.full(top, np.nan)
+    ay = np.full(top, np.nan)
+    ax[ids] = fr.atoms["x"]
+    ay[ids] = fr.atoms["y"]
+    return gidx, ax, ay
+
+
+def _lookup(table, ids):
+    out = np.full(ids.shape, -1 if table.dtype.kind == "i" else np.nan, dtype=table.dtype)
+    ok = (ids >= 0) & (ids < table.size)
+    out[ok] = table[ids[ok]]
+    return out
+
+
+class CoarseGrainedFields(FrameAnalysis):
+    """Time-averaged coarse-grained fields of a run (module docstring).
+
+    trajectory: GrainTrajectory of the grains (positions, velocities); contacts: ``ContactDump`` of the same
+    run (``outputs.contacts``; None: densities, velocity and kinetic stress only), holding every analysed
+    step; grid: a regular ``Grid``; kernel: "gaussian" or "lucy"; width: w (length units); gravity: g for
+    ``momentum_residual`` (default the trajectory geometry's).
+    ``run(start, stop, step)`` (or ``compute(...)``) returns self; results (``.results`` and the properties)
+    are read-only arrays indexed [ix, iy, ...]; tensors are [..., a, b] with a the force component.
+    """
+
+    def __init__(self, trajectory, grid: Grid, kernel: str = "gaussian", width: float = 1.0, contacts=None,
+                 gravity: float | None = None):
+        super().__init__(trajectory)
+        self._kernel = Kernel(kernel, width)
+        self._grid = grid
+        self._scatter = _Scatter(grid, self._kernel)
+        self._contacts = contacts
+        g = trajectory.geometry
+        self._gravity = gravity if gravity is not None else (g.gravity if g is not None else None)
+        self._done = False
+        if contacts is not None:
+            missing = [int(s) for s in trajectory.steps if not contacts.has_step(int(s))]
+            if missing:
+                raise ValueError(f"{contacts.path}: no contact frame at step {missing[0]} of {trajectory.path} "
+                                 f"({len(missing)} steps missing): the contact dump must share the grain dump's steps")
+
+    @classmethod
+    def for_run(cls, run, width: float, kernel: str = "gaussian", bin_size: float | None = None, margin=None):
+        """The fields of a run folder (``RunFolder``): its grain dump, its contact dump if there is one, a grid
+        over the container (``margin`` beyond the walls, default the cutoff) with bins of ``bin_size``
+        (default w / 2)."""
+        from .contacts import ContactDump
+        from .trajectory import open_trajectory
+
+        geo = run.geometry
+        traj = open_trajectory(run.dump_file, geo)
+        cont = ContactDump(run.contacts_file) if run.contacts_file.is_file() else None
+        grid = default_grid(traj, geo, width, kernel, bin_size, margin)
+        return cls(traj, grid, kernel, width, cont)
+
+    # ------------------------------------------------------------------ per frame
+    def _prepare(self):
+        nx, ny = self._grid.shape
+        self._series = np.zeros((self.n_frames, len(_CH), nx, ny), dtype=np.float32)
+        self._sum = np.zeros((len(_CH), nx, ny))
+        self._done = False
+        self._n_contacts = 0
+        self._n_wall_contacts = 0
+
+    def _single_frame(self, fr):
+        sc = self._scatter
+        m, vx, vy = fr.mass, fr.vx, fr.vy
+        g = sc.fields(fr.x, fr.y, np.stack([m, m * vx, m * vy, m * vx * vx, m * vx * vy, m * vy * vy]))
+        rho, px, py = g[0], g[1], g[2]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            inv = np.where(rho > 0, 1.0 / np.where(rho > 0, rho, 1.0), 0.0)
+        k = np.stack([g[3] - px * px * inv, g[4] - px * py * inv, g[5] - py * py * inv])
+        frame = np.zeros((len(_CH),) + rho.shape)
+        frame[0], frame[1], frame[2] = rho, px, py
+        frame[3:6] = k
+        if self._contacts is not None:
+            frame[6:16] = self._contact_fields(fr)
+        self._sum += frame
+        self._series[self._frame_index] = frame
+
+    def _contact_fields(self, fr) -> np.ndarray:
+        cf = self._contacts.at_step(fr.step)
+        gidx, ax, ay = _grain_lookup(fr)
+        gi, gj = _lookup(gidx, cf.i), _lookup(gidx, cf.j)
+        f = cf.force
+        d = cf.branch
+        # contact point: halfway along the branch (equal disks), from the grain side's atom
+        xi, yi = _lookup(ax, cf.i), _lookup(ay, cf.i)
+        xj, yj = _lookup(ax, cf.j), _lookup(ay, cf.j)
+        cx = np.where(gi >= 0, xi - 0.5 * d[:, 0], xj + 0.5 * d[:, 0])
+        cy = np.where(gi >= 0, yi - 0.5 * d[:, 1], yj + 0.5 * d[:, 1])
+        use = ((gi >= 0) | (gj >= 0)) & (gi != gj)
+        wall = use & ((gi < 0) | (gj < 0))
+        self._n_contacts += int(use.sum())
+        self._n_wall_contacts += int(wall.sum())
+        R = np.column_stack([fr.x, fr.y])
+        arms_c, arms_R, arms_f, arms_w = [], [], [], []
+        for side, sign in ((gi, 1.0), (gj, -1.0)):
+            s = use & (side >= 0)
+            arms_c.append(np.column_stack([cx[s], cy[s]]))
+            arms_R.append(R[side[s]])
+            arms_f.append(sign * f[s])
+            arms_w.append(wall[s])
+        c = np.concatenate(arms_c)
+        a = np.concatenate(arms_R) - c            # contact point -> grain centre
+        fa = np.concatenate(arms_f)
+        isw = np.concatenate(arms_w)
+        out = np.zeros((10,) + self._grid.shape)
+        if c.shape[0] == 0:
+            return out
+        length = float(np.sqrt((a * a).sum(axis=1)).max())
+        nq = max(2, int(math.ceil(length / (QUAD_SPACING_WIDTHS * self._kernel.width))))
+        s_q, w_q = np.polynomial.legendre.leggauss(nq)
+        s_q, w_q = 0.5 * (s_q + 1.0), 0.5 * w_q
+        # points c + s a for every arm and node; weights f_a a_b w_q, split into grain-grain and wall arms
+        qx = (c[:, 0, None] + s_q[None, :] * a[:, 0, None]).ravel()
+        qy = (c[:, 1, None] + s_q[None, :] * a[:, 1, None]).ravel()
+        t = np.stack([fa[:, 0] * a[:, 0], fa[:, 0] * a[:, 1], fa[:, 1] * a[:, 0], fa[:, 1] * a[:, 1]])
+        gw = (~isw).astype(float)
+        ww = isw.astype(float)
+        wts = np.concatenate([t * gw, t * ww])                           # (8, arms)
+        wts = (wts[:, :, None] * w_q[None, None, :]).reshape(8, -1)
+        sfield = self._scatter.fields(qx, qy, wts)
+        out[0:4] = sfield[0:4] + sfield[4:8]                               # all contacts
+        out[4:8] = sfield[4:8]                                             # walls' part
+        tw = self._scatter.fields(c[isw, 0], c[isw, 1], np.stack([fa[isw, 0], fa[isw, 1]]))
+        out[8:10] = tw
+        return out
+
+    # ------------------------------------------------------------------ results
+    def _conclude(self):
+        nf = self.n_frames
+        mean = self._sum / nf
+        S = self._series
+        _, err = series_errors(S, axis=0)
+        r = self.results
+        I = _IDX
+
+        def tens(prefix, a):
+            return np.stack([np.stack([a[I[prefix + "xx"]], a[I[prefix + "xy"]]], -1),
+                             np.stack([a[I[prefix + "yx"]], a[I[prefix + "yy"]]], -1)], -2)
+
+        def ktens(a):
+            return np.stack([np.stack([a[I["kxx"]], a[I["kxy"]]], -1), np.stack([a[I["kxy"]], a[I["kyy"]]], -1)], -2)
+
+        r.density, r.density_error = mean[I["rho"]], err[I["rho"]]
+        r.momentum = np.stack([mean[I["px"]], mean[I["py"]]], -1)
+        r.momentum_error = np.stack([err[I["px"]], err[I["py"]]], -1)
+        rho = mean[I["rho"]]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            safe = np.where(rho > 0, rho, np.nan)
+            u = r.momentum / safe[..., None]
+            # ratio estimator: error of <p>/<rho> from the series (p_t - u rho_t) / <rho> (delta method)
+            z = (S[:, [I["px"], I["py"]]] - np.moveaxis(u, -1, 0)[None] * S[:, [I["rho"]]]) / safe[None, None]
+        r.velocity = np.where(np.isfinite(u), u, 0.0)
+        r.velocity_error = np.moveaxis(series_errors(np.nan_to_num(z), axis=0)[1], 0, -1)
+        r.kinetic_stress, r.kinetic_stress_error = ktens(mean), ktens(err)
+        has_c = self._contacts is not None
+        if has_c:
+            r.contact_stress, r.contact_stress_error = tens("c", mean), tens("c", err)
+            r.contact_stress_walls, r.contact_stress_walls_error = tens("w", mean), tens("w", err)
+            r.wall_force = np.stack([mean[I["tx"]], mean[I["ty"]]], -1)
+            r.wall_force_error = np.stack([err[I["tx"]], err[I["ty"]]], -1)
+            tot = np.stack([S[:, I["kxx"]] + S[:, I["cxx"]], S[:, I["kxy"]] + S[:, I["cxy"]],
+                            S[:, I["kxy"]] + S[:, I["cyx"]], S[:, I["kyy"]] + S[:, I["cyy"]]], 1)
+            _, te = series_errors(tot, axis=0)
+            r.stress = r.kinetic_stress + r.contact_stress
+            r.stress_error = np.stack([np.stack([te[0], te[1]], -1), np.stack([te[2], te[3]], -1)], -2)
+            p = 0.5 * (tot[:, 0] + tot[:, 3])
+            r.pressure = 0.5 * (r.stress[..., 0, 0] + r.stress[..., 1, 1])
+        else:
+            p = 0.5 * (S[:, I["kxx"]] + S[:, I["kyy"]])
+            r.pressure = 0.5 * (r.kinetic_stress[..., 0, 0] + r.kinetic_stress[..., 1, 1])
+        r.pressure_error = series_errors(p, axis=0)[1]
+        r.pressure_kinetic = 0.5 * (r.kinetic_stress[..., 0, 0] + r.kinetic_stress[..., 1, 1])
+        r.x_edges, r.y_edges = self._grid.x_edges, self._grid.y_edges
+        r.x_centres, r.y_centres = self._grid.x_centres, self._grid.y_centres
+        r.kernel, r.width, r.cutoff = self._kernel.name, self._kernel.width, self._kernel.cutoff
+        r.n_frames = nf
+        r.steps = np.asarray(self.steps)
+        r.contacts_included = has_c
+        r.contacts_per_frame = self._n_contacts / nf if has_c else 0.0
+        r.wall_contacts_per_frame = self._n_wall_contacts / nf if has_c else 0.0
+        for v in r.values():
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
+        del self._series
+        self._done = True
+
+    def compute(self, start=None, stop=None, step=None, progress=False) -> "CoarseGrainedFields":
+        """freud-style alias of ``run``: analyse frames range(start, stop, step); returns self."""
+        return self.run(start, stop, step, progress=progress)
+
+    def _get(self, name):
+        if not self._done:
+            raise RuntimeError("CoarseGrainedFields: call compute() or run() first")
+        if name not in self.results:
+            raise AttributeError(f"CoarseGrainedFields: {name!r} not available (contact fields need the contact "
+                                 "dump of a run with outputs.contacts)")
+        return self.results[name]
+
+    grid = property(lambda self: self._grid)
+    kernel = property(lambda self: self._kernel)
+    x_edges = property(lambda self: self._grid.x_edges)
+    y_edges = property(lambda self: self._grid.y_edges)
+    x_centres = property(lambda self: self._grid.x_centres)
+    y_centres = property(lambda self: self._grid.y_centres)
+    density = property(lambda self: self._get("density"))
+    momentum = property(lambda self: self._get("momentum"))
+    velocity = property(lambda self: self._get("velocity"))
+    kinetic_stress = property(lambda self: self._get("kinetic_stress"))
+    contact_stress = property(lambda self: self._get("contact_stress"))
+    contact_stress_walls = property(lambda self: self._get("contact_stress_walls"))
+    wall_force = property(lambda self: self._get("wall_force"))
+    stress = property(lambda self: self._get("stress"))
+    pressure = property(lambda self: self._get("pressure"))
+
+    # ------------------------------------------------------------------ derived checks
+    def divergence(self) -> np.ndarray:
+        """(nx, ny, 2): d stress_ab / d r_b by central differences on the grid (needs bins << w)."""
+        s = self._get("stress")
+        hx = _regular_step(self._grid.x_edges, "x bins")
+        hy = _regular_step(self._grid.y_edges, "y bins")
+        return np.stack([np.gradient(s[..., a, 0], hx, axis=0) + np.gradient(s[..., a, 1], hy, axis=1)
+                         for a in range(2)], -1)
+
+    def momentum_residual(self) -> np.ndarray:
+        """(nx, ny, 2): div(stress) - rho g - t (zero at rest, everywhere; in the bulk t = 0)."""
+        if self._gravity is None:
+            raise ValueError("CoarseGrainedFields: momentum_residual needs gravity (no run geometry)")
+        res = np.array(self.divergence())
+        res[..., 1] += self._get("density") * self._gravity
+        return res - self._get("wall_force")
+
+    def row_integral(self, field: np.ndarray, y: float) -> float:
+        """int field(x, y) dx across the grid at height y (linear interpolation between rows)."""
+        yc = self.y_centres
+        hx = _regular_step(self._grid.x_edges, "x bins")
+        rows = np.asarray(field).sum(axis=0) * hx
+        return float(np.interp(y, yc, rows))
+
+    def integral_above(self, field: np.ndarray, y: float) -> float:
+        """int int field dx dy' over y' > y (trapezoid rule over the rows, interpolated at y)."""
+        yc = self.y_centres
+        hx = _regular_step(self._grid.x_edges, "x bins")
+        hy = _regular_step(self._grid.y_edges, "y bins")
+        rows = np.asarray(field).sum(axis=0) * hx
+        seg = 0.5 * (rows[1:] + rows[:-1]) * hy
+        above = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])     # integral from centre k to the top
+        return float(np.interp(y, yc, above))
+
+    def plot(self, field: str = "pressure", ax=None, component=None, label: str | None = None, **kw):
+        """Filled contours of a field ("pressure", "density", a tensor's component (a, b), a vector's a);
+        cells without grains blanked; returns the Axes (keywords go to ``plotting.plot_map``)."""
+        from ..plotting import plot_map
+
+        f = np.asarray(self._get(field))
+        if component is not None:
+            f = f[(Ellipsis, *np.atleast_1d(component))]
+        if f.ndim != 2:
+            raise ValueError(f"plot: {field!r} has components {f.shape[2:]}: pass component=")
+        return plot_map(f, self.x_centres, self.y_centres, ax=ax, label=label or field,
+                        empty_mask=self._get("density") <= 0, **kw)
+
+
+def default_grid(traj, geometry, width: float, kernel: str = "gaussian", bin_size: float | None = None,
+                 margin: float | None = None) -> Grid:
+    """A regular grid over the container and the grains of frame 0: x between the walls' inner faces
+    (or the box) and y from the base to the highest grain, extended by ``margin`` (default the kernel's
+    cutoff), bins of ``bin_size`` (default w / 2)."""
+    k = Kernel(kernel, width)
+    h = 0.5 * width if bin_size is None else bin_size
+    mg = k.cutoff if margin is None else margin
+    f0 = traj.frame(0)
+    ymax = max(float(traj.frame(i).y.max()) for i in (0, traj.n_frames - 1))
+    x_lo = geometry.x_lo if geometry is not None and geometry.x_lo is not None else float(f0.box_lo[0])
+    x_hi = geometry.x_hi if geometry is not None and geometry.x_hi is not None else float(f0.box_hi[0])
+    y_lo = geometry.base_y if geometry is not None else float(f0.y.min())
+    return Grid.regular(x_lo - mg, x_hi + mg, y_lo - mg, ymax + mg, h)
