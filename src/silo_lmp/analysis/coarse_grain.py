@@ -29,7 +29,7 @@ Kernels (``kernel``, width ``width`` = w in length units, cutoff c):
 Fields are evaluated at the centres of a regular ``Grid`` (bin size about w / 2 or finer for derivatives),
 per frame, then averaged over frames; the error of each time average is ``statistics.series_errors``
 per grid cell (blocking and autocorrelation time over the frames, as ``series_error``). Line integrals
-by Gauss-Legendre quadrature with nodes at most w / 2 apart along each arm.
+by Gauss-Legendre quadrature with nodes at most w / 4 apart (at least 4) along each arm.
 
 Implementation: numpy, vectorised. Every point (grain centre or quadrature node) is scattered onto the
 grid cells within the cutoff (a stencil of about (2c/h)^2 cells, by ``np.bincount``), in chunks;
@@ -51,7 +51,9 @@ KERNELS = ("gaussian", "lucy")
 #: cutoff c of each kernel in units of its width w
 CUTOFF_WIDTHS = {"gaussian": 3.0, "lucy": 3.0}
 #: largest spacing of the quadrature nodes along an arm, in units of w
-QUAD_SPACING_WIDTHS = 0.5
+QUAD_SPACING_WIDTHS = 0.25
+#: fewest Gauss-Legendre nodes per arm (error below 1e-3 of the field's peak, tests/test_coarse_grain.py)
+MIN_QUAD_NODES = 4
 #: points scattered at once (memory: about CHUNK x stencil cells x 24 bytes)
 CHUNK = 2048
 
@@ -258,7 +260,7 @@ class CoarseGrainedFields(FrameAnalysis):
         if c.shape[0] == 0:
             return out
         length = float(np.sqrt((a * a).sum(axis=1)).max())
-        nq = max(2, int(math.ceil(length / (QUAD_SPACING_WIDTHS * self._kernel.width))))
+        nq = max(MIN_QUAD_NODES, int(math.ceil(length / (QUAD_SPACING_WIDTHS * self._kernel.width))))
         s_q, w_q = np.polynomial.legendre.leggauss(nq)
         s_q, w_q = 0.5 * (s_q + 1.0), 0.5 * w_q
         # points c + s a for every arm and node; weights f_a a_b w_q, split into grain-grain and wall arms

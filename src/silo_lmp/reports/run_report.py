@@ -377,12 +377,9 @@ def _coarse_grained(traj, g, o, out, figs, first, run) -> dict:
         info["note"] = ("no contact dump (a run with outputs.contacts): densities, velocity and kinetic stress "
                         "only, the pressure is the kinetic one")
     if o.figures:
-        import matplotlib.pyplot as plt
-
-        for field, comp, fname in (("pressure", None, "cg_pressure"), ("density", None, "cg_density")):
-            fig, ax = plt.subplots(figsize=(5, 6))
-            cg.plot(field, ax=ax, component=comp, label=f"{field} ({r.kernel}, w = {o.kernel_width:g} d)")
-            figs += save_figure(fig, out / fname, o.formats)
+        for field, fname in (("pressure", "cg_pressure"), ("density", "cg_density")):
+            ax = cg.plot(field, label=f"{field} ({r.kernel}, w = {o.kernel_width:g} d)")
+            figs += save_figure(ax.figure, out / fname, o.formats)
     return info
 
 
