@@ -14,6 +14,7 @@ Goldhirsch, Granular Matter 12, 239 (2010); Weinhart, Thornton, Luding & Bokhove
   (container disk, base, plug) is no grain and contributes no arm: the grain's arm ends at the contact
   point (the walls' part, ``contact_stress_walls``).
 * wall force density t(r) = sum over grain-wall contacts f_k phi(r - c) (the walls' force on the grains)
+* downward mass flux through the horizontal line at height y: Q(y) = -int p_y(x, y) dx (per grid row)
 
 Signs: stress is positive in compression (like a pressure); then the momentum balance at rest reads
 div(s) = rho g + t (d s_ab / d r_b = rho g_a + t_a, g = (0, -g)), exactly, for any kernel: d/dr_b of the
@@ -306,6 +307,10 @@ class CoarseGrainedFields(FrameAnalysis):
         r.velocity = np.where(np.isfinite(u), u, 0.0)
         r.velocity_error = np.moveaxis(series_errors(np.nan_to_num(z), axis=0)[1], 0, -1)
         r.kinetic_stress, r.kinetic_stress_error = ktens(mean), ktens(err)
+        # downward mass flux through the horizontal line at each row's height: -int p_y dx (mass / time)
+        hx = _regular_step(self._grid.x_edges, "x bins")
+        q_t = -S[:, I["py"]].astype(float).sum(axis=1) * hx                  # (frames, ny)
+        r.mass_flux_down, r.mass_flux_down_error = series_errors(q_t, axis=0)
         has_c = self._contacts is not None
         if has_c:
             r.contact_stress, r.contact_stress_error = tens("c", mean), tens("c", err)
@@ -365,6 +370,7 @@ class CoarseGrainedFields(FrameAnalysis):
     wall_force = property(lambda self: self._get("wall_force"))
     stress = property(lambda self: self._get("stress"))
     pressure = property(lambda self: self._get("pressure"))
+    mass_flux_down = property(lambda self: self._get("mass_flux_down"))
 
     # ------------------------------------------------------------------ derived checks
     def divergence(self) -> np.ndarray:

@@ -1,0 +1,152 @@
+"""Coarse-grained fields on real runs (LAMMPS): the contact dump against the dumped forces, the momentum
+balance of a pile at rest in the bulk, the vertical force balance (stress across the width + side-wall
+forces = weight above), and in steady recycling flow the mass flux through horizontal lines against the
+exit log. Small scenes (400 grains at rest, 300 in flow); the default scene's numbers:
+validation/coarse_grain_flux.py and docs/analysis.md."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from silo_lmp.analysis.coarse_grain import CoarseGrainedFields, default_grid
+from silo_lmp.analysis.contacts import ContactDump
+from silo_lmp.analysis.exits import read_exit_log
+from silo_lmp.analysis.trajectory import open_trajectory
+from silo_lmp.runner import run_scene
+from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene, Settle
+
+COLS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz", "fx", "fy")
+#: kernel width of the physics checks, in grain diameters (bulk: > 2 w from walls, base and surface)
+W = 2.0
+
+
+@pytest.fixture(scope="module")
+def pile(tmp_path_factory):
+    """400 disks in W = 16 settled until KE per grain < 1e-9 (hole plugged, no flow), dumped with contacts."""
+    s = Scene(name="cg_pile", grains=Grains(n=400), container=Container(width=16, hole=5),
+              protocol=Protocol(settle=Settle(rest_ke=1e-9, chunk=2000), flow=Flow(mode="none", steps=0)),
+              outputs=Outputs(dump=Dump(every=2000, phases=("settle",), columns=COLS), contacts=True))
+    return run_scene(s, tmp_path_factory.mktemp("cg_pile") / "run")
+
+
+def _last_frame_fields(run, kernel, width=W, h=None):
+    traj = open_trajectory(run.dump_file, run.geometry)
+    cont = ContactDump(run.contacts_file)
+    grid = default_grid(traj, run.geometry, width, kernel, bin_size=h or width / 8)
+    return CoarseGrainedFields(traj, grid, kernel, width, cont).compute(start=-1), traj
+
+
+def _bulk(cg, geo, width):
+    rho = cg.density
+    x, y = cg.x_centres, cg.y_centres
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    centre = np.abs(x - 0.5 * (geo.x_lo + geo.x_hi)) < 2
+    prof = rho[centre].mean(axis=0)
+    bulk_rho = float(np.median(prof[prof > 0.5 * prof.max()]))
+    y_surf = float(y[np.flatnonzero(prof > 0.5 * bulk_rho).max()])
+    m = ((X > geo.x_lo + 2 * width) & (X < geo.x_hi - 2 * width) & (Y > geo.base_y + 2 * width)
+         & (Y < y_surf - 2 * width))
+    return m, bulk_rho, y_surf
+
+
+def test_contact_dump_forces_add_up_to_the_dumped_force(pile):
+    traj = open_trajectory(pile.dump_file, pile.geometry)
+    fr = traj.frame(-1)
+    cf = ContactDump(pile.contacts_file).at_step(fr.step)
+    ids = fr.atoms["id"]
+    pos = {int(a): k for k, a in enumerate(ids)}
+    F = np.zeros((len(ids), 2))
+    ki = np.array([pos.get(int(a), -1) for a in cf.i])
+    kj = np.array([pos.get(int(a), -1) for a in cf.j])
+    np.add.at(F, ki[ki >= 0], cf.force[ki >= 0])
+    np.add.at(F, kj[kj >= 0], -cf.force[kj >= 0])
+    g = pile.geometry
+    F[:, 1] -= g.gravity * g.mass
+    dumped = np.column_stack([fr.atoms["fx"], fr.atoms["fy"]])
+    # contacts + gravity = LAMMPS's total force (6 digits in both dumps; the settling drag -gamma v is ~0)
+    assert np.abs(F - dumped).max() < 2e-3 * g.gravity * g.mass
+    both = (ki >= 0) & (kj >= 0)
+    d = np.column_stack([fr.atoms["x"][ki[both]] - fr.atoms["x"][kj[both]],
+                         fr.atoms["y"][ki[both]] - fr.atoms["y"][kj[both]]])
+    np.testing.assert_allclose(cf.branch[both], d, atol=2e-5)
+    assert np.any(ki < 0) or np.any(kj < 0)      # grain-wall contacts are there
+
+
+@pytest.mark.parametrize("kernel", ["lucy", "gaussian"])
+def test_momentum_balance_at_rest_in_the_bulk(pile, kernel):
+    cg, _ = _last_frame_fields(pile, kernel)
+    g = pile.geometry.gravity
+    m, rho_b, _ = _bulk(cg, pile.geometry, W)
+    assert m.sum() > 50
+    div = cg.divergence()
+    res = div.copy()
+    res[..., 1] += cg.density * g                   # div(s) + rho g (g points down)
+    # in the bulk (> 2 w from walls, base, surface) within 2 % of rho g, with the walls' force density t
+    # (the Gaussian's tail reaches 3 w) taken out, and without it where t is zero (> 3 w for both kernels)
+    full = res - cg.wall_force
+    assert np.abs(full[m]).max() < 0.02 * rho_b * g
+    no_wall = m & (np.abs(cg.wall_force).max(axis=-1) == 0)
+    assert no_wall.sum() > 20
+    assert np.abs(res[no_wall]).max() < 0.02 * rho_b * g
+    # the sign convention (compression positive): s_yy grows downwards at rate rho g
+    assert np.median(div[..., 1][m]) == pytest.approx(-rho_b * g, rel=0.05)
+
+
+def test_vertical_stress_plus_side_walls_carries_the_weight_above(pile):
+    cg, traj = _last_frame_fields(pile, "lucy", h=0.25)
+    geo = pile.geometry
+    g = geo.gravity
+    _, _, y_surf = _bulk(cg, geo, W)
+    fr = traj.frame(-1)
+    cf = ContactDump(pile.contacts_file).at_step(fr.step)
+    grain_ids = set(int(a) for a in fr.ids)
+    for y in np.linspace(geo.base_y + 2 * W, y_surf - 2 * W, 4):
+        syy = cg.row_integral(cg.stress[..., 1, 1], y)
+        # coarse-grained: weight and the walls' force density above y, same kernel
+        weight = g * cg.integral_above(cg.density, y)
+        walls = cg.integral_above(cg.wall_force[..., 1], y)
+        assert (syy + walls) / weight == pytest.approx(1.0, abs=0.01)
+        # sharp: m g per grain centre above y, side-wall contact forces at contact points above y
+        sharp_w = g * fr.mass[fr.y > y].sum()
+        f_on_grain, cy = [], []
+        for q in range(cf.n_contacts):
+            gi, gj = int(cf.i[q]) in grain_ids, int(cf.j[q]) in grain_ids
+            if gi != gj:
+                k = int(np.flatnonzero(fr.ids == (cf.i[q] if gi else cf.j[q]))[0])
+                c_y = fr.y[k] - 0.5 * cf.branch[q, 1] * (1 if gi else -1)
+                f_on_grain.append(cf.force[q, 1] * (1 if gi else -1))
+                cy.append(c_y)
+        f_on_grain, cy = np.array(f_on_grain), np.array(cy)
+        sharp_walls = f_on_grain[cy > y].sum()
+        assert (syy + sharp_walls) / sharp_w == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.fixture(scope="module")
+def flow(tmp_path_factory):
+    """300 disks, W = 15, D = 5, recycling flow of 30000 steps dumped every 20 steps."""
+    s = Scene(name="cg_flow", grains=Grains(n=300), container=Container(width=15, hole=5),
+              protocol=Protocol(flow=Flow(mode="recycle", steps=30000)),
+              outputs=Outputs(dump=Dump(every=20, phases=("flow",), columns=("id", "type", "x", "y", "z", "vx", "vy",
+                                                                                   "vz"))))
+    return run_scene(s, tmp_path_factory.mktemp("cg_flow") / "run")
+
+
+def test_mass_flux_through_horizontal_lines_equals_the_exit_log(flow):
+    geo = flow.geometry
+    traj = open_trajectory(flow.dump_file, geo)
+    # the last two thirds of the flow: steady
+    first = traj.n_frames // 3
+    grid = default_grid(traj, geo, W, "lucy", bin_size=1.0)
+    cg = CoarseGrainedFields(traj, grid, "lucy", W).compute(start=first)
+    ev = read_exit_log(flow.exit_log, geo.dt)
+    dt_frame = float(traj.times[1] - traj.times[0])
+    t0, t1 = float(traj.times[first]) - 0.5 * dt_frame, float(traj.times[-1]) + 0.5 * dt_frame
+    q_log = geo.mass * len(ev.window(t0, t1)) / (t1 - t0)
+    m, rho_b, y_surf = _bulk(cg, geo, W)
+    y = cg.y_centres
+    rows = (y > geo.base_y + 2 * W) & (y < y_surf - 3 * W)
+    assert rows.sum() >= 3
+    q = cg.mass_flux_down[rows]
+    err = cg.results.mass_flux_down_error[rows]
+    assert np.all(np.abs(q / q_log - 1) < 0.01), (q, err, q_log)

@@ -1,0 +1,212 @@
+"""Checks and figures of the coarse-grained fields (analysis/coarse_grain.py, docs/analysis.md) on finished runs.
+
+    python validation/coarse_grain_checks.py flux RUN      # steady recycling flow: mass flux through
+                                                            # horizontal lines against the exit log
+    python validation/coarse_grain_checks.py width RUN     # width plateau: pressure at a point against w
+    python validation/coarse_grain_checks.py rest RUN      # pile at rest (outputs.contacts, wall_forces,
+                                                            # stress): momentum balance, force balance and
+                                                            # Fig. 10's pressure against depth, old and new
+
+RUN is a run folder made by ``silo-lmp run`` (run the scenes through the LAMMPS slot). Results go to
+validation/results/coarse_grain_<check>.json; figures to docs/ (cg_width_plateau.png,
+reproduction/fig10_pressure_rest_cg.png). The default scene's runs for flux and width:
+``default_scene()`` with ``outputs.dump.every: 100`` (flux) and with ``outputs.contacts: true`` (width).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+RESULTS = REPO / "validation" / "results"
+
+
+def _fields(run, width_d, kernel, start=0, bin_d=None, contacts=True):
+    from silo_lmp.analysis.coarse_grain import CoarseGrainedFields, default_grid
+    from silo_lmp.analysis.contacts import ContactDump
+    from silo_lmp.analysis.trajectory import open_trajectory
+
+    geo = run.geometry
+    traj = open_trajectory(run.dump_file, geo)
+    w = width_d * geo.grain_diameter
+    cont = ContactDump(run.contacts_file) if contacts and run.contacts_file.is_file() else None
+    h = (bin_d if bin_d is not None else width_d / 2) * geo.grain_diameter
+    cg = CoarseGrainedFields(traj, default_grid(traj, geo, w, kernel, bin_size=h), kernel, w, cont)
+    return cg.compute(start=start), traj
+
+
+def _surface(cg, geo):
+    rho = cg.density
+    x, y = cg.x_centres, cg.y_centres
+    centre = np.abs(x - 0.5 * (geo.x_lo + geo.x_hi)) < 0.25 * (geo.x_hi - geo.x_lo)
+    prof = rho[centre].mean(axis=0)
+    bulk = float(np.median(prof[prof > 0.5 * prof.max()]))
+    return bulk, float(y[np.flatnonzero(prof > 0.5 * bulk).max()])
+
+
+def check_flux(run, width_d=2.0, kernel="lucy") -> dict:
+    from silo_lmp.analysis.exits import read_exit_log
+    from silo_lmp.analysis.statistics import series_error
+
+    geo = run.geometry
+    from silo_lmp.analysis.trajectory import open_trajectory
+
+    traj = open_trajectory(run.dump_file, geo)
+    first = traj.n_frames // 3                      # the first third of the flow left out (transient)
+    cg, traj = _fields(run, width_d, kernel, start=first, bin_d=1.0, contacts=False)
+    ev = read_exit_log(run.exit_log, geo.dt)
+    dtf = float(traj.times[1] - traj.times[0])
+    t0, t1 = float(traj.times[first]) - 0.5 * dtf, float(traj.times[-1]) + 0.5 * dtf
+    win = ev.window(t0, t1)
+    q_log = geo.mass * len(win) / (t1 - t0)
+    # the exit log's error: series_error of the exits per frame interval
+    counts = np.histogram(win.time, bins=np.linspace(t0, t1, traj.n_frames - first + 1))[0]
+    q_log_err = series_error(geo.mass * counts / dtf).error
+    _, y_surf = _surface(cg, geo)
+    w = width_d * geo.grain_diameter
+    y = cg.y_centres
+    rows = (y > geo.base_y + 2 * w) & (y < y_surf - 3 * w)
+    q, e = cg.mass_flux_down[rows], cg.results.mass_flux_down_error[rows]
+    dev = q / q_log - 1
+    res = {"run": str(run.path), "kernel": kernel, "width_d": width_d, "frames": int(cg.results.n_frames),
+           "window": [t0, t1], "exits": len(win), "flux_log": q_log, "flux_log_error": q_log_err,
+           "lines_y": y[rows].tolist(), "flux_cg": q.tolist(), "flux_cg_error": e.tolist(),
+           "max_rel_deviation": float(np.abs(dev).max()), "within_1pct": bool(np.all(np.abs(dev) < 0.01))}
+    print(f"flux from the exit log {q_log:.4g} +- {q_log_err:.2g} ({len(win)} exits over t = {t0:.4g}..{t1:.4g}); "
+          f"through {rows.sum()} lines y = {y[rows][0]:.3g}..{y[rows][-1]:.3g}: {q.min():.4g}..{q.max():.4g} "
+          f"(+- {e.max():.2g}); largest deviation {100 * np.abs(dev).max():.2f} %")
+    return res
+
+
+def check_width(run, kernel="gaussian", widths=(0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)) -> dict:
+    geo = run.geometry
+    out = {"run": str(run.path), "kernel": kernel, "widths_d": list(widths), "pressure": [], "pressure_error": [],
+           "density": [], "density_error": []}
+    point = None
+    from silo_lmp.analysis.trajectory import open_trajectory
+
+    first = open_trajectory(run.dump_file, geo).n_frames // 3 if run.summary.flow_mode == "recycle" else 0
+    for wd in widths:
+        cg, traj = _fields(run, wd, kernel, start=first, bin_d=min(0.25, wd / 2))
+        if point is None:
+            _, y_surf = _surface(cg, geo)
+            point = (0.5 * (geo.x_lo + geo.x_hi), 0.5 * (geo.base_y + y_surf) + 10 * geo.grain_diameter
+                     if y_surf - geo.base_y > 40 * geo.grain_diameter else 0.5 * (geo.base_y + y_surf))
+            out["point"] = list(point)
+        ix = int(np.argmin(np.abs(cg.x_centres - point[0])))
+        iy = int(np.argmin(np.abs(cg.y_centres - point[1])))
+        r = cg.results
+        out["pressure"].append(float(r.pressure[ix, iy]))
+        out["pressure_error"].append(float(r.pressure_error[ix, iy]))
+        out["density"].append(float(r.density[ix, iy]))
+        out["density_error"].append(float(r.density_error[ix, iy]))
+        print(f"w = {wd:g} d: P = {r.pressure[ix, iy]:.4g} +- {r.pressure_error[ix, iy]:.2g}, "
+              f"rho = {r.density[ix, iy]:.4g} +- {r.density_error[ix, iy]:.2g} ({r.n_frames} frames)")
+    from silo_lmp.plotting._axes import get_axes
+
+    ax = get_axes(None)
+    fig = ax.figure
+    fig.set_size_inches(5, 6.5)
+    ax.errorbar(widths, out["pressure"], yerr=out["pressure_error"], marker="o", capsize=3)
+    ax.set_xlabel("kernel width w / d")
+    ax.set_ylabel("pressure P (force / length)")
+    ax.set_title(f"pressure at (x, y) = ({point[0]:.3g}, {point[1]:.3g}) against w ({kernel})", fontsize=9)
+    ax2 = ax.twinx()
+    ax2.errorbar(widths, out["density"], yerr=out["density_error"], marker="s", color="C1", capsize=3)
+    ax2.set_ylabel("mass density (mass / length^2)", color="C1")
+    fig.tight_layout()
+    fig.savefig(REPO / "docs" / "cg_width_plateau.png", dpi=120)
+    return out
+
+
+def check_rest(run, width_d=2.0, kernel="lucy") -> dict:
+    """Momentum balance, vertical force balance and Fig. 10's profile, at the last frame of a pile at rest."""
+    from silo_lmp.analysis import PressureProfile, open_wall_forces
+
+    geo = run.geometry
+    cg, traj = _fields(run, width_d, kernel, start=-1, bin_d=width_d / 8)
+    g = geo.gravity
+    rho_b, y_surf = _surface(cg, geo)
+    w = width_d * geo.grain_diameter
+    X, Y = np.meshgrid(cg.x_centres, cg.y_centres, indexing="ij")
+    bulk = (X > geo.x_lo + 2 * w) & (X < geo.x_hi - 2 * w) & (Y > geo.base_y + 2 * w) & (Y < y_surf - 2 * w)
+    res = cg.momentum_residual()
+    out = {"run": str(run.path), "kernel": kernel, "width_d": width_d, "bulk_cells": int(bulk.sum()),
+           "rho_bulk": rho_b, "max_residual_over_rho_g": float(np.abs(res[bulk]).max() / (rho_b * g)),
+           "rms_residual_over_rho_g": float(np.sqrt((res[bulk] ** 2).mean()) / (rho_b * g))}
+    lines = []
+    for y in np.linspace(geo.base_y + 2 * w, y_surf - 2 * w, 6):
+        syy = cg.row_integral(cg.stress[..., 1, 1], y)
+        wt = g * cg.integral_above(cg.density, y)
+        wa = cg.integral_above(cg.wall_force[..., 1], y)
+        lines.append({"y": float(y), "stress_yy_integral": syy, "walls_above": wa, "weight_above": wt,
+                      "rel_deviation": (syy + wa) / wt - 1})
+    out["force_balance"] = lines
+    print(f"momentum balance in {bulk.sum()} bulk cells: max |div s + rho g - t| = "
+          f"{100 * out['max_residual_over_rho_g']:.2f} % of rho g (rms {100 * out['rms_residual_over_rho_g']:.2f} %)")
+    print("force balance (int s_yy dx + walls above) / weight above - 1: "
+          + ", ".join(f"{100 * ln['rel_deviation']:+.2f} %" for ln in lines))
+    # Fig. 10: pressure against depth, the virial strips (old) beside the kernel fields (new)
+    if all(traj.has(k) for k in ("sxx", "syy", "sxy")) and (run.path / "walls.lammpstrj").is_file():
+        walls = open_wall_forces(run.path / "walls.lammpstrj", geo)
+        pp = PressureProfile(traj, geo, dy=geo.grain_diameter, walls=walls).run(start=-1)
+        t = pp.table()
+        inner = (cg.x_centres > geo.x_lo) & (cg.x_centres < geo.x_hi)
+        # the kernel pressure averaged across the container (walls' arms included), against depth
+        p_cg = cg.pressure[inner].mean(axis=0)
+        sxx_cg = cg.stress[..., 0, 0][inner].mean(axis=0)
+        y_top = float(np.asarray(t["y"])[0] + np.asarray(t["depth"])[0])
+        from silo_lmp.plotting._axes import get_axes
+
+        ax = get_axes(None)
+        ax.figure.set_size_inches(5.5, 5)
+        ax.plot(t["depth"], t["p_total"], "o", ms=3, label="P, virial strips (FieldMaps / PressureProfile)")
+        if "p_wall" in t:
+            ax.plot(t["depth"], t["p_wall"], "s", ms=3, label="side-wall sigma_xx (wall disks)")
+        ax.plot(y_top - cg.y_centres, p_cg, "-", label=f"P, kernel ({kernel}, w = {width_d:g} d)")
+        ax.plot(y_top - cg.y_centres, sxx_cg, "--", label="sigma_xx, kernel")
+        ax.set_xlim(0, y_top - geo.base_y)
+        ax.set_ylim(bottom=0)
+        ax.set_xlabel("depth (d)")
+        ax.set_ylabel("pressure (force / length)")
+        ax.legend(fontsize=7)
+        ax.set_title(f"Fig. 10 redrawn: W = {geo.x_hi - geo.x_lo:g} d pile at rest, one run", fontsize=9)
+        ax.figure.tight_layout()
+        ax.figure.savefig(REPO / "docs" / "reproduction" / "fig10_pressure_rest_cg.png", dpi=120)
+        yy = np.asarray(t["y"])
+        p_cg_at = np.interp(yy, cg.y_centres, p_cg)
+        mid = (yy > geo.base_y + 2 * w) & (yy < y_surf - 2 * w)
+        out["fig10_mean_ratio_cg_over_virial"] = float(np.mean(p_cg_at[mid] / np.asarray(t["p_total"])[mid]))
+        print(f"Fig. 10: kernel P / virial-strip P in the bulk rows: mean {out['fig10_mean_ratio_cg_over_virial']:.4f}")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("check", choices=("flux", "width", "rest"))
+    ap.add_argument("run", type=Path)
+    ap.add_argument("--width", type=float, help="kernel width in d (flux, rest; default 2)")
+    ap.add_argument("--kernel", choices=("gaussian", "lucy"))
+    a = ap.parse_args(argv)
+    from silo_lmp.run_folder import RunFolder
+
+    run = RunFolder(a.run)
+    kw = {k: v for k, v in (("kernel", a.kernel),) if v}
+    if a.check == "flux":
+        res = check_flux(run, a.width or 2.0, **kw)
+    elif a.check == "width":
+        res = check_width(run, **kw)
+    else:
+        res = check_rest(run, a.width or 2.0, **kw)
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"coarse_grain_{a.check}.json").write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
