@@ -53,8 +53,8 @@ KERNELS = ("gaussian", "lucy")
 CUTOFF_WIDTHS = {"gaussian": 3.0, "lucy": 3.0}
 #: largest spacing of the quadrature nodes along an arm, in units of w
 QUAD_SPACING_WIDTHS = 0.25
-#: fewest Gauss-Legendre nodes per arm (error below 1e-3 of the field's peak, tests/test_coarse_grain.py)
-MIN_QUAD_NODES = 4
+#: fewest Gauss-Legendre nodes per line (error below 2e-3 of the field's peak, tests/test_coarse_grain.py)
+MIN_QUAD_NODES = 2
 #: points scattered at once (memory: about CHUNK x stencil cells x 24 bytes)
 CHUNK = 2048
 
@@ -87,7 +87,7 @@ class Kernel:
         if self.name == "gaussian":
             v = self._norm * np.exp(-0.5 * r2 / (w * w))
         else:
-            s = np.sqrt(r2) / c
+            s = np.minimum(np.sqrt(r2) / c, 1.0)
             v = self._norm * (1.0 + 3.0 * s) * (1.0 - s) ** 3
         return np.where(inside, v, 0.0)
 
@@ -123,6 +123,7 @@ class _Scatter:
         keep = ((ix0 + self.ox[-1] >= 0) & (ix0 + self.ox[0] < self.nx) &
                 (iy0 + self.oy[-1] >= 0) & (iy0 + self.oy[0] < self.ny))
         idx = np.flatnonzero(keep)
+        ncell = self.nx * self.ny
         for s in range(0, idx.size, CHUNK):
             sel = idx[s:s + CHUNK]
             ix = ix0[sel, None] + self.ox[None, :]
@@ -130,15 +131,13 @@ class _Scatter:
             okx = (ix >= 0) & (ix < self.nx)
             oky = (iy >= 0) & (iy < self.ny)
             ixc, iyc = np.clip(ix, 0, self.nx - 1), np.clip(iy, 0, self.ny - 1)
-            dx2 = (self.xc[ixc] - px[sel, None]) ** 2
-            dy2 = (self.yc[iyc] - py[sel, None]) ** 2
-            r2 = dx2[:, :, None] + dy2[:, None, :]
-            ok = okx[:, :, None] & oky[:, None, :] & (r2 < self.kernel.cutoff ** 2)
-            flat = (ixc[:, :, None] * self.ny + iyc[:, None, :])[ok]
-            phi = self.kernel(r2)
+            # cells off the grid get a huge distance: phi = 0 there, no mask copies needed
+            dx2 = np.where(okx, (self.xc[ixc] - px[sel, None]) ** 2, np.inf)
+            dy2 = np.where(oky, (self.yc[iyc] - py[sel, None]) ** 2, np.inf)
+            phi = self.kernel(dx2[:, :, None] + dy2[:, None, :])
+            flat = (ixc[:, :, None] * self.ny + iyc[:, None, :]).ravel()
             for k in range(nw):
-                out[k] += np.bincount(flat, weights=(phi * weights[k, sel, None, None])[ok],
-                                      minlength=self.nx * self.ny)
+                out[k] += np.bincount(flat, weights=(phi * weights[k, sel, None, None]).ravel(), minlength=ncell)
         return out.reshape(nw, self.nx, self.ny)
 
 
@@ -246,17 +245,22 @@ class CoarseGrainedFields(FrameAnalysis):
         self._n_contacts += int(use.sum())
         self._n_wall_contacts += int(wall.sum())
         R = np.column_stack([fr.x, fr.y])
+        # lines p(s) = start + s a, s in 0..1, carrying f (x) a: for two disks the branch line from R_j to R_i
+        # (both arms in one; grain centre = atom position), else one arm per grain from the contact point c
+        # to its centre R_k (triangles; the grain side of a grain-wall contact)
+        joined = use & ~wall & (self._trajectory.grouping == "atom")
         arms_c, arms_R, arms_f, arms_w = [], [], [], []
         for side, sign in ((gi, 1.0), (gj, -1.0)):
-            s = use & (side >= 0)
+            s = use & (side >= 0) & ~joined
             arms_c.append(np.column_stack([cx[s], cy[s]]))
-            arms_R.append(R[side[s]])
+            arms_R.append(R[side[s]] - np.column_stack([cx[s], cy[s]]))
             arms_f.append(sign * f[s])
             arms_w.append(wall[s])
-        c = np.concatenate(arms_c)
-        a = np.concatenate(arms_R) - c            # contact point -> grain centre
-        fa = np.concatenate(arms_f)
-        isw = np.concatenate(arms_w)
+        start = np.concatenate([np.column_stack([xi[joined] - d[joined, 0], yi[joined] - d[joined, 1]]), *arms_c])
+        a = np.concatenate([d[joined], *arms_R])
+        fa = np.concatenate([f[joined], *arms_f])
+        isw = np.concatenate([np.zeros(int(joined.sum()), bool), *arms_w])
+        c = start
         out = np.zeros((10,) + self._grid.shape)
         if c.shape[0] == 0:
             return out
@@ -268,13 +272,12 @@ class CoarseGrainedFields(FrameAnalysis):
         qx = (c[:, 0, None] + s_q[None, :] * a[:, 0, None]).ravel()
         qy = (c[:, 1, None] + s_q[None, :] * a[:, 1, None]).ravel()
         t = np.stack([fa[:, 0] * a[:, 0], fa[:, 0] * a[:, 1], fa[:, 1] * a[:, 0], fa[:, 1] * a[:, 1]])
-        gw = (~isw).astype(float)
-        ww = isw.astype(float)
-        wts = np.concatenate([t * gw, t * ww])                           # (8, arms)
-        wts = (wts[:, :, None] * w_q[None, None, :]).reshape(8, -1)
-        sfield = self._scatter.fields(qx, qy, wts)
-        out[0:4] = sfield[0:4] + sfield[4:8]                               # all contacts
-        out[4:8] = sfield[4:8]                                             # walls' part
+        wts = (t[:, :, None] * w_q[None, None, :]).reshape(4, -1)        # (4, lines x nodes)
+        node_wall = np.repeat(isw, nq)
+        grains_part = self._scatter.fields(qx[~node_wall], qy[~node_wall], wts[:, ~node_wall])
+        walls_part = self._scatter.fields(qx[node_wall], qy[node_wall], wts[:, node_wall])
+        out[0:4] = grains_part + walls_part                                # all contacts
+        out[4:8] = walls_part                                              # walls' part
         tw = self._scatter.fields(c[isw, 0], c[isw, 1], np.stack([fa[isw, 0], fa[isw, 1]]))
         out[8:10] = tw
         return out
