@@ -30,11 +30,11 @@ def pile(tmp_path_factory):
     return run_scene(s, tmp_path_factory.mktemp("cg_pile") / "run")
 
 
-def _last_frame_fields(run, kernel, width=W, h=None):
+def _last_frame_fields(run, kernel, width=W, h=None, cutoff=None):
     traj = open_trajectory(run.dump_file, run.geometry)
     cont = ContactDump(run.contacts_file)
-    grid = default_grid(traj, run.geometry, width, kernel, bin_size=h or width / 8)
-    return CoarseGrainedFields(traj, grid, kernel, width, cont).compute(start=-1), traj
+    grid = default_grid(traj, run.geometry, width, kernel, bin_size=h or width / 8, cutoff=cutoff)
+    return CoarseGrainedFields(traj, grid, kernel, width, cont, cutoff=cutoff).compute(start=-1), traj
 
 
 def _bulk(cg, geo, width):
@@ -73,9 +73,11 @@ def test_contact_dump_forces_add_up_to_the_dumped_force(pile):
     assert np.any(ki < 0) or np.any(kj < 0)      # grain-wall contacts are there
 
 
-@pytest.mark.parametrize("kernel", ["lucy", "gaussian"])
-def test_momentum_balance_at_rest_in_the_bulk(pile, kernel):
-    cg, _ = _last_frame_fields(pile, kernel)
+# the Gaussian cut at 4 w: at the default 3 w its jump at the cutoff (1.1 % of the peak) spoils finite
+# differences (max 4.7 % of rho g in an 800-grain pile, docs/analysis.md)
+@pytest.mark.parametrize("kernel, cutoff", [("lucy", None), ("gaussian", 4.0)])
+def test_momentum_balance_at_rest_in_the_bulk(pile, kernel, cutoff):
+    cg, _ = _last_frame_fields(pile, kernel, cutoff=cutoff)
     g = pile.geometry.gravity
     m, rho_b, _ = _bulk(cg, pile.geometry, W)
     assert m.sum() > 50

@@ -156,10 +156,11 @@ def check_rest(run, width_d=2.0, kernel="lucy") -> dict:
         walls = open_wall_forces(run.path / "walls.lammpstrj", geo)
         pp = PressureProfile(traj, geo, dy=geo.grain_diameter, walls=walls).run(start=-1)
         t = pp.table()
-        inner = (cg.x_centres > geo.x_lo) & (cg.x_centres < geo.x_hi)
-        # the kernel pressure averaged across the container (walls' arms included), against depth
-        p_cg = cg.pressure[inner].mean(axis=0)
-        sxx_cg = cg.stress[..., 0, 0][inner].mean(axis=0)
+        # the kernel pressure integrated across the grid (the kernel spreads the walls' arms beyond the walls'
+        # faces) over the clear width W: the same normalisation as the virial strips
+        wid, hx = geo.x_hi - geo.x_lo, float(np.diff(cg.x_edges)[0])
+        p_cg = cg.pressure.sum(axis=0) * hx / wid
+        sxx_cg = cg.stress[..., 0, 0].sum(axis=0) * hx / wid
         y_top = float(np.asarray(t["y"])[0] + np.asarray(t["depth"])[0])
         from silo_lmp.plotting._axes import get_axes
 
@@ -182,7 +183,14 @@ def check_rest(run, width_d=2.0, kernel="lucy") -> dict:
         p_cg_at = np.interp(yy, cg.y_centres, p_cg)
         mid = (yy > geo.base_y + 2 * w) & (yy < y_surf - 2 * w)
         out["fig10_mean_ratio_cg_over_virial"] = float(np.mean(p_cg_at[mid] / np.asarray(t["p_total"])[mid]))
-        print(f"Fig. 10: kernel P / virial-strip P in the bulk rows: mean {out['fig10_mean_ratio_cg_over_virial']:.4f}")
+        # the virial strips hold the whole grain-wall pair virial f (x) (R - R_wall); the kernel stress only the
+        # grain's arm f (x) (R - c), half of it (the rest lies in the wall): add that half back to compare
+        sw = cg.contact_stress_walls
+        p_wall_half = 0.5 * (sw[..., 0, 0] + sw[..., 1, 1]).sum(axis=0) * hx / wid
+        p_full = np.interp(yy, cg.y_centres, p_cg + p_wall_half)
+        out["fig10_mean_ratio_cg_plus_wall_half_over_virial"] = float(np.mean(p_full[mid] / np.asarray(t["p_total"])[mid]))
+        print(f"Fig. 10: kernel P / virial-strip P in the bulk rows: mean {out['fig10_mean_ratio_cg_over_virial']:.4f}; "
+              f"with the walls' other half added {out['fig10_mean_ratio_cg_plus_wall_half_over_virial']:.4f}")
     return out
 
 

@@ -22,8 +22,10 @@ line integral is phi at the ends of the line. Units: density mass/area, stress f
 
 Kernels (``kernel``, width ``width`` = w in length units, cutoff c):
 
-* "gaussian": exp(-r^2 / 2 w^2), cut at c = 3 w (``cutoff``) and renormalised on the disc r < c
-  (1 / (2 pi w^2 (1 - exp(-c^2 / 2 w^2))));
+* "gaussian": exp(-r^2 / 2 w^2), cut at c = 3 w (``cutoff``, in w) and renormalised on the disc r < c
+  (1 / (2 pi w^2 (1 - exp(-c^2 / 2 w^2)))). It jumps by exp(-4.5) = 1.1 % of its peak at c = 3 w: finite-
+  difference derivatives of the fields (``divergence``) pick that up (5 % of rho g in a pile at rest,
+  against 0.8 % with c = 4 w, jump exp(-8)); for derivatives use Lucy or ``cutoff=4``;
 * "lucy": (5 / pi c^2) (1 + 3 r/c) (1 - r/c)^3 for r < c, c = 3 w (standard deviation per axis
   0.299 c = 0.90 w, near the Gaussian's w).
 
@@ -67,13 +69,15 @@ _IDX = {nm: k for k, nm in enumerate(_CH)}
 class Kernel:
     """A normalised 2D kernel phi(r) (per area) of width w, zero beyond ``cutoff``."""
 
-    def __init__(self, name: str, width: float):
+    def __init__(self, name: str, width: float, cutoff: float | None = None):
         if name not in KERNELS:
             raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {name!r}")
         if not (isinstance(width, (int, float)) and math.isfinite(width) and width > 0):
             raise ValueError(f"kernel width must be a positive number (length units), got {width!r}")
+        if cutoff is not None and not (isinstance(cutoff, (int, float)) and math.isfinite(cutoff) and cutoff >= 1):
+            raise ValueError(f"kernel cutoff must be a number >= 1 (in units of the width), got {cutoff!r}")
         self.name, self.width = name, float(width)
-        self.cutoff = CUTOFF_WIDTHS[name] * self.width
+        self.cutoff = (CUTOFF_WIDTHS[name] if cutoff is None else float(cutoff)) * self.width
         c, w = self.cutoff, self.width
         if name == "gaussian":
             self._norm = 1.0 / (2.0 * math.pi * w * w * (1.0 - math.exp(-0.5 * c * c / (w * w))))
@@ -168,16 +172,16 @@ class CoarseGrainedFields(FrameAnalysis):
 
     trajectory: GrainTrajectory of the grains (positions, velocities); contacts: ``ContactDump`` of the same
     run (``outputs.contacts``; None: densities, velocity and kinetic stress only), holding every analysed
-    step; grid: a regular ``Grid``; kernel: "gaussian" or "lucy"; width: w (length units); gravity: g for
-    ``momentum_residual`` (default the trajectory geometry's).
+    step; grid: a regular ``Grid``; kernel: "gaussian" or "lucy"; width: w (length units); cutoff: in units of
+    w (default CUTOFF_WIDTHS: 3); gravity: g for ``momentum_residual`` (default the trajectory geometry's).
     ``run(start, stop, step)`` (or ``compute(...)``) returns self; results (``.results`` and the properties)
     are read-only arrays indexed [ix, iy, ...]; tensors are [..., a, b] with a the force component.
     """
 
     def __init__(self, trajectory, grid: Grid, kernel: str = "gaussian", width: float = 1.0, contacts=None,
-                 gravity: float | None = None):
+                 gravity: float | None = None, cutoff: float | None = None):
         super().__init__(trajectory)
-        self._kernel = Kernel(kernel, width)
+        self._kernel = Kernel(kernel, width, cutoff)
         self._grid = grid
         self._scatter = _Scatter(grid, self._kernel)
         self._contacts = contacts
@@ -424,11 +428,11 @@ class CoarseGrainedFields(FrameAnalysis):
 
 
 def default_grid(traj, geometry, width: float, kernel: str = "gaussian", bin_size: float | None = None,
-                 margin: float | None = None) -> Grid:
+                 margin: float | None = None, cutoff: float | None = None) -> Grid:
     """A regular grid over the container and the grains of frame 0: x between the walls' inner faces
     (or the box) and y from the base to the highest grain, extended by ``margin`` (default the kernel's
     cutoff), bins of ``bin_size`` (default w / 2)."""
-    k = Kernel(kernel, width)
+    k = Kernel(kernel, width, cutoff)
     h = 0.5 * width if bin_size is None else bin_size
     mg = k.cutoff if margin is None else margin
     f0 = traj.frame(0)
