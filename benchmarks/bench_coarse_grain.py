@@ -67,7 +67,7 @@ def main(argv=None) -> int:
     cg = CoarseGrainedFields(traj, default_grid(traj, geo, w, a.kernel), a.kernel, w, cont).compute()
     cg_cpu = time.process_time() - t0
     cg_wall = time.perf_counter() - w0
-    res = {"run": str(a.run), "grains": int(traj.frame(0).n_grains), "frames": int(cg.results.n_frames),
+    res = {"run": run.name, "grains": int(traj.frame(0).n_grains), "frames": int(cg.results.n_frames),
            "contacts_per_frame": float(cg.results.contacts_per_frame), "kernel": a.kernel, "width_d": a.width,
            "grid": list(cg.grid.shape), "simulation_cpu_s": sim_cpu, "simulation_wall_s": sim_wall,
            "coarse_grain_cpu_s": cg_cpu, "coarse_grain_wall_s": cg_wall, "ratio_cpu": cg_cpu / sim_cpu,

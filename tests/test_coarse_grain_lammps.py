@@ -69,7 +69,7 @@ def test_contact_dump_forces_add_up_to_the_dumped_force(pile):
     both = (ki >= 0) & (kj >= 0)
     d = np.column_stack([fr.atoms["x"][ki[both]] - fr.atoms["x"][kj[both]],
                          fr.atoms["y"][ki[both]] - fr.atoms["y"][kj[both]]])
-    np.testing.assert_allclose(cf.branch[both], d, atol=2e-5)
+    np.testing.assert_allclose(cf.branch[both], d, atol=1.5e-4)   # 6 significant digits of y ~ 20 in the dumps
     assert np.any(ki < 0) or np.any(kj < 0)      # grain-wall contacts are there
 
 
@@ -89,7 +89,7 @@ def test_momentum_balance_at_rest_in_the_bulk(pile, kernel, cutoff):
     full = res - cg.wall_force
     assert np.abs(full[m]).max() < 0.02 * rho_b * g
     no_wall = m & (np.abs(cg.wall_force).max(axis=-1) == 0)
-    assert no_wall.sum() > 20
+    assert no_wall.sum() > (20 if kernel == "lucy" else 0)     # the Gaussian's 4 w reach the walls sooner
     assert np.abs(res[no_wall]).max() < 0.02 * rho_b * g
     # the sign convention (compression positive): s_yy grows downwards at rate rho g
     assert np.median(div[..., 1][m]) == pytest.approx(-rho_b * g, rel=0.05)
@@ -152,3 +152,21 @@ def test_mass_flux_through_horizontal_lines_equals_the_exit_log(flow):
     q = cg.mass_flux_down[rows]
     err = cg.results.mass_flux_down_error[rows]
     assert np.all(np.abs(q / q_log - 1) < 0.01), (q, err, q_log)
+
+
+def test_cli_fields_cg_on_the_pile(pile, tmp_path, capsys):
+    import json
+
+    from silo_lmp.cli import main as cli_main
+
+    out = tmp_path / "a"
+    cli_main(["analyze", str(pile.path), "--out", str(out), "--fields", "cg", "--width", "2", "--kernel", "lucy",
+              "--no-maps", "--no-figures", "--quiet"])
+    run_out = out / pile.name
+    info = json.loads((run_out / "analysis.json").read_text())["coarse_grained"]
+    assert info["kernel"] == "lucy" and info["width_d"] == 2 and info["contacts"] and info["cutoff"] == 6.0
+    data = np.load(run_out / "cg_fields.npz")
+    assert data["stress"].shape[-2:] == (2, 2) and np.all(data["stress_error"] >= 0)
+    assert (run_out / "cg_fields.csv").is_file()
+    assert cli_main(["analyze", str(pile.path), "--out", str(tmp_path / "b"), "--fields", "cg", "--width", "0"]) != 0
+    assert "--width" in capsys.readouterr().err

@@ -73,7 +73,7 @@ def check_flux(run, width_d=2.0, kernel="lucy") -> dict:
     rows = (y > geo.base_y + 2 * w) & (y < y_surf - 3 * w)
     q, e = cg.mass_flux_down[rows], cg.results.mass_flux_down_error[rows]
     dev = q / q_log - 1
-    res = {"run": str(run.path), "kernel": kernel, "width_d": width_d, "frames": int(cg.results.n_frames),
+    res = {"run": run.name, "scene": run.scene_dict.get("name"), "kernel": kernel, "width_d": width_d, "frames": int(cg.results.n_frames),
            "window": [t0, t1], "exits": len(win), "flux_log": q_log, "flux_log_error": q_log_err,
            "lines_y": y[rows].tolist(), "flux_cg": q.tolist(), "flux_cg_error": e.tolist(),
            "max_rel_deviation": float(np.abs(dev).max()), "within_1pct": bool(np.all(np.abs(dev) < 0.01))}
@@ -85,28 +85,33 @@ def check_flux(run, width_d=2.0, kernel="lucy") -> dict:
 
 def check_width(run, kernel="gaussian", widths=(0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)) -> dict:
     geo = run.geometry
-    out = {"run": str(run.path), "kernel": kernel, "widths_d": list(widths), "pressure": [], "pressure_error": [],
+    out = {"run": run.name, "scene": run.scene_dict.get("name"), "kernel": kernel, "widths_d": list(widths), "pressure": [], "pressure_error": [],
            "density": [], "density_error": []}
-    point = None
+    from silo_lmp.analysis.coarse_grain import CoarseGrainedFields
+    from silo_lmp.analysis.contacts import ContactDump
+    from silo_lmp.analysis.fields import Grid
     from silo_lmp.analysis.trajectory import open_trajectory
 
-    first = open_trajectory(run.dump_file, geo).n_frames // 3 if run.summary.flow_mode == "recycle" else 0
+    traj = open_trajectory(run.dump_file, geo)
+    first = traj.n_frames // 3 if run.summary.flow_mode == "recycle" else 0
+    cont = ContactDump(run.contacts_file)
+    # the point: mid-width, halfway up the pile (from the first analysed frame's highest grains)
+    y_top = float(np.percentile(traj.frame(first).y, 95))
+    point = (0.5 * (geo.x_lo + geo.x_hi), 0.5 * (geo.base_y + y_top))
+    out["point"] = list(point)
+    out["frames"] = int(traj.n_frames - first)
     for wd in widths:
-        cg, traj = _fields(run, wd, kernel, start=first, bin_d=min(0.25, wd / 2))
-        if point is None:
-            _, y_surf = _surface(cg, geo)
-            point = (0.5 * (geo.x_lo + geo.x_hi), 0.5 * (geo.base_y + y_surf) + 10 * geo.grain_diameter
-                     if y_surf - geo.base_y > 40 * geo.grain_diameter else 0.5 * (geo.base_y + y_surf))
-            out["point"] = list(point)
-        ix = int(np.argmin(np.abs(cg.x_centres - point[0])))
-        iy = int(np.argmin(np.abs(cg.y_centres - point[1])))
+        w = wd * geo.grain_diameter
+        # a one-cell grid centred on the point: the fields there and nothing else (cheap at any w)
+        grid = Grid.regular(point[0] - 0.05, point[0] + 0.05, point[1] - 0.05, point[1] + 0.05, 0.1)
+        cg = CoarseGrainedFields(traj, grid, kernel, w, cont).compute(start=first)
         r = cg.results
-        out["pressure"].append(float(r.pressure[ix, iy]))
-        out["pressure_error"].append(float(r.pressure_error[ix, iy]))
-        out["density"].append(float(r.density[ix, iy]))
-        out["density_error"].append(float(r.density_error[ix, iy]))
-        print(f"w = {wd:g} d: P = {r.pressure[ix, iy]:.4g} +- {r.pressure_error[ix, iy]:.2g}, "
-              f"rho = {r.density[ix, iy]:.4g} +- {r.density_error[ix, iy]:.2g} ({r.n_frames} frames)")
+        out["pressure"].append(float(r.pressure[0, 0]))
+        out["pressure_error"].append(float(r.pressure_error[0, 0]))
+        out["density"].append(float(r.density[0, 0]))
+        out["density_error"].append(float(r.density_error[0, 0]))
+        print(f"w = {wd:g} d: P = {r.pressure[0, 0]:.4g} +- {r.pressure_error[0, 0]:.2g}, "
+              f"rho = {r.density[0, 0]:.4g} +- {r.density_error[0, 0]:.2g} ({r.n_frames} frames)")
     from silo_lmp.plotting._axes import get_axes
 
     ax = get_axes(None)
@@ -136,7 +141,7 @@ def check_rest(run, width_d=2.0, kernel="lucy") -> dict:
     X, Y = np.meshgrid(cg.x_centres, cg.y_centres, indexing="ij")
     bulk = (X > geo.x_lo + 2 * w) & (X < geo.x_hi - 2 * w) & (Y > geo.base_y + 2 * w) & (Y < y_surf - 2 * w)
     res = cg.momentum_residual()
-    out = {"run": str(run.path), "kernel": kernel, "width_d": width_d, "bulk_cells": int(bulk.sum()),
+    out = {"run": run.name, "scene": run.scene_dict.get("name"), "kernel": kernel, "width_d": width_d, "bulk_cells": int(bulk.sum()),
            "rho_bulk": rho_b, "max_residual_over_rho_g": float(np.abs(res[bulk]).max() / (rho_b * g)),
            "rms_residual_over_rho_g": float(np.sqrt((res[bulk] ** 2).mean()) / (rho_b * g))}
     lines = []

@@ -112,8 +112,12 @@ class _Scatter:
         self.hx = _regular_step(grid.x_edges, "x bins")
         self.hy = _regular_step(grid.y_edges, "y bins")
         self.nx, self.ny = grid.shape
-        self.ox = np.arange(-int(math.ceil(kernel.cutoff / self.hx)), int(math.ceil(kernel.cutoff / self.hx)) + 1)
-        self.oy = np.arange(-int(math.ceil(kernel.cutoff / self.hy)), int(math.ceil(kernel.cutoff / self.hy)) + 1)
+        # stencil half-widths (cells within the cutoff), at most the grid: a point's window of cells is clipped
+        # into the grid (cells beyond the cutoff in it get phi = 0)
+        self.nsx = int(math.ceil(kernel.cutoff / self.hx))
+        self.nsy = int(math.ceil(kernel.cutoff / self.hy))
+        self.wx = min(2 * self.nsx + 1, self.nx)
+        self.wy = min(2 * self.nsy + 1, self.ny)
 
     def fields(self, px, py, weights: np.ndarray) -> np.ndarray:
         """weights (nw, P): out[k] = sum_p weights[k, p] phi(centre - (px_p, py_p))."""
@@ -124,22 +128,18 @@ class _Scatter:
         ix0 = np.rint((px - self.xc[0]) / self.hx).astype(np.int64)
         iy0 = np.rint((py - self.yc[0]) / self.hy).astype(np.int64)
         # points whose stencil misses the grid entirely contribute nothing
-        keep = ((ix0 + self.ox[-1] >= 0) & (ix0 + self.ox[0] < self.nx) &
-                (iy0 + self.oy[-1] >= 0) & (iy0 + self.oy[0] < self.ny))
+        keep = ((ix0 + self.nsx >= 0) & (ix0 - self.nsx < self.nx) & (iy0 + self.nsy >= 0) & (iy0 - self.nsy < self.ny))
         idx = np.flatnonzero(keep)
         ncell = self.nx * self.ny
+        ax, ay = np.arange(self.wx), np.arange(self.wy)
         for s in range(0, idx.size, CHUNK):
             sel = idx[s:s + CHUNK]
-            ix = ix0[sel, None] + self.ox[None, :]
-            iy = iy0[sel, None] + self.oy[None, :]
-            okx = (ix >= 0) & (ix < self.nx)
-            oky = (iy >= 0) & (iy < self.ny)
-            ixc, iyc = np.clip(ix, 0, self.nx - 1), np.clip(iy, 0, self.ny - 1)
-            # cells off the grid get a huge distance: phi = 0 there, no mask copies needed
-            dx2 = np.where(okx, (self.xc[ixc] - px[sel, None]) ** 2, np.inf)
-            dy2 = np.where(oky, (self.yc[iyc] - py[sel, None]) ** 2, np.inf)
+            ix = np.clip(ix0[sel] - self.nsx, 0, self.nx - self.wx)[:, None] + ax[None, :]
+            iy = np.clip(iy0[sel] - self.nsy, 0, self.ny - self.wy)[:, None] + ay[None, :]
+            dx2 = (self.xc[ix] - px[sel, None]) ** 2
+            dy2 = (self.yc[iy] - py[sel, None]) ** 2
             phi = self.kernel(dx2[:, :, None] + dy2[:, None, :])
-            flat = (ixc[:, :, None] * self.ny + iyc[:, None, :]).ravel()
+            flat = (ix[:, :, None] * self.ny + iy[:, None, :]).ravel()
             for k in range(nw):
                 out[k] += np.bincount(flat, weights=(phi * weights[k, sel, None, None]).ravel(), minlength=ncell)
         return out.reshape(nw, self.nx, self.ny)
