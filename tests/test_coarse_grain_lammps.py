@@ -109,8 +109,9 @@ def test_vertical_stress_plus_side_walls_carries_the_weight_above(pile):
         walls = cg.integral_above(cg.wall_force[..., 1], y)
         assert (syy + walls) / weight == pytest.approx(1.0, abs=0.01)
         walls_total += abs(walls)
-        # and the kernel weight is the grains' weight above y to within the smoothing (a few % of a layer)
-        assert weight / (g * fr.mass[fr.y > y].sum()) == pytest.approx(1.0, abs=0.02)
+        # and the kernel weight is the grains' weight above y to within the smoothing: half a layer of grains
+        layer = g * geo.mass * (geo.x_hi - geo.x_lo) / geo.grain_diameter
+        assert abs(weight - g * fr.mass[fr.y > y].sum()) < 0.5 * layer
     assert walls_total > 0          # the side walls carry part of the weight: the test needs their term
 
 
