@@ -157,7 +157,10 @@ def test_cli_fields_cg_on_the_pile(pile, tmp_path, capsys):
     info = json.loads((run_out / "analysis.json").read_text())["coarse_grained"]
     assert info["kernel"] == "lucy" and info["width_d"] == 2 and info["contacts"] and info["cutoff"] == 6.0
     data = np.load(run_out / "cg_fields.npz")
-    assert data["stress"].shape[-2:] == (2, 2) and np.all(data["stress_error"] >= 0)
+    assert data["stress"].shape[-2:] == (2, 2)
+    err = data["stress_error"]
+    # a pile at rest: the maps' frames are its last one; fewer than MIN_SERIES frames give NaN errors
+    assert np.all(np.isnan(err)) if info["n_frames"] < 4 else np.all(err >= 0)
     assert (run_out / "cg_fields.csv").is_file()
     assert cli_main(["analyze", str(pile.path), "--out", str(tmp_path / "b"), "--fields", "cg", "--width", "0"]) != 0
     assert "--width" in capsys.readouterr().err
