@@ -211,3 +211,24 @@ def test_scene_key_outputs_contacts():
     for off in (Outputs(dump=Dump(every=500)), Outputs(dump=Dump(every=500), contacts=False)):
         t = build(Scene(**base, outputs=off)).text
         assert "cpair" not in t and "property/local" not in t and "contacts.lammpstrj" not in t
+
+
+def test_rigid_grains_use_arms_from_their_centres_of_mass(tmp_path):
+    """Two 2-disk grains (molecules) touching at one disk pair: the arms run from each grain's centre of mass
+    to the contact point, so the area integral is f (x) (R_I - R_J), not f (x) (branch of the two disks)."""
+    xs = np.array([[0.0, 0.0], [0.9, 0.3], [1.9, 0.5], [2.8, 1.2]])   # mol 1: atoms 1-2, mol 2: atoms 3-4
+    frames = [{"step": 0, "box": ((-10, 10), (-10, 10), (-0.5, 0.5)),
+               "atoms": {"id": np.arange(1, 5), "type": np.ones(4, int), "mol": np.array([1, 1, 2, 2]),
+                         "x": xs[:, 0], "y": xs[:, 1], "z": np.zeros(4), "vx": np.zeros(4), "vy": np.zeros(4),
+                         "vz": np.zeros(4)}}]
+    write_dump(tmp_path / "t.lammpstrj", frames)
+    traj = GrainTrajectory(tmp_path / "t.lammpstrj", dt=0.001, grouping="mol")
+    d = xs[1] - xs[2]                                   # atom 2 (i) - atom 3 (j)
+    f = np.array([-3.0, -1.0])                          # force on atom 2 from atom 3
+    write_contacts(tmp_path / "c.lammpstrj", [(0, [[2, 3, 1, 1, *d, *f, 0.0, 0.0]])])
+    h = 0.05
+    cg = CoarseGrainedFields(traj, Grid.regular(-4, 7, -4, 5, h), "lucy", 0.6, ContactDump(tmp_path / "c.lammpstrj"))
+    cg.compute()
+    RI, RJ = xs[:2].mean(axis=0), xs[2:].mean(axis=0)
+    np.testing.assert_allclose(cg.contact_stress.sum(axis=(0, 1)) * h * h, np.outer(f, RI - RJ), rtol=2e-3)
+    assert np.all(cg.contact_stress_walls == 0)
