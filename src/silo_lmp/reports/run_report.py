@@ -12,6 +12,7 @@ modules of this package. Outputs in ``out_dir`` (all written atomically):
     flux_series.csv        fine flux series (dump; log if given)
     error_curve.csv        standard error against run length / wall time
     fields.csv             coarse-grained maps (with --maps)
+    cg_fields.npz/.csv     kernel fields with the contact stress and errors (with --fields cg)
     pressure_profile.csv   pressure against depth (with --pressure-profile, or automatically when
                            the run folder has walls.lammpstrj: side-wall estimate next to the virial)
     *.png (and *.pdf)      figures
