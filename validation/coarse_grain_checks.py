@@ -32,7 +32,7 @@ def _fields(run, width_d, kernel, start=0, bin_d=None, contacts=True):
     from silo_lmp.analysis.trajectory import open_trajectory
 
     geo = run.geometry
-    traj = open_trajectory(run.dump_file, geo)
+    traj = open_trajectory(run.dump_file, geo, stress_kinetic="included")  # silo-lmp decks: NULL
     w = width_d * geo.grain_diameter
     cont = ContactDump(run.contacts_file) if contacts and run.contacts_file.is_file() else None
     h = (bin_d if bin_d is not None else width_d / 2) * geo.grain_diameter
@@ -56,7 +56,7 @@ def check_flux(run, width_d=2.0, kernel="lucy") -> dict:
     geo = run.geometry
     from silo_lmp.analysis.trajectory import open_trajectory
 
-    traj = open_trajectory(run.dump_file, geo)
+    traj = open_trajectory(run.dump_file, geo, stress_kinetic="included")  # silo-lmp decks: NULL
     first = traj.n_frames // 3                      # the first third of the flow left out (transient)
     cg, traj = _fields(run, width_d, kernel, start=first, bin_d=1.0, contacts=False)
     ev = read_exit_log(run.exit_log, geo.dt)
@@ -92,7 +92,7 @@ def check_width(run, kernel="gaussian", widths=(0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 
     from silo_lmp.analysis.fields import Grid
     from silo_lmp.analysis.trajectory import open_trajectory
 
-    traj = open_trajectory(run.dump_file, geo)
+    traj = open_trajectory(run.dump_file, geo, stress_kinetic="included")  # silo-lmp decks: NULL
     first = traj.n_frames // 3 if run.summary.flow_mode == "recycle" else 0
     cont = ContactDump(run.contacts_file)
     # the point: mid-width, halfway up the pile (from the first analysed frame's highest grains)
@@ -199,9 +199,52 @@ def check_rest(run, width_d=2.0, kernel="lucy") -> dict:
     return out
 
 
+def check_flowmap(run, width_d=1.0, kernel="gaussian") -> dict:
+    """Fig. 9 redrawn: the pressure map of a steady flow, binned virials (FieldMaps, old) beside the kernel
+    fields with the contact stress (new), over the last two thirds of the flow's frames."""
+    from silo_lmp.analysis import FieldMaps, Grid, open_trajectory, open_wall_forces
+
+    geo = run.geometry
+    traj = open_trajectory(run.dump_file, geo, stress_kinetic="included")  # silo-lmp decks: NULL
+    first = traj.n_frames // 3
+    cg, _ = _fields(run, width_d, kernel, start=first, bin_d=1.0)
+    walls = open_wall_forces(run.path / "walls.lammpstrj", geo) if (run.path / "walls.lammpstrj").is_file() else None
+    grid = Grid(cg.x_edges, cg.y_edges)
+    fm = FieldMaps(traj, grid, "bin", walls=walls).run(start=first)
+    from silo_lmp.plotting._axes import get_axes
+    from matplotlib.figure import Figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = Figure(figsize=(10, 6))
+    FigureCanvasAgg(fig)
+    a1, a2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    lim = float(np.nanpercentile(np.asarray(fm.pressure)[np.asarray(fm.number_density) > 0], 99))
+    fm.plot("pressure", ax=a1, label="P, binned virials (bins d)")
+    cg.plot("pressure", ax=a2, label=f"P, kernel + contact lines ({kernel}, w = {width_d:g} d)")
+    for a in (a1, a2):
+        a.set_xlabel("x (d)")
+        a.set_ylabel("y (d)")
+    fig.suptitle(f"Fig. 9 redrawn: default scene, {cg.results.n_frames} frames of steady flow", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(REPO / "docs" / "reproduction" / "fig09_pressure_map_cg.png", dpi=110)
+    hx = float(np.diff(cg.x_edges)[0])
+    area = hx * float(np.diff(cg.y_edges)[0])
+    old_int = float(np.nansum(np.asarray(fm.pressure)) * area)
+    new_int = float(np.sum(cg.pressure) * area)
+    sw = cg.contact_stress_walls
+    wall_half = float(0.5 * np.sum(sw[..., 0, 0] + sw[..., 1, 1]) * area)
+    out = {"run": run.name, "scene": run.scene_dict.get("name"), "frames": int(cg.results.n_frames),
+           "kernel": kernel, "width_d": width_d, "pressure_area_integral_binned": old_int,
+           "pressure_area_integral_kernel": new_int, "kernel_walls_arm_part": wall_half, "p_max_binned": lim}
+    print(f"area integrals of P: binned {old_int:.5g}, kernel {new_int:.5g} (the kernel's wall arms {wall_half:.4g}; "
+          f"the binned map holds the whole grain-wall virial, the kernel the grains' arms: expected "
+          f"binned - kernel = the walls' arm part)")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("check", choices=("flux", "width", "rest"))
+    ap.add_argument("check", choices=("flux", "width", "rest", "flowmap"))
     ap.add_argument("run", type=Path)
     ap.add_argument("--width", type=float, help="kernel width in d (flux, rest; default 2)")
     ap.add_argument("--kernel", choices=("gaussian", "lucy"))
@@ -214,6 +257,8 @@ def main(argv=None) -> int:
         res = check_flux(run, a.width or 2.0, **kw)
     elif a.check == "width":
         res = check_width(run, **kw)
+    elif a.check == "flowmap":
+        res = check_flowmap(run, a.width or 1.0, **kw)
     else:
         res = check_rest(run, a.width or 2.0, **kw)
     RESULTS.mkdir(exist_ok=True)
