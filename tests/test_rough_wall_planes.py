@@ -22,7 +22,9 @@ N_TRIES = 100_000
 
 
 def rough_layout(width=30.0):
-    sc = Scene(name="r", grains=Grains(n=200), container=Container(width=width, hole=10.0, walls=Walls(type="rough")))
+    # the hole does not matter here; it stays in the continuous feed's measured range (W >= 2.4 D)
+    hole = min(10.0, width / 2.4)
+    sc = Scene(name="r", grains=Grains(n=200), container=Container(width=width, hole=hole, walls=Walls(type="rough")))
     return SiloLayout(sc.normalised())
 
 
