@@ -31,6 +31,7 @@ set(SILO_STYLES
   recycle_options.cpp
   recycle_placement.cpp
   command_silo_recycle.cpp
+  compute_dissipation_atom.cpp
   silo_plugin.cpp)
 
 add_library(silolmpplugin MODULE ${SILO_STYLES})

@@ -47,7 +47,10 @@ const char *const STYLE = "fix silo/recycle";
 // obstacles considered for landing: atoms whose top lies at most this many
 // grain diameters below the lowest strip height
 const double OBSTACLE_BAND = 4.0;
-const int NVECTOR = 8;
+const int NVECTOR = 11;
+// moment of inertia of a disk atom in the energy tallies (vector 9 and 11): I = DISC m r^2,
+// the inertia of fix nve/sphere disc, the deck's integrator of disks
+const double DISC_INERTIA = 0.5;
 const double TWO_PI = 6.28318530717958647692;
 }    // namespace
 
@@ -92,6 +95,7 @@ FixSiloRecycle::FixSiloRecycle(LAMMPS *lmp, int narg, char **arg) :
   restart_global = 1;    // the global state goes into restart files (write_restart / restart)
 
   nexit = nrecycled = nparked = ncalls = 0;
+  reloc_dke_local = reloc_mdy_local = brake_work = 0.0;
   last_vin = opt.vin;
   last_hmin = last_hmax = base_y;
   moved_to_park = 0;
@@ -212,9 +216,20 @@ void FixSiloRecycle::post_force(int)
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit) || x[i][1] >= freeze_y) continue;
     const double m = rmass ? rmass[i] : mass[type[i]];
-    for (int k = 0; k < 3; k++) f[i][k] = -m * v[i][k] * inv_dt;
+    // energy tally (vector 11): the work of the brake's change of the force, at the full-step
+    // velocity the final half-kick gives (v + f dt / 2m = v / 2), and the spin energy removed
+    for (int k = 0; k < 3; k++) {
+      const double fnew = -m * v[i][k] * inv_dt;
+      brake_work += (fnew - f[i][k]) * (v[i][k] + 0.5 * fnew * update->dt / m) * update->dt;
+      f[i][k] = fnew;
+    }
     if (torque) torque[i][0] = torque[i][1] = torque[i][2] = 0.0;
-    if (omega && !opt.rigid) omega[i][0] = omega[i][1] = omega[i][2] = 0.0;
+    if (omega && !opt.rigid) {
+      const double r = atom->radius ? atom->radius[i] : 0.0;
+      brake_work -= 0.5 * DISC_INERTIA * m * r * r *
+          (omega[i][0] * omega[i][0] + omega[i][1] * omega[i][1] + omega[i][2] * omega[i][2]);
+      omega[i][0] = omega[i][1] = omega[i][2] = 0.0;
+    }
   }
 }
 
@@ -578,9 +593,26 @@ void FixSiloRecycle::finish_relocation()
   double **angmom = atom->angmom;
   tagint *tag = atom->tag;
   for (int i = 0; i < atom->nlocal; i++) {
-    disp[i][0] = disp[i][1] = 0.0;
     auto it = newvel.find(tag[i]);
-    if (it == newvel.end()) continue;
+    if (it == newvel.end()) {
+      disp[i][0] = disp[i][1] = 0.0;
+      continue;
+    }
+    // energy tallies (vector 9, 10): kinetic energy change (the spin is zeroed) and m dy
+    {
+      const double m = atom->rmass ? atom->rmass[i] : atom->mass[atom->type[i]];
+      const double vx = it->second.first, vy = it->second.second;
+      double dke = 0.5 * m * (vx * vx + vy * vy - v[i][0] * v[i][0] - v[i][1] * v[i][1] -
+                              v[i][2] * v[i][2]);
+      if (omega && !opt.rigid) {
+        const double r = atom->radius ? atom->radius[i] : 0.0;
+        dke -= 0.5 * DISC_INERTIA * m * r * r *
+            (omega[i][0] * omega[i][0] + omega[i][1] * omega[i][1] + omega[i][2] * omega[i][2]);
+      }
+      reloc_dke_local += dke;
+      reloc_mdy_local += m * disp[i][1];
+    }
+    disp[i][0] = disp[i][1] = 0.0;
     v[i][0] = it->second.first;
     v[i][1] = it->second.second;
     v[i][2] = 0.0;
@@ -618,6 +650,11 @@ double FixSiloRecycle::compute_vector(int n)
     case 5: return last_hmin;
     case 6: return last_hmax;
     case 7: return (double) ncalls;
+    case 8: case 9: case 10: {
+      double local[3] = {reloc_dke_local, reloc_mdy_local, brake_work}, sum[3] = {0.0, 0.0, 0.0};
+      MPI_Allreduce(local, sum, 3, MPI_DOUBLE, MPI_SUM, world);
+      return sum[n - 8];
+    }
   }
   return 0.0;
 }

@@ -109,6 +109,9 @@ class FixSiloRecycle : public Fix {
   std::deque<double> recent_vy;   // abs(vy) at the crossing of the last vin_window exits
 
   bigint nexit, nrecycled, nparked, ncalls;
+  // energy tallies on this rank since the fix was defined (docs/recycler.md, "Energy"):
+  // kinetic energy change of the relocated atoms, their sum of m dy, the brake's work
+  double reloc_dke_local, reloc_mdy_local, brake_work;
   double last_vin, last_hmin, last_hmax;
 
   // per-atom displacement (dx, dy) read by displace_atoms via atom-style variables

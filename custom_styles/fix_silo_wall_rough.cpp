@@ -48,7 +48,10 @@
 
    Outputs: scalar = number of reflections; vector = (reflections, kinetic
    energy the walls added (negative: absorbed), largest depth beyond a plane
-   found), all cumulative since the fix was defined, summed (max) over ranks.
+   found, sum of m dy of the moves (mass x length; times g: their change of
+   gravitational energy), -sum f . dr of the moves (their potential energy
+   change, gravity and pair, to first order in the displacement)), all
+   cumulative since the fix was defined, summed (max) over ranks.
    Docs: docs/scenes.md, "Walls".                                           */
 
 #include "fix_silo_wall_rough.h"
@@ -91,7 +94,7 @@ inline std::uint64_t mix64(std::uint64_t z)
 
 FixSiloWallRough::FixSiloWallRough(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), temperature(-1.0), margin(DEFAULT_MARGIN), seed(0),
-    nreflect_local(0.0), dke_local(0.0), depth_local(0.0)
+    nreflect_local(0.0), dke_local(0.0), depth_local(0.0), mdy_local(0.0), dpe_local(0.0)
 {
   if (domain->dimension != 2)
     error->all(FLERR, "{} requires a 2d simulation (dimension 2)", STYLE);
@@ -144,7 +147,7 @@ FixSiloWallRough::FixSiloWallRough(LAMMPS *lmp, int narg, char **arg) :
   scalar_flag = 1;
   extscalar = 0;
   vector_flag = 1;
-  size_vector = 3;
+  size_vector = 5;
   extvector = 0;
   global_freq = 1;
   dynamic_group_allow = 1;
@@ -230,6 +233,10 @@ void FixSiloWallRough::post_integrate()
     const double yn = x[i][1] + (vy - v[i][1]) * tau;
 
     dke_local += 0.5 * m * force->mvv2e * (vx * vx + vy * vy - v[i][0] * v[i][0] - v[i][1] * v[i][1]);
+    // the move's potential energy change: m dy (times g: gravity), and to first order in the
+    // displacement -f . dr with the force of the last evaluation (gravity and pair forces)
+    mdy_local += m * (yn - x[i][1]);
+    dpe_local -= atom->f[i][0] * (xn - x[i][0]) + atom->f[i][1] * (yn - x[i][1]);
     nreflect_local += 1.0;
     if (depth > depth_local) depth_local = depth;
     x[i][0] = xn;
@@ -245,10 +252,13 @@ double FixSiloWallRough::compute_scalar() { return compute_vector(0); }
 
 double FixSiloWallRough::compute_vector(int n)
 {
-  double local[2] = {nreflect_local, dke_local}, sum[2] = {0.0, 0.0}, depth = 0.0;
-  MPI_Allreduce(local, sum, 2, MPI_DOUBLE, MPI_SUM, world);
+  double local[4] = {nreflect_local, dke_local, mdy_local, dpe_local};
+  double sum[4] = {0.0, 0.0, 0.0, 0.0}, depth = 0.0;
+  MPI_Allreduce(local, sum, 4, MPI_DOUBLE, MPI_SUM, world);
   MPI_Allreduce(&depth_local, &depth, 1, MPI_DOUBLE, MPI_MAX, world);
   if (n == 0) return sum[0];
   if (n == 1) return sum[1];
+  if (n == 3) return sum[2];
+  if (n == 4) return sum[3];
   return depth;
 }

@@ -36,7 +36,7 @@ class FixSiloWallRough : public Fix {
   std::uint64_t seed;
 
   // cumulative on this rank since the fix was created
-  double nreflect_local, dke_local, depth_local;
+  double nreflect_local, dke_local, depth_local, mdy_local, dpe_local;
 };
 
 }    // namespace LAMMPS_NS

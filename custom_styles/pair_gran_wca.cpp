@@ -246,6 +246,71 @@ SILO_ALWAYS_INLINE double pair_energy(double sr6, double eps, double factor)
 {
   return factor * (4.0 * eps * (sr6 * sr6 - sr6) - eps * WCA_ENERGY_AT_CUT);
 }
+
+// ---- dissipation tally (compute dissipation/atom; docs/pair_gran_wca.md, "Dissipation") ----
+// Used only by the DISS = 1 kernels.  Powers are dissipated (>= 0), of the whole contact.
+
+// Frictionless contact from its PairForce: dn = -(normal damping force) . v_ij
+// = factor gamma_n v_n^2 = factor f_damp^2 / gamma_n; dt = -f_s . v_t = |f_s| |v_t| (f_s is
+// antiparallel to v_t on both branches of Eq. 5, the torques included: f_s . v_ij +
+// tor . (w_i + w_j) = f_s . v_t); fd = the dissipative force on i (normal damping plus f_s;
+// the WCA force is conservative).  The dissipative torque on i and j is p.tor.
+template <int SPIN>
+SILO_ALWAYS_INLINE void pair_dissipation(const double (&del)[3], double rsq, double gn,
+                                         double factor, const PairForce &p, double &dn,
+                                         double &dt, double (&fd)[3])
+{
+  dn = gn > 0.0 ? factor * p.fdamp * p.fdamp / gn : 0.0;
+  const double fdn_r = factor * p.fdamp / std::sqrt(rsq);
+  for (int k = 0; k < 3; k++) fd[k] = fdn_r * del[k];
+  dt = 0.0;
+  if (SPIN) {
+    dt = std::sqrt((p.ft[0] * p.ft[0] + p.ft[1] * p.ft[1] + p.ft[2] * p.ft[2]) * p.vt2);
+    for (int k = 0; k < 3; k++) fd[k] += p.ft[k];
+  }
+}
+
+// Static-friction contact: the spring -factor k_t xi stores energy (it is in the pair
+// energy); dissipated are the normal damping (dn), the non-spring part of the capped
+// transverse force f_s + factor k_t xi (dt = -(that) . v_t), and the spring's loss (dslip,
+// below).  xi_old: the committed displacement before this step, xi: after it.
+// fd, td: the dissipative force and torque on i (the torque is the same on j).
+SILO_ALWAYS_INLINE void friction_dissipation(const double (&del)[3], double rsq, const double *vi,
+                                             const double *wi, const double *const *v,
+                                             const double *const *omega, int j, double gn,
+                                             double factor, double kt, double dt_step,
+                                             const double (&xi_old)[3], const double (&xi)[3],
+                                             const FrictionForce &p, double &dn, double &dt,
+                                             double &dslip, double (&fd)[3], double (&td)[3])
+{
+  pair_dissipation<0>(del, rsq, gn, factor, p, dn, dt, fd);
+  const double r2inv = 1.0 / rsq;
+  const double dvx = vi[0] - v[j][0], dvy = vi[1] - v[j][1], dvz = vi[2] - v[j][2];
+  const double wx = wi[0] + omega[j][0], wy = wi[1] + omega[j][1], wz = wi[2] + omega[j][2];
+  const double vs[3] = {dvx - 0.5 * (wy * del[2] - wz * del[1]),
+                        dvy - 0.5 * (wz * del[0] - wx * del[2]),
+                        dvz - 0.5 * (wx * del[1] - wy * del[0])};
+  const double vsn_r = (vs[0] * del[0] + vs[1] * del[1] + vs[2] * del[2]) * r2inv;
+  double vt[3], ftd[3];
+  for (int k = 0; k < 3; k++) vt[k] = vs[k] - vsn_r * del[k];
+  for (int k = 0; k < 3; k++) ftd[k] = p.ft[k] + factor * kt * xi[k];
+  dt = -(ftd[0] * vt[0] + ftd[1] * vt[1] + ftd[2] * vt[2]);
+  for (int k = 0; k < 3; k++) fd[k] += ftd[k];
+  td[0] = -0.5 * (del[1] * ftd[2] - del[2] * ftd[1]);
+  td[1] = -0.5 * (del[2] * ftd[0] - del[0] * ftd[2]);
+  td[2] = -0.5 * (del[0] * ftd[1] - del[1] * ftd[0]);
+  // the spring's loss over the step: the work its force -factor k_t xi did against the
+  // sliding, factor k_t xi . v_t dt, minus what it stored, factor k_t (|xi|^2 - |xi_old|^2) / 2
+  // (the turn into the tangent plane keeps |xi_old|): at the Coulomb limit |xi| stays put and
+  // this is mu |f_r + f_n| |v_t| dt; while sticking it is factor k_t |v_t|^2 dt^2 / 2
+  dslip = 0.0;
+  if (dt_step > 0.0) {
+    const double old2 = xi_old[0] * xi_old[0] + xi_old[1] * xi_old[1] + xi_old[2] * xi_old[2];
+    const double new2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+    dslip = factor * kt *
+        ((xi[0] * vt[0] + xi[1] * vt[1] + xi[2] * vt[2]) - 0.5 * (new2 - old2) / dt_step);
+  }
+}
 }    // namespace
 
 PairGranWCA::PairGranWCA(LAMMPS *lmp) : Pair(lmp)
@@ -260,12 +325,19 @@ PairGranWCA::PairGranWCA(LAMMPS *lmp) : Pair(lmp)
   single_extra = NEXTRA;
   svector = new double[NEXTRA];
   epsilon = sigma = gamma_n = gamma_s = mu = cut = nullptr;
+  diss_flag = 0;
+  diss_nmax = 0;
+  diss = nullptr;
+  // reverse comm of the ghosts' dissipation shares (diss_end, newton on only): the size
+  // sets the buffers, no traffic unless the tally is on
+  comm_reverse = NDISS_REVERSE;
 }
 
 PairGranWCA::~PairGranWCA()
 {
   delete[] svector;
   svector = nullptr;
+  memory->destroy(diss);
   if (history && modify->nfix) modify->delete_fix(history->id);
   if (allocated) {
     memory->destroy(setflag);
@@ -298,17 +370,31 @@ void PairGranWCA::allocate()
 void PairGranWCA::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
-  if (friction) {
-    if (evflag) { if (force->newton_pair) eval_friction<1,1>(); else eval_friction<1,0>(); }
-    else { if (force->newton_pair) eval_friction<0,1>(); else eval_friction<0,0>(); }
-  } else if (evflag) {
-    if (force->newton_pair) { if (need_spin) eval<1,1,1>(); else eval<1,1,0>(); }
-    else { if (need_spin) eval<1,0,1>(); else eval<1,0,0>(); }
+  if (diss_flag) {
+    diss_begin();
+    dispatch<1>();
+    diss_end();
   } else {
-    if (force->newton_pair) { if (need_spin) eval<0,1,1>(); else eval<0,1,0>(); }
-    else { if (need_spin) eval<0,0,1>(); else eval<0,0,0>(); }
+    dispatch<0>();
   }
   if (vflag_fdotr) virial_fdotr_compute();
+}
+
+// the kernel for (evflag, newton_pair, need_spin, friction); DISS = 1 adds the dissipation
+// tally, DISS = 0 is the kernel as it was before the tally existed
+template <int DISS>
+void PairGranWCA::dispatch()
+{
+  if (friction) {
+    if (evflag) { if (force->newton_pair) eval_friction<1,1,DISS>(); else eval_friction<1,0,DISS>(); }
+    else { if (force->newton_pair) eval_friction<0,1,DISS>(); else eval_friction<0,0,DISS>(); }
+  } else if (evflag) {
+    if (force->newton_pair) { if (need_spin) eval<1,1,1,DISS>(); else eval<1,1,0,DISS>(); }
+    else { if (need_spin) eval<1,0,1,DISS>(); else eval<1,0,0,DISS>(); }
+  } else {
+    if (force->newton_pair) { if (need_spin) eval<0,1,1,DISS>(); else eval<0,1,0,DISS>(); }
+    else { if (need_spin) eval<0,0,1,DISS>(); else eval<0,0,0,DISS>(); }
+  }
 }
 
 // Newton's third law for a pair whose j forces are summed on this rank: -fp on j, and the same
@@ -338,7 +424,7 @@ void PairGranWCA::same_position(int i, int j)
 
 // The kernel keeps atom i's position, velocity, spin and coefficient rows in locals and
 // sums the force and torque on i locally, written once per i.
-template <int EVFLAG, int NEWTON_PAIR, int SPIN>
+template <int EVFLAG, int NEWTON_PAIR, int SPIN, int DISS>
 void PairGranWCA::eval()
 {
   const double *const *const x = atom->x;
@@ -379,6 +465,11 @@ void PairGranWCA::eval()
       if (rsq == 0.0) same_position(i, j);
       PairForce p;
       pair_force<SPIN>(del, rsq, vi, wi, v, omega, j, c, jtype, factor, p);
+      if (DISS) {
+        double dn, dtr, fd[3];
+        pair_dissipation<SPIN>(del, rsq, c.gamma_n[jtype], factor, p, dn, dtr, fd);
+        diss_pair(i, j, dn, dtr, 0.0, fd, p.tor, NEWTON_PAIR || j < nlocal);
+      }
       if (SPIN) { txi += p.tor[0]; tyi += p.tor[1]; tzi += p.tor[2]; }
       fxi += p.f[0]; fyi += p.f[1]; fzi += p.f[2];
       const double evdwl =
@@ -396,7 +487,7 @@ void PairGranWCA::eval()
 // pair may have moved to j's list (new order, migration), so j's committed history is
 // also searched (ghosts get it by forward comm first).  Only contacts evaluated at this
 // step are kept: a contact that opens (r >= r_c) loses its spring.
-template <int EVFLAG, int NEWTON_PAIR>
+template <int EVFLAG, int NEWTON_PAIR, int DISS>
 void PairGranWCA::eval_friction()
 {
   const double *const *const x = atom->x;
@@ -446,8 +537,16 @@ void PairGranWCA::eval_friction()
       if (rsq == 0.0) same_position(i, j);
       double xs[3];
       find_history(h, i, j, tag, rebuilt, xs);
+      double xs_old[3];
+      if (DISS) for (int k = 0; k < 3; k++) xs_old[k] = xs[k];
       FrictionForce p;
       friction_force<1>(del, rsq, vi, wi, v, omega, j, c, jtype, factor, kt, dt, xs, p);
+      if (DISS) {
+        double dn, dtr, dslip, fd[3], td[3];
+        friction_dissipation(del, rsq, vi, wi, v, omega, j, c.gamma_n[jtype], factor, kt, dt,
+                             xs_old, xs, p, dn, dtr, dslip, fd, td);
+        diss_pair(i, j, dn, dtr, dslip, fd, td, NEWTON_PAIR || j < nlocal);
+      }
       const int n = h->npartner_next[i];
       if (n == FixWCAHistory::MAXCONTACT)
         error->one(FLERR, "Pair gran/wca friction: atom {} has more than {} contacts", tag[i],
@@ -620,6 +719,73 @@ double PairGranWCA::single(int i, int j, int itype, int jtype, double rsq, doubl
   return pair_energy(p.sr6, epsilon[itype][jtype], factor_lj);
 }
 
+
+/* ---- dissipation tally: the DISS = 1 kernels' bookkeeping (docs/pair_gran_wca.md) ---- */
+
+// grow to the current atom count (owned + ghost), zero the summed columns, keep the
+// velocities and spins at which the forces are evaluated
+void PairGranWCA::diss_begin()
+{
+  if (atom->nmax > diss_nmax) {
+    diss_nmax = atom->nmax;
+    memory->destroy(diss);
+    memory->create(diss, diss_nmax, (int) NDISS, "pair:diss");
+  }
+  const int nall = atom->nlocal + atom->nghost;
+  const double *const *const v = atom->v;
+  const double *const *const omega = atom->omega;
+  for (int i = 0; i < nall; i++) {
+    double *d = diss[i];
+    for (int k = 0; k < NDISS_REVERSE; k++) d[k] = 0.0;
+    d[DISS_VX] = v[i][0]; d[DISS_VY] = v[i][1]; d[DISS_VZ] = v[i][2];
+    if (omega) { d[DISS_WX] = omega[i][0]; d[DISS_WY] = omega[i][1]; d[DISS_WZ] = omega[i][2]; }
+    else d[DISS_WX] = d[DISS_WY] = d[DISS_WZ] = 0.0;
+  }
+}
+
+// one contact: half of each power to i and to j (j's row only if this rank sums j's
+// forces: newton on, or j owned); force fd on i, -fd on j; torque td on both
+void PairGranWCA::diss_pair(int i, int j, double dn, double dtr, double dslip, const double fd[3],
+                            const double td[3], bool both)
+{
+  double *a = diss[i];
+  a[DISS_NORMAL] += 0.5 * dn;
+  a[DISS_TRANSVERSE] += 0.5 * dtr;
+  a[DISS_SLIP] += 0.5 * dslip;
+  a[DISS_FX] += fd[0]; a[DISS_FY] += fd[1]; a[DISS_FZ] += fd[2];
+  a[DISS_TX] += td[0]; a[DISS_TY] += td[1]; a[DISS_TZ] += td[2];
+  if (!both) return;
+  double *b = diss[j];
+  b[DISS_NORMAL] += 0.5 * dn;
+  b[DISS_TRANSVERSE] += 0.5 * dtr;
+  b[DISS_SLIP] += 0.5 * dslip;
+  b[DISS_FX] -= fd[0]; b[DISS_FY] -= fd[1]; b[DISS_FZ] -= fd[2];
+  b[DISS_TX] += td[0]; b[DISS_TY] += td[1]; b[DISS_TZ] += td[2];
+}
+
+// ghosts' shares to their owners (newton on)
+void PairGranWCA::diss_end()
+{
+  if (force->newton_pair) comm->reverse_comm(this, NDISS_REVERSE);
+}
+
+int PairGranWCA::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < NDISS_REVERSE; k++) buf[m++] = diss[i][k];
+  return m;
+}
+
+void PairGranWCA::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int ii = 0; ii < n; ii++) {
+    double *d = diss[list[ii]];
+    for (int k = 0; k < NDISS_REVERSE; k++) d[k] += buf[m++];
+  }
+}
+
 void PairGranWCA::write_restart(FILE *fp)
 {
   write_restart_settings(fp);
@@ -700,13 +866,17 @@ void PairGranWCA::write_data_all(FILE *fp)
 double PairGranWCA::memory_usage()
 {
   const double n = atom->ntypes + 1;
-  return 8.0 * n * n * sizeof(double);
+  return 8.0 * n * n * sizeof(double) + (double) diss_nmax * NDISS * sizeof(double);
 }
 
 void *PairGranWCA::extract(const char *str, int &dim)
 {
   dim = 0;
   if (strcmp(str, "kt") == 0) return (void *) &kt;
+  // the dissipation tally (compute dissipation/atom): its on/off flag (an int) and the
+  // per-atom array of the last evaluation (double **, columns PairGranWCA::DISS_*)
+  if (strcmp(str, "dissipation_flag") == 0) return (void *) &diss_flag;
+  if (strcmp(str, "dissipation") == 0) { dim = 2; return (void *) diss; }
   dim = 2;
   if (strcmp(str, "epsilon") == 0) return (void *) epsilon;
   if (strcmp(str, "sigma") == 0) return (void *) sigma;

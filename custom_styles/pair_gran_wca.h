@@ -39,6 +39,26 @@ class PairGranWCA : public Pair {
   void write_data_all(FILE *) override;
   void *extract(const char *, int &) override;
   double memory_usage() override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
+
+  // ---- dissipation tally (docs/pair_gran_wca.md, "Dissipation"), read by compute
+  // dissipation/atom through extract("dissipation"): off (and free) unless that compute
+  // sets diss_flag = 1.  Per atom, from the last force evaluation (owned atoms, after the
+  // reverse comm of the ghosts' shares):
+  //   diss[i][DISS_NORMAL], [DISS_TRANSVERSE], [DISS_SLIP]: power dissipated (>= 0) by
+  //     normal damping, by the transverse force (viscous or capped; with friction its
+  //     non-spring part) and by the spring's slip, half of each contact to each atom;
+  //   diss[i][DISS_FX..DISS_FZ], [DISS_TX..DISS_TZ]: the dissipative force and torque on i;
+  //   diss[i][DISS_VX..DISS_WZ]: i's velocity and spin at the evaluation.
+  enum {
+    DISS_NORMAL = 0, DISS_TRANSVERSE, DISS_SLIP, DISS_FX, DISS_FY, DISS_FZ, DISS_TX, DISS_TY,
+    DISS_TZ, DISS_VX, DISS_VY, DISS_VZ, DISS_WX, DISS_WY, DISS_WZ, NDISS
+  };
+  static constexpr int NDISS_REVERSE = DISS_TZ + 1;    // summed over ghosts
+  int diss_flag;
+  int diss_nmax;
+  double **diss;
 
  protected:
   double **epsilon, **sigma, **gamma_n, **gamma_s, **mu;
@@ -50,9 +70,16 @@ class PairGranWCA : public Pair {
 
   void allocate();
   // compute() kernel, specialised on energy/virial tally, newton_pair and spin
-  template <int EVFLAG, int NEWTON_PAIR, int SPIN> void eval();
+  template <int EVFLAG, int NEWTON_PAIR, int SPIN, int DISS> void eval();
   // friction kernel: the spring needs history and spins
-  template <int EVFLAG, int NEWTON_PAIR> void eval_friction();
+  template <int EVFLAG, int NEWTON_PAIR, int DISS> void eval_friction();
+  // dissipation tally: before a kernel (grow, zero, store velocities), one pair's shares,
+  // after the kernel (ghost shares to their owners)
+  void diss_begin();
+  void diss_pair(int i, int j, double dn, double dtr, double dslip, const double fd[3],
+                 const double td[3], bool both);
+  void diss_end();
+  template <int DISS> void dispatch();
   // both kernels: the reaction on j (force -fp, the same torque tor) when j's forces are
   // summed here, and the energy/virial tally of the pair
   template <int EVFLAG, int NEWTON_PAIR, int SPIN>

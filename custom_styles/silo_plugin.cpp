@@ -10,6 +10,7 @@
 
 #include "lammps.h"
 #include "command_silo_recycle.h"
+#include "compute_dissipation_atom.h"
 #include "fix_silo_recycle.h"
 #include "fix_silo_wall_rough.h"
 #include "fix_wca_history.h"
@@ -32,6 +33,14 @@ void *fix_wca_history_creator(LAMMPS *lmp, int argc, char **argv)
   return new FixWCAHistory(lmp, argc, argv);
 }
 void *command_silo_recycle_creator(LAMMPS *lmp) { return new CommandSiloRecycle(lmp); }
+void *compute_dissipation_atom_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new ComputeDissipationAtom(lmp, argc, argv);
+}
+void *fix_dissipation_tally_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixDissipationTally(lmp, argc, argv);
+}
 }    // namespace
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -66,6 +75,18 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "SILO/WCA/HISTORY";
   plugin.info = "silo-lmp internal: contact history of pair_style gran/wca friction";
   plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &fix_wca_history_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "compute";
+  plugin.name = "dissipation/atom";
+  plugin.info = "silo-lmp power dissipated per grain by pair gran/wca (damping, Coulomb cap, slip)";
+  plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &compute_dissipation_atom_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "SILO/DISSIPATION/TALLY";
+  plugin.info = "silo-lmp internal: time integral of compute dissipation/atom";
+  plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &fix_dissipation_tally_creator;
   (*reg)(&plugin, lmp);
 
   plugin.style = "command";
