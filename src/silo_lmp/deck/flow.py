@@ -17,6 +17,7 @@ from ..scene.geometry import BASE_Y, SiloLayout
 from . import checkpoint
 from .commands import Blank, Command, If, Jump, Label, Print, Setting, Variable, words
 from .control import thermo_output
+from .outputs import energy_budget
 from .recycle import RecycleFix, RecycleRun
 
 #: seed offset of the recycler's random stream (distinct from the fill seed)
@@ -79,8 +80,11 @@ class RecyclerStage:
 
     def commands(self) -> list[Command]:
         fix = self.fix()
+        wall_fix = "side_walls" if self.layout.scene.container.walls.type == "rough" else None
+        budget = [] if self.resume else energy_budget(self.layout, fix.fix_id, wall_fix)
         return [fix,
                 *thermo_output((f"f_{fix.fix_id}",), comment="thermo: + cumulative exits (the recycler's count)"),
+                *budget,
                 Print(RESUMED.deck(step="$(step)", file="${resume_file}", chunk="${resume_chunk}",
                                    exits="$(f_recycle)") if self.resume
                       else FLOW_START.deck(steps="${flow_steps}", step="$(step)")),

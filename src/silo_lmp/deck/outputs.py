@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..run_folder.dump_columns import STRESS_COLUMNS, STRESS_COMPUTE_ID, WALL_FORCE_COLUMNS, lammps_attributes
+from ..run_folder.dump_columns import (DISSIPATION_COLUMNS, DISSIPATION_COMPUTE_ID, STRESS_COLUMNS, STRESS_COMPUTE_ID,
+                                       WALL_FORCE_COLUMNS, lammps_attributes)
 from ..run_folder.files import WALL_FORCES_FILE
 from ..scene.geometry import SiloLayout
 from .commands import Blank, Command, Compute, Group, Setting
@@ -26,6 +27,12 @@ def _dump(layout: SiloLayout) -> list[Command]:
         else:
             cmds.append(Compute(STRESS_COMPUTE_ID, "grains", "stress/atom", ("NULL",),
                                 comment="per-atom stress*volume (virial, Sec. IV: Figs. 9-12): xx yy xy"))
+    if "dissipation" in d.columns:
+        # on every atom: a container disk keeps its half of each grain-wall contact (dumped in
+        # walls.lammpstrj with outputs.wall_forces); the pair style tallies only while this exists
+        cmds.append(Compute(DISSIPATION_COMPUTE_ID, "all", "dissipation/atom", (),
+                            comment="power dissipated per grain (damping, Coulomb cap; half of each contact\n"
+                                    "to each grain) and the energy dissipated since now: docs/pair_gran_wca.md"))
     cmds += [
         Setting("dump", (DUMP_ID, "grains", "custom", d.every, d.file, *attrs)),
         Setting("dump_modify", (DUMP_ID, "sort", "id")),
@@ -38,7 +45,8 @@ def _dump(layout: SiloLayout) -> list[Command]:
 def _wall_dump(layout: SiloLayout) -> list[Command]:
     """Forces of the grains on the container disks, at the grain dump's steps (outputs.wall_forces)."""
     d = layout.scene.outputs.dump
-    cols = WALL_FORCE_COLUMNS + (STRESS_COLUMNS if "stress" in d.columns else ())
+    cols = (WALL_FORCE_COLUMNS + (STRESS_COLUMNS if "stress" in d.columns else ())
+            + (DISSIPATION_COLUMNS if "dissipation" in d.columns else ()))
     return [
         Blank(comment="forces of the grains on the container disks (side walls, base, plug): side-wall pressure,\n"
                       "Sec. IV C, Figs. 10-11. The walls are not integrated and no fix resets their force,\n"
@@ -89,4 +97,53 @@ def dumps_on_resume(layout: SiloLayout) -> list[Command]:
     if s.outputs.restart is not None:
         cmds.append(Setting("restart", (s.outputs.restart.every, s.outputs.restart.file),
                             comment="restart files during the flow"))
+    return cmds
+
+
+#: ids of the energy budget's computes (outputs.energy); its own dissipation compute, so that it
+#: does not depend on the dump's columns
+ENERGY_DISSIPATION_ID = "ediss"
+
+
+def energy_budget(layout: SiloLayout, recycle_fix: str, wall_fix: str | None) -> list[Command]:
+    """The flow's energy budget every outputs.energy steps to energy.txt (docs/CONTRACTS.md, "Energy
+    budget"): grains' translational and rotational kinetic energy (I = m r^2 / 2, fix nve/sphere
+    disc), pair energy, gravitational energy m g y (y = 0 at the base), the energy dissipated in
+    contacts, the recycler's tallies (relocations' kinetic energy change and sum of m dy, the
+    brake's work) and the rough walls' (kinetic energy change and the moves' potential energy
+    change), all cumulative from the flow's start."""
+    from ..run_folder.files import ENERGY_COLUMNS, ENERGY_FILE, ENERGY_MAGIC
+    from .commands import Fix, Variable
+
+    s = layout.scene
+    n = s.outputs.energy
+    if n is None:
+        return []
+    m, g = s.grains.mass, s.gravity
+    wall = (lambda k: f"f_{wall_fix}[{k}]") if wall_fix else (lambda k: "0")
+    values = {
+        "step": "step", "ke": "c_eke", "erot": "c_erot", "pe_pair": "c_epe", "pe_grav": f"{m * g!r}*c_eysum",
+        "dissipated": "c_ediss_sum", "reloc_dke": f"f_{recycle_fix}[9]", "reloc_mdy": f"f_{recycle_fix}[10]",
+        "brake": f"f_{recycle_fix}[11]", "wall_dke": wall(2), "wall_dpe": wall(5),
+    }
+    assert tuple(values) == ENERGY_COLUMNS
+    cmds: list[Command] = [
+        Compute(ENERGY_DISSIPATION_ID, "all", "dissipation/atom", (),
+                comment=f"energy budget every {n} steps to {ENERGY_FILE} (outputs.energy; docs/CONTRACTS.md):\n"
+                        "energy dissipated in contacts since now (half of each contact to each grain)"),
+        Compute("ediss_sum", "all", "reduce", ("sum", f"c_{ENERGY_DISSIPATION_ID}[5]")),
+        Compute("eke", "grains", "ke", ()),
+        Compute("eom", "grains", "property/atom", ("omegaz",)),
+        Variable("erot_atom", "atom", "0.25*mass*radius*radius*c_eom*c_eom",
+                 comment="rotational energy I w^2 / 2 with I = m r^2 / 2 (fix nve/sphere disc)"),
+        Compute("erot", "grains", "reduce", ("sum", "v_erot_atom")),
+        Compute("epe", "all", "pe", ("pair",)),
+        Compute("eysum", "grains", "reduce", ("sum", "y")),
+    ]
+    for k, v in values.items():
+        cmds.append(Variable(f"en_{k}", "equal", v))
+    line = " ".join(f"${{en_{k}}}" for k in values)
+    title = f"{ENERGY_MAGIC} | columns: {' '.join(ENERGY_COLUMNS)}"
+    cmds.append(Fix("energy", "all", "print", (n, f'"{line}"', "file", ENERGY_FILE, "screen", "no",
+                                               "title", f'"{title}"')))
     return cmds

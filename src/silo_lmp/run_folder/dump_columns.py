@@ -2,7 +2,10 @@
 
 Scene column names (``outputs.dump.columns``) are LAMMPS ``dump custom`` attributes,
 except ``stress``, which stands for the three per-atom stress*volume columns of
-``compute stress/atom`` (xx, yy, xy: LAMMPS's sign, i.e. minus the virial).
+``compute stress/atom`` (xx, yy, xy: LAMMPS's sign, i.e. minus the virial), and
+``dissipation``, which stands for two columns of the plugin's ``compute dissipation/atom``
+(the power dissipated by the grain at the frame's step, and the energy it dissipated since
+the compute was defined; docs/pair_gran_wca.md, "Dissipation").
 """
 
 from __future__ import annotations
@@ -10,8 +13,12 @@ from __future__ import annotations
 #: id of the deck's ``compute stress/atom`` and the dump columns it gives (xx, yy, xy)
 STRESS_COMPUTE_ID = "sa"
 STRESS_COLUMNS = (f"c_{STRESS_COMPUTE_ID}[1]", f"c_{STRESS_COMPUTE_ID}[2]", f"c_{STRESS_COMPUTE_ID}[4]")
+#: id of the deck's ``compute dissipation/atom`` and the dump columns it gives: column 4 (power
+#: dissipated by the atom, energy/time) and column 5 (energy dissipated since the compute was defined)
+DISSIPATION_COMPUTE_ID = "diss"
+DISSIPATION_COLUMNS = (f"c_{DISSIPATION_COMPUTE_ID}[4]", f"c_{DISSIPATION_COMPUTE_ID}[5]")
 #: scene column name -> LAMMPS dump custom attribute(s) (a name not listed is itself an attribute)
-SCENE_COLUMN_ATTRIBUTES = {"omegaz": ("omegaz",), "stress": STRESS_COLUMNS}
+SCENE_COLUMN_ATTRIBUTES = {"omegaz": ("omegaz",), "stress": STRESS_COLUMNS, "dissipation": DISSIPATION_COLUMNS}
 #: default scene dump columns per grain model (disks carry no molecule id)
 DEFAULT_SCENE_COLUMNS = {
     "disk": ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz"),
@@ -27,6 +34,8 @@ READER_COLUMNS = {
     "sxy": STRESS_COLUMNS[2],
     "fx": "fx",
     "fy": "fy",
+    "dissipation": DISSIPATION_COLUMNS[0],
+    "dissipated": DISSIPATION_COLUMNS[1],
 }
 #: columns of the wall-force dump (z and velocities only so that the grain reader opens it too)
 WALL_FORCE_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "fx", "fy")

@@ -35,11 +35,18 @@ CHECKPOINT_INDEX = "checkpoints.txt"
 RESUME_DECK_FILE = "resume.silo"
 #: the container disks' force dump (``outputs.wall_forces``)
 WALL_FORCES_FILE = "walls.lammpstrj"
+#: the energy-budget record of the flow (``outputs.energy``; docs/CONTRACTS.md "Energy budget")
+ENERGY_FILE = "energy.txt"
+#: its first line and columns (one line every outputs.energy steps; energies in epsilon, cumulative
+#: tallies since the flow began)
+ENERGY_MAGIC = "# silo-lmp energy budget v1"
+ENERGY_COLUMNS = ("step", "ke", "erot", "pe_pair", "pe_grav", "dissipated", "reloc_dke", "reloc_mdy", "brake",
+                  "wall_dke", "wall_dpe")
 #: sub-folder written by ``silo-lmp run --analyze``
 ANALYSIS_DIR = "analysis"
 #: the analysis summary of one run (``silo-lmp analyze``)
 ANALYSIS_FILE = "analysis.json"
 
 #: names in a run folder that no scene output may take
-RESERVED_NAMES = (MARKER_FILE, SCENE_FILE, SUMMARY_FILE, LOG_FILE, EXIT_LOG, DECK_DIR, ANALYSIS_DIR,
+RESERVED_NAMES = (MARKER_FILE, SCENE_FILE, SUMMARY_FILE, LOG_FILE, EXIT_LOG, DECK_DIR, ANALYSIS_DIR, ENERGY_FILE,
                   *CHECKPOINT_FILES, CHECKPOINT_INDEX)

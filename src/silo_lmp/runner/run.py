@@ -79,6 +79,8 @@ def run_outputs(scene: Scene) -> tuple[tuple[str, ...], tuple[str, ...]]:
         (patterns if "*" in f or "%" in f else names).append(f)
     if o.wall_forces:
         names.append(F.WALL_FORCES_FILE)
+    if o.energy is not None:
+        names.append(F.ENERGY_FILE)
     if writes_checkpoints(SiloLayout(scene)):
         names += [*F.CHECKPOINT_FILES, F.CHECKPOINT_INDEX]
     return tuple(names), tuple(patterns)

@@ -142,6 +142,15 @@ def check_outputs(s) -> None:
             raise SceneError("outputs.wall_forces", True,
                              f"needs side walls made of disks (container.walls.type = granular), "
                              f"got container.walls.type = {walls}")
+    if o.energy is not None:
+        _positive_int("outputs.energy", o.energy, "a positive step interval (or omit it)")
+        if s.grains.model != "disk":
+            raise SceneError("outputs.energy", o.energy,
+                             f"the energy budget is for circular grains (grains.model = disk), got {s.grains.model}")
+        if s.protocol.flow.mode != "recycle":
+            raise SceneError("outputs.energy", o.energy,
+                             f"the energy budget needs the continuous feed (protocol.flow.mode = recycle), got "
+                             f"{s.protocol.flow.mode}")
     check_output_names(o)
     if o.restart is not None:
         _positive_int("outputs.restart.every", o.restart.every, "a positive step interval")

@@ -31,6 +31,7 @@ FLOW_MODES = ("recycle", "periodic", "single", "none")
 DUMP_COLUMNS = (
     "id", "type", "mol", "x", "y", "z", "vx", "vy", "vz", "omegaz", "fx", "fy",
     "stress",  # per-atom stress*volume xx yy xy (compute stress/atom)
+    "dissipation",  # power dissipated per grain and its time integral (compute dissipation/atom)
 )
 DUMP_PHASES = ("settle", "flow")
 
@@ -337,12 +338,18 @@ class Outputs:
     force the grains exert on them (fx fy, force units epsilon/length), at the
     grain dump's steps and phases, to ``walls.lammpstrj``: the side-wall pressure
     of Sec. IV C (Figs. 10-11). Needs ``dump`` and granular side walls.
+    energy: every this many flow steps, one line of the energy budget (grains' energies,
+    the dissipated energy, the recycler's and the rough walls' energy tallies) to
+    ``energy.txt`` (docs/CONTRACTS.md, "Energy budget"); None: not written. Needs the
+    disk model and flow mode recycle; a run continued by --resume does not write it
+    further (the file ends at the checkpoint).
     """
 
     thermo: int | None = None
     dump: Dump | None = None
     restart: Restart | None = None
     wall_forces: bool = False
+    energy: int | None = None
 
 
 #: default unjam kick radius: D/2 + this many grain diameters around the hole centre

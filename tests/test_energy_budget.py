@@ -1,0 +1,88 @@
+"""Energy budget of a small steady recycling flow (docs/analysis.md, "Energy budget and dissipation
+map"): the recycler's energy input equals the dissipation rate plus the rough walls' exchange plus
+the pile's energy change, within 1 %, over the second half of a 2e4-step flow of 300 disks (W = 15,
+D = 6), granular walls (measured 0.013 %); with rough walls within 5 % (their moves' pair energy is
+tallied to first order only; measured 2.7 %). The scene's outputs.energy and the dump's dissipation column drive it
+(validation/energy_budget.py --small is the same run with the map).
+
+Reduced LJ units. Fixed seeds. ~10 s per run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validation"))
+
+import energy_budget as eb  # noqa: E402
+
+from silo_lmp.analysis.energy_budget import energy_budget_file  # noqa: E402
+from silo_lmp.run_folder.energy_log import EnergyLogError, read_energy_log  # noqa: E402
+from silo_lmp.scene import dump_scene  # noqa: E402
+from silo_lmp.scene.errors import SceneError  # noqa: E402
+
+#: the issue's bound on the budget's residual, relative to the recycler's input
+CLOSURE = 0.01
+
+
+def run_small(tmp_path, walls=None):
+    s = eb.scene(small=True)
+    if walls:
+        s = dataclasses.replace(s, container=dataclasses.replace(
+            s.container, walls=dataclasses.replace(s.container.walls, type=walls))).normalised()
+    path = dump_scene(s, tmp_path / "scene.yaml")
+    subprocess.run([sys.executable, "-m", "silo_lmp.cli", "run", str(path), "--out", str(tmp_path / "run"),
+                    "--quiet"], check=True, capture_output=True)
+    return s, tmp_path / "run"
+
+
+#: rough walls: the reflections' move of a grain back inside changes its pair energy, tallied only to
+#: first order (-f . dr with the last force, damping included): measured residual 2.7 % of the input
+#: (the first-order term is 3.3 %); the bound says what is known, not the issue's 1 %
+ROUGH_CLOSURE = 0.05
+
+
+@pytest.mark.parametrize("walls", [None, "rough"])
+def test_small_flow_budget_closes(tmp_path, walls):
+    s, run = run_small(tmp_path, walls)
+    b = energy_budget_file(run / "energy.txt", s.gravity, eb.DT)
+    print(b.line())
+    assert b.recycler_in > 0 and b.dissipation > 0
+    # steady: the input is mostly dissipated (the pile's energy changes little over the window)
+    assert abs(b.pile_change) < 0.2 * b.recycler_in
+    assert abs(b.relative_residual) < (ROUGH_CLOSURE if walls == "rough" else CLOSURE)
+    if walls != "rough":
+        assert b.walls == 0.0
+    # without the dissipation term the budget is far from closed: the test can fail
+    assert abs(b.residual + b.dissipation) > 50 * abs(b.residual)
+
+
+def test_energy_log_reader_names_bad_lines(tmp_path):
+    p = tmp_path / "energy.txt"
+    p.write_text("# something else\n")
+    with pytest.raises(EnergyLogError, match="line 1"):
+        read_energy_log(p)
+    from silo_lmp.run_folder.files import ENERGY_COLUMNS, ENERGY_MAGIC
+    head = f"{ENERGY_MAGIC} | columns: {' '.join(ENERGY_COLUMNS)}\n"
+    p.write_text(head + "100 1 2\n")
+    with pytest.raises(EnergyLogError, match="line 2: 3 fields"):
+        read_energy_log(p)
+    row = " ".join(["1"] * (len(ENERGY_COLUMNS) - 1))
+    p.write_text(head + f"100 {row}\n100 {row.replace('1', '2', 1)}\n200 {row}\n")
+    cols = read_energy_log(p)
+    assert np.array_equal(cols["step"], [100, 200]) and cols["ke"][0] == 2.0
+
+
+def test_scene_refuses_energy_for_triangles_and_other_modes():
+    s = eb.scene(small=True)
+    with pytest.raises(SceneError, match="outputs.energy"):
+        dataclasses.replace(s, outputs=dataclasses.replace(s.outputs, energy=0)).check()
+    with pytest.raises(SceneError, match="flow.mode = recycle"):
+        dataclasses.replace(s, protocol=dataclasses.replace(
+            s.protocol, flow=dataclasses.replace(s.protocol.flow, mode="single"))).check()
