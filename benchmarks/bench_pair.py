@@ -34,7 +34,7 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core: no OpenMP threads in LAMMPS
 
-from pair_variants import VARIANTS, parse_candidate  # noqa: E402
+from pair_variants import VARIANTS, GranWCADissipation, parse_candidate  # noqa: E402
 from silo_state import WCA_CUT, SiloSpec, prepare  # noqa: E402
 from stiffness import ContactMatch, match_contact  # noqa: E402
 from timing import StyleRun, contact_distances, time_style  # noqa: E402
@@ -118,6 +118,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--warmup", type=int, default=WARMUP_STEPS,
                    help="untimed steps from the saved state before each timed flow run")
     p.add_argument("--repeats", type=int, default=REPEATS, help="timed runs per style (best of N)")
+    p.add_argument("--dissipation", action="store_true",
+                   help="also time gran/wca with its dissipation tally on (compute dissipation/atom)")
     p.add_argument("--candidate", metavar="PLUGIN.so=STYLE",
                    help="also time another build of the gran/wca force law, registered as STYLE")
     p.add_argument("--workdir", help="keep the data file and logs here (default: a temporary folder)")
@@ -206,6 +208,15 @@ def report(runs: list[StyleRun], names: list[str], repeats: int) -> dict:
                 print(f"  {ours} : {other:<10} {m:<10} {v.ratio:6.3f}  ({v.pessimistic:.3f}..{v.optimistic:.3f})"
                       f"   {goal}")
                 out["goals"].append({"ours": ours, "other": other, "metric": m, **asdict(v)})
+    # variants of our kernel against it (the dissipation tally's cost, a candidate's gain): no goal
+    out["versus_ours"] = []
+    for n in names:
+        if n in (OURS, "granular", "gran/hooke"):
+            continue
+        for m in metrics:
+            v = verdict(table[m][n], table[m][OURS], 1.0)
+            print(f"  {n} : {OURS:<10} {m:<10} {v.ratio:6.3f}  ({v.pessimistic:.3f}..{v.optimistic:.3f})")
+            out["versus_ours"].append({"variant": n, "metric": m, **asdict(v)})
     return out
 
 
@@ -220,7 +231,7 @@ def main(argv=None) -> int:
     import lammps
 
     print_header(spec, lammps.__version__)
-    variants = VARIANTS + ((a.candidate,) if a.candidate else ())
+    variants = VARIANTS + ((GranWCADissipation(),) if a.dissipation else ()) + ((a.candidate,) if a.candidate else ())
     with tempfile.TemporaryDirectory(prefix="bench_pair_") as tmp:
         work = Path(a.workdir) if a.workdir else Path(tmp)
         work.mkdir(parents=True, exist_ok=True)

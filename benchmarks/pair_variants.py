@@ -86,6 +86,17 @@ class CandidateWCA:
         ]
 
 
+@dataclass(frozen=True)
+class GranWCADissipation:
+    """gran/wca with its dissipation tally on (``compute dissipation/atom``, the scene's dump column
+    ``dissipation`` / ``outputs.energy``): the cost of the tally, against GranWCA in the same run."""
+
+    name: str = "wca+diss"
+
+    def commands(self, spec: SiloSpec, match: ContactMatch) -> list[str]:
+        return GranWCA().commands(spec, match) + ["compute diss all dissipation/atom"]
+
+
 def parse_candidate(text: str) -> CandidateWCA:
     """CandidateWCA from "PLUGIN.so=STYLE" (the --candidate option); ValueError if malformed."""
     path, sep, style = text.partition("=")

@@ -167,13 +167,10 @@ void FixDissipationTally::init() { pair = ComputeDissipationAtom::find_pair(lmp)
 // from (va, wa) to (vb, wb): -(F_d . (va + vb) / 2 + T_d . (wa + wb) / 2) dt / 2, written as its
 // half-half share of the contacts' power at the evaluation velocities (columns 1 and 2) plus
 // the atom's own velocity-change term, so that it sums to the exact work
-double FixDissipationTally::half_kick_work(int i, const double *va, const double *wa,
+double FixDissipationTally::half_kick_work(const double *d, const double *va, const double *wa,
                                            const double *vb, const double *wb) const
 {
   using P = PairGranWCA;
-  int dim = 0;
-  double **dd = (double **) pair->extract("dissipation", dim);
-  const double *d = dd[i];
   const double direct = d[P::DISS_NORMAL] + d[P::DISS_TRANSVERSE];
   double corr = 0.0;
   for (int k = 0; k < 3; k++) {
@@ -210,13 +207,14 @@ void FixDissipationTally::setup(int)
 void FixDissipationTally::post_integrate()
 {
   int dim = 0;
-  if (!pair || !pair->extract("dissipation", dim) || !vfull) return;
+  double **d = pair ? (double **) pair->extract("dissipation", dim) : nullptr;
+  if (!d || !vfull) return;
   const int *mask = atom->mask;
   double **v = atom->v;
   double **omega = atom->omega;
   for (int i = 0; i < atom->nlocal; i++)
     if (mask[i] & groupbit)
-      energy[i] += half_kick_work(i, vfull[i], omega ? vfull[i] + 3 : nullptr, v[i],
+      energy[i] += half_kick_work(d[i], vfull[i], omega ? vfull[i] + 3 : nullptr, v[i],
                                   omega ? omega[i] : nullptr);
 }
 
@@ -236,7 +234,7 @@ void FixDissipationTally::end_of_step()
       const double *di = d[i];
       const double ve[3] = {di[PairGranWCA::DISS_VX], di[PairGranWCA::DISS_VY], di[PairGranWCA::DISS_VZ]};
       const double we[3] = {di[PairGranWCA::DISS_WX], di[PairGranWCA::DISS_WY], di[PairGranWCA::DISS_WZ]};
-      energy[i] += half_kick_work(i, ve, omega ? we : nullptr, v[i], omega ? omega[i] : nullptr) +
+      energy[i] += half_kick_work(di, ve, omega ? we : nullptr, v[i], omega ? omega[i] : nullptr) +
           dt * di[PairGranWCA::DISS_SLIP];
     }
   }

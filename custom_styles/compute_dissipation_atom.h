@@ -69,7 +69,7 @@ class FixDissipationTally : public Fix {
   double **vfull;
   int nfull;
   void store_full();
-  double half_kick_work(int i, const double *va, const double *wa, const double *vb,
+  double half_kick_work(const double *d, const double *va, const double *wa, const double *vb,
                         const double *wb) const;
 };
 

@@ -86,3 +86,21 @@ def test_scene_refuses_energy_for_triangles_and_other_modes():
     with pytest.raises(SceneError, match="flow.mode = recycle"):
         dataclasses.replace(s, protocol=dataclasses.replace(
             s.protocol, flow=dataclasses.replace(s.protocol.flow, mode="single"))).check()
+
+
+def test_deck_has_the_tally_only_when_asked():
+    from silo_lmp.deck.writer import build
+    from silo_lmp.scene.presets import default_scene
+
+    plain = build(default_scene()).text
+    assert "dissipation/atom" not in plain and "energy.txt" not in plain
+    s = eb.scene(small=False)
+    text = build(s).text
+    assert text.count("dissipation/atom") == 2    # the dump's compute and the budget's own
+    dump = [ln for ln in text.splitlines() if ln.startswith("dump silo ")][0]
+    assert dump.endswith("omegaz c_diss[4] c_diss[5]")
+    assert "fix energy all print 100" in text and "f_recycle[11]" in text
+    from silo_lmp.scene import scene_from_dict
+
+    with pytest.raises(SceneError, match="dissipation"):
+        scene_from_dict({"outputs": {"dump": {"columns": ["id", "x", "dissipations"]}}})

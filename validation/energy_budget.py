@@ -80,6 +80,7 @@ def main(argv=None) -> int:
         half_w = 0.5 * s.container.width
         grid = Grid.regular(-half_w, half_w, -2.0, float(traj.index.box_hi[0][1]), 1.0)
         dmap = dissipation_map(traj.iter_frames(frames), grid)
+        top = float(traj.frame(frames[-1]).y.max())
     X, Y = np.meshgrid(grid.x_centres, grid.y_centres, indexing="ij")
     D = s.container.hole
     funnel = (np.abs(X) < D) & (Y < 2 * D)
@@ -106,6 +107,7 @@ def main(argv=None) -> int:
         from silo_lmp.plotting.maps import plot_map
         plot_map(np.log10(pw), grid.x_centres, grid.y_centres, ax=ax, lines=False,
                  label="log10 dissipated power per area (eps / (tau d^2))")
+        ax.set_ylim(-2.0, top + 2.0)
         ax.set_title(f"{s.name}: dissipation, t = {budget.t_start:g}..{budget.t_end:g}")
         fig.savefig(a.figure, dpi=120, bbox_inches="tight")
         print(f"figure: {a.figure}")
