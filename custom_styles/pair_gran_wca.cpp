@@ -89,6 +89,10 @@ struct PairForce {
   double ft[3];     // Eq. (5) transverse force on i, times the factor (SPIN only)
   double tor[3];    // torque on i and on j (they are equal), times the factor (SPIN only)
   double vt2;       // |v_t|^2, Eq. (6) (SPIN only)
+  // for the dissipation tally only (dead stores, removed by the compiler, elsewhere):
+  double rinv;      // 1 / r
+  double vn;        // v_ij . n
+  double dtrans;    // -f_s . v_t = |f_s| |v_t| (SPIN only), times the factor
 };
 
 // del = x_i - x_j, rsq = |del|^2 > 0, vi and vj the velocities, wi and wj the spins (read
@@ -115,6 +119,8 @@ SILO_ALWAYS_INLINE void pair_force(const double (&del)[3], double rsq, const dou
   const double vn = (dvx * del[0] + dvy * del[1] + dvz * del[2]) * rinv;
   const double gnvn = c.gamma_n[jtype] * vn;
   p.fdamp = -gnvn;
+  p.rinv = rinv;
+  p.vn = vn;
   const double fnormal = p.fwca - gnvn;    // = fwca + fdamp exactly
   const double fn_r = factor * fnormal * rinv;
   p.f[0] = fn_r * del[0];
@@ -134,8 +140,14 @@ SILO_ALWAYS_INLINE void pair_force(const double (&del)[3], double rsq, const dou
     p.vt2 = vtx * vtx + vty * vty + vtz * vtz;
     // Eq. (5): -min(gamma_s |v_t|, mu |f_r + f_n|) v_t/|v_t|
     double scale = -gs;
-    if (gs * gs * p.vt2 > fcap * fcap) scale = -fcap / std::sqrt(p.vt2);
+    p.dtrans = gs * p.vt2;
+    if (gs * gs * p.vt2 > fcap * fcap) {
+      const double vt = std::sqrt(p.vt2);
+      scale = -fcap / vt;
+      p.dtrans = fcap * vt;
+    }
     scale *= factor;
+    p.dtrans *= factor;
     p.ft[0] = scale * vtx;
     p.ft[1] = scale * vty;
     p.ft[2] = scale * vtz;
@@ -147,7 +159,7 @@ SILO_ALWAYS_INLINE void pair_force(const double (&del)[3], double rsq, const dou
     p.tor[1] = -0.5 * (del[2] * p.ft[0] - del[0] * p.ft[2]);
     p.tor[2] = -0.5 * (del[0] * p.ft[1] - del[1] * p.ft[0]);
   } else {
-    p.ft[0] = p.ft[1] = p.ft[2] = p.tor[0] = p.tor[1] = p.tor[2] = p.vt2 = 0.0;
+    p.ft[0] = p.ft[1] = p.ft[2] = p.tor[0] = p.tor[1] = p.tor[2] = p.vt2 = p.dtrans = 0.0;
   }
 }
 
@@ -256,16 +268,16 @@ SILO_ALWAYS_INLINE double pair_energy(double sr6, double eps, double factor)
 // tor . (w_i + w_j) = f_s . v_t); fd = the dissipative force on i (normal damping plus f_s;
 // the WCA force is conservative).  The dissipative torque on i and j is p.tor.
 template <int SPIN>
-SILO_ALWAYS_INLINE void pair_dissipation(const double (&del)[3], double rsq, double gn,
+SILO_ALWAYS_INLINE void pair_dissipation(const double (&del)[3], double /*rsq*/, double /*gn*/,
                                          double factor, const PairForce &p, double &dn,
                                          double &dt, double (&fd)[3])
 {
-  dn = gn > 0.0 ? factor * p.fdamp * p.fdamp / gn : 0.0;
-  const double fdn_r = factor * p.fdamp / std::sqrt(rsq);
+  dn = -factor * p.fdamp * p.vn;    // factor gamma_n v_n^2
+  const double fdn_r = factor * p.fdamp * p.rinv;
   for (int k = 0; k < 3; k++) fd[k] = fdn_r * del[k];
   dt = 0.0;
   if (SPIN) {
-    dt = std::sqrt((p.ft[0] * p.ft[0] + p.ft[1] * p.ft[1] + p.ft[2] * p.ft[2]) * p.vt2);
+    dt = p.dtrans;
     for (int k = 0; k < 3; k++) fd[k] += p.ft[k];
   }
 }
@@ -453,6 +465,8 @@ void PairGranWCA::eval()
     const int *const jlist = firstneigh[i];
     const int jnum = numneigh[i];
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, txi = 0.0, tyi = 0.0, tzi = 0.0;
+    double dsi[NDISS_REVERSE];    // i's dissipation sums (DISS only)
+    if (DISS) for (int k = 0; k < NDISS_REVERSE; k++) dsi[k] = 0.0;
 
     for (int jj = 0; jj < jnum; jj++) {
       int j = jlist[jj];
@@ -468,7 +482,7 @@ void PairGranWCA::eval()
       if (DISS) {
         double dn, dtr, fd[3];
         pair_dissipation<SPIN>(del, rsq, c.gamma_n[jtype], factor, p, dn, dtr, fd);
-        diss_pair(i, j, dn, dtr, 0.0, fd, p.tor, NEWTON_PAIR || j < nlocal);
+        diss_pair(dsi, j, dn, dtr, 0.0, fd, p.tor, NEWTON_PAIR || j < nlocal);
       }
       if (SPIN) { txi += p.tor[0]; tyi += p.tor[1]; tzi += p.tor[2]; }
       fxi += p.f[0]; fyi += p.f[1]; fzi += p.f[2];
@@ -478,6 +492,7 @@ void PairGranWCA::eval()
     }
     f[i][0] += fxi; f[i][1] += fyi; f[i][2] += fzi;
     if (SPIN) { torque[i][0] += txi; torque[i][1] += tyi; torque[i][2] += tzi; }
+    if (DISS) for (int k = 0; k < NDISS_REVERSE; k++) diss[i][k] += dsi[k];
   }
 }
 
@@ -525,6 +540,8 @@ void PairGranWCA::eval_friction()
     const int *const jlist = firstneigh[i];
     const int jnum = numneigh[i];
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, txi = 0.0, tyi = 0.0, tzi = 0.0;
+    double dsi[NDISS_REVERSE];    // i's dissipation sums (DISS only)
+    if (DISS) for (int k = 0; k < NDISS_REVERSE; k++) dsi[k] = 0.0;
 
     for (int jj = 0; jj < jnum; jj++) {
       int j = jlist[jj];
@@ -545,7 +562,7 @@ void PairGranWCA::eval_friction()
         double dn, dtr, dslip, fd[3], td[3];
         friction_dissipation(del, rsq, vi, wi, v, omega, j, c.gamma_n[jtype], factor, kt, dt,
                              xs_old, xs, p, dn, dtr, dslip, fd, td);
-        diss_pair(i, j, dn, dtr, dslip, fd, td, NEWTON_PAIR || j < nlocal);
+        diss_pair(dsi, j, dn, dtr, dslip, fd, td, NEWTON_PAIR || j < nlocal);
       }
       const int n = h->npartner_next[i];
       if (n == FixWCAHistory::MAXCONTACT)
@@ -563,6 +580,7 @@ void PairGranWCA::eval_friction()
     }
     f[i][0] += fxi; f[i][1] += fyi; f[i][2] += fzi;
     torque[i][0] += txi; torque[i][1] += tyi; torque[i][2] += tzi;
+    if (DISS) for (int k = 0; k < NDISS_REVERSE; k++) diss[i][k] += dsi[k];
   }
   h->commit();
 }
@@ -743,12 +761,12 @@ void PairGranWCA::diss_begin()
   }
 }
 
-// one contact: half of each power to i and to j (j's row only if this rank sums j's
-// forces: newton on, or j owned); force fd on i, -fd on j; torque td on both
-void PairGranWCA::diss_pair(int i, int j, double dn, double dtr, double dslip, const double fd[3],
-                            const double td[3], bool both)
+// one contact: half of each power to i (its sums a, added to its row after its neighbours) and
+// to j (j's row only if this rank sums j's forces: newton on, or j owned); force fd on i, -fd on
+// j; torque td on both
+inline void PairGranWCA::diss_pair(double *a, int j, double dn, double dtr, double dslip,
+                                   const double fd[3], const double td[3], bool both)
 {
-  double *a = diss[i];
   a[DISS_NORMAL] += 0.5 * dn;
   a[DISS_TRANSVERSE] += 0.5 * dtr;
   a[DISS_SLIP] += 0.5 * dslip;

@@ -76,7 +76,7 @@ class PairGranWCA : public Pair {
   // dissipation tally: before a kernel (grow, zero, store velocities), one pair's shares,
   // after the kernel (ghost shares to their owners)
   void diss_begin();
-  void diss_pair(int i, int j, double dn, double dtr, double dslip, const double fd[3],
+  void diss_pair(double *a, int j, double dn, double dtr, double dslip, const double fd[3],
                  const double td[3], bool both);
   void diss_end();
   template <int DISS> void dispatch();

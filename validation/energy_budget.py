@@ -90,7 +90,8 @@ def main(argv=None) -> int:
         "budget": budget.as_dict(), "map_frames": dmap.n_frames,
         "map_total_power": dmap.total, "map_total_power_error": dmap.total_error,
         "share_funnel": dmap.fraction_in(funnel), "share_wall_bands": dmap.fraction_in(bands),
-        "funnel_area_share": float(funnel.sum() / np.isfinite(dmap.power).sum()),
+        # bins of the funnel over the bins the grains reach (y up to the top grain)
+        "funnel_area_share": float(funnel.sum() / ((Y < top) & (Y >= 0)).sum()),
         "wall_time_s": wall,
     }
     print(json.dumps({k: v for k, v in rec.items() if k != "budget"}))
