@@ -59,8 +59,8 @@ def test_small_flow_budget_closes(tmp_path, walls):
     assert abs(b.relative_residual) < (ROUGH_CLOSURE if walls == "rough" else CLOSURE)
     if walls != "rough":
         assert b.walls == 0.0
-    # without the dissipation term the budget is far from closed: the test can fail
-    assert abs(b.residual + b.dissipation) > 50 * abs(b.residual)
+    # without the dissipation term the residual would be the whole dissipation: far outside the bound
+    assert b.dissipation > 10 * (ROUGH_CLOSURE if walls == "rough" else CLOSURE) * b.recycler_in
 
 
 def test_energy_log_reader_names_bad_lines(tmp_path):
