@@ -82,6 +82,8 @@ def run_outputs(scene: Scene) -> tuple[tuple[str, ...], tuple[str, ...]]:
         names.append(F.WALL_FORCES_FILE)
     if o.contacts:
         names.append(F.CONTACTS_FILE)
+    if o.energy is not None:
+        names.append(F.ENERGY_FILE)
     if writes_checkpoints(SiloLayout(scene)):
         names += [*F.CHECKPOINT_FILES, F.CHECKPOINT_INDEX]
     return tuple(names), tuple(patterns)

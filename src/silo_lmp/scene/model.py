@@ -31,6 +31,7 @@ FLOW_MODES = ("recycle", "periodic", "single", "none")
 DUMP_COLUMNS = (
     "id", "type", "mol", "x", "y", "z", "vx", "vy", "vz", "omegaz", "fx", "fy",
     "stress",  # per-atom stress*volume xx yy xy (compute stress/atom)
+    "dissipation",  # power dissipated per grain and its time integral (compute dissipation/atom)
 )
 DUMP_PHASES = ("settle", "flow")
 
@@ -344,6 +345,11 @@ class Outputs:
     types of the pair, the branch vector x_i - x_j and the normal and transverse force on i, for the
     coarse-grained stress fields (``analysis.coarse_grain``, docs/analysis.md). Needs ``dump``. Left
     out of scene files while unset (None and false are the same: no contact dump).
+    energy: every this many flow steps, one line of the energy budget (grains' energies,
+    the dissipated energy, the recycler's and the rough walls' energy tallies) to
+    ``energy.txt`` (docs/CONTRACTS.md, "Energy budget"); None: not written. Needs the
+    disk model and flow mode recycle; a run continued by --resume does not write it
+    further (the file ends at the checkpoint).
     """
 
     thermo: int | None = None
@@ -351,6 +357,7 @@ class Outputs:
     restart: Restart | None = None
     wall_forces: bool = False
     contacts: bool | None = field(default=None, metadata={OMIT_IF_NONE: True})
+    energy: int | None = None
 
 
 #: default unjam kick radius: D/2 + this many grain diameters around the hole centre
