@@ -233,3 +233,74 @@ def test_accuracy_warnings_say_what_was_measured():
         check_timestep(SiloLayout(small(2e-3, gamma_s=1000.0, mu=0.5)))
     text = " ".join(str(w.message) for w in rec if "uncapped" in str(w.message))
     assert "keeps it bounded" not in text and "36 x" in text
+
+
+# -- flow-phase accuracy of weakly damped / elastic grains (docs/stability.md "Flow-phase accuracy";
+#    cells liquid_N*_dt* in validation/results/stability_gaps.jsonl) ------------------------------------
+
+def _flow_accuracy(st):
+    found = [lim for lim in st.limits if lim.mode == "flow-phase collisions"]
+    assert len(found) <= 1
+    return found[0] if found else None
+
+
+def test_flow_collision_limit_is_a_fraction_of_the_impact_limit_at_the_landing_speed():
+    """Recomputed independently: a recycled grain is put back on the surface at the entry speed, which the
+    deck caps at sqrt(2 g D) (Torricelli sqrt(2 g H) bounds it too); its many-contact impact limit (pile
+    factor 3 on k and gamma_n, m_r = m/2) at that speed, times FLOW_ACCURACY_FRACTION, is an accuracy limit."""
+    import math
+
+    from silo_lmp.deck.stability import FLOW_ACCURACY_FRACTION
+    from silo_lmp.physics.contact import distance_at_energy, wca_stiffness
+    from silo_lmp.physics.modes import verlet_limit
+    from silo_lmp.scene.geometry import settled_height
+
+    for n in (500, 2000):
+        s = liquid(n, 1e-3)
+        lim = _flow_accuracy(analyze(SiloLayout(s)))
+        assert lim is not None and lim.kind == ACCURACY
+        v = min(math.sqrt(2 * 10.0 * 10.0), math.sqrt(2 * 10.0 * settled_height(s)))
+        r = distance_at_energy(0.5 * v * v, 1.0, 2 ** (-1 / 6), r_lo=0.3)
+        k = wca_stiffness(r, 1.0, 2 ** (-1 / 6))
+        assert lim.dt_max == pytest.approx(FLOW_ACCURACY_FRACTION * verlet_limit(3 * k / 0.5, 3 * 2.0 / 0.5), rel=1e-6)
+        assert ("container.hole", 10.0) in lim.keys and ("grains.gamma_n", 2.0) in lim.keys
+    # a set entry speed is the landing speed; a slower one raises the limit
+    from silo_lmp.scene import Flow, Protocol, Settle
+
+    slow = Scene(name="l", dt=1e-3, grains=Grains(n=1000, rotation=False, transverse=False, gamma_n=2.0),
+                 container=Container(width=50, hole=10),
+                 protocol=Protocol(flow=Flow(mode="recycle", entry_speed=1.0), settle=Settle(damping=1.0))).normalised()
+    lim = _flow_accuracy(analyze(SiloLayout(slow)))
+    assert ("protocol.flow.entry_speed", 1.0) in lim.keys
+    assert lim.dt_max > 2 * _flow_accuracy(analyze(SiloLayout(liquid(1000, 1e-3)))).dt_max
+
+
+def test_liquid_flow_accuracy_warns_where_it_was_measured_slow_and_is_silent_where_converged():
+    """Measured (stability_gaps, docs/stability.md): the Fig. 8 liquid's exit speed at dt = 1e-3 is several
+    % low against converged runs at N = 500 and 2000, where the stability check passes; at 5e-4 it is
+    converged (against 2.5e-4). The check warns at 1e-3 quoting the measured effect and naming dt, and is
+    silent at 5e-4 for every N of Fig. 8."""
+    import warnings
+
+    for n in (500, 1000, 2000):
+        with pytest.warns(RuntimeWarning) as rec:
+            check_timestep(SiloLayout(liquid(n, 1e-3)))
+        text = [str(w.message) for w in rec if "flow-phase collisions" in str(w.message)]
+        assert len(text) == 1 and text[0].startswith("dt = 0.001 is above the accuracy limit")
+        assert "exit speed" in text[0] and "% low" in text[0] and "container.hole = 10" in text[0]
+    for n in (500, 1000, 2000, 3000, 4000):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_timestep(SiloLayout(liquid(n, 5e-4)))
+
+
+def test_damped_grains_get_no_flow_accuracy_limit():
+    """The paper's grains (gamma_n = 100, restitution 0) and gamma_n = 10 (below WEAK_RESTITUTION): their
+    contacts dissipate within the contact; their accuracy is the two-body impact limit's."""
+    for gamma in (10.0, 100.0, 1000.0):
+        assert _flow_accuracy(analyze(SiloLayout(small(1e-3, gamma_n=gamma, gamma_s=gamma)))) is None
+    from silo_lmp.scene import Flow, Protocol, Settle
+
+    grains = Scene(name="g", dt=1e-3, grains=Grains(n=2000), container=Container(width=50, hole=10),
+                   protocol=Protocol(flow=Flow(mode="recycle"), settle=Settle(damping=0.0))).normalised()
+    assert _flow_accuracy(analyze(SiloLayout(grains))) is None

@@ -113,6 +113,16 @@ IMPACT_ACCURACY_NOTE = ("measured: gamma = 10 disks' flux 24 % low at 1.2 x this
                         "within 2 % at 0.6 x; g = 100 disks at 1.4 x it (dt = 1e-3): flux 10 +- 4 % and exit "
                         "speed 13 % low against dt = 2.5e-4")
 
+#: flow-phase collision accuracy (elastic and weakly damped grains): dt is warned above this fraction of the
+#: many-contact impact limit evaluated at the flow's own collision speed (``_flow_collision``: the speed at
+#: which recycled grains land on the surface). Measured on the Fig. 8 liquid (validation/stability_gaps.py,
+#: docs/stability.md "Flow-phase accuracy"): FLOW_ACCURACY_NOTE
+FLOW_ACCURACY_FRACTION = 0.2
+FLOW_ACCURACY_NOTE = ("measured on the Fig. 8 liquid, gamma_n = 2, N = 500-3000, entering at its uncapped exit "
+                      "speed: at dt = 1e-3, 1.18-1.41 x this limit at each run's landing speed, exit speed 6-19 % "
+                      "low against dt = 5e-4 (5.6 +- 0.7 % at N = 500, 1.18 x; 18.7 +- 0.8 % at N = 3000, 1.41 x); "
+                      "at 5e-4, 0.88 x, converged (N = 3000: +1.3 +- 1.7 % against 2.5e-4)")
+
 STABILITY = "stability"
 ACCURACY = "accuracy"
 
@@ -291,6 +301,32 @@ def _flow_impact(layout: SiloLayout) -> tuple[float, tuple[tuple[str, object], .
     return math.sqrt(v2), keys, where
 
 
+def _flow_collision(layout: SiloLayout) -> tuple[float, tuple[tuple[str, object], ...], str]:
+    """(speed, keys, where): the speed of the flow's own collisions, for its accuracy limit. Recycler: a
+    grain is put back on the free surface (just above its no-overlap landing height) with the entry
+    speed downward, so it lands at that speed -- protocol.flow.entry_speed, else the measured exit speed,
+    which the deck caps at sqrt(2 g D) (``deck.flow.entry_speed_cap``) and Torricelli bounds by
+    sqrt(2 g H). Periodic y: the fall through the box (as ``_impact``). Single pass: no grain is put back;
+    the exit speed, at most min(sqrt(2 g D), sqrt(2 g H))."""
+    from .flow import entry_speed_cap  # deck.flow imports deck.control, which imports this module
+
+    s = layout.scene
+    fl = s.protocol.flow
+    if layout.periodic_y:
+        speed, _, keys, where = _impact(layout)
+        return speed, keys, where
+    torricelli = math.sqrt(2.0 * s.gravity * settled_height(s))
+    if fl.mode == "recycle" and fl.entry_speed is not None:
+        return (fl.entry_speed, (("protocol.flow.entry_speed", fl.entry_speed),),
+                f"recycled grains landing on the surface at protocol.flow.entry_speed = {fl.entry_speed:g}")
+    cap = entry_speed_cap(s)
+    speed = min(cap, torricelli)
+    keys = (("protocol.flow.mode", fl.mode), ("container.hole", s.container.hole), ("gravity", s.gravity))
+    what = "recycled grains landing on the surface at the exit speed" if fl.mode == "recycle" else "the exit speed"
+    return speed, keys, (f"{what}, at most {speed:.3g} (the recycler's cap sqrt(2 g D) = {cap:.3g}, "
+                         f"Torricelli sqrt(2 g H) = {torricelli:.3g})")
+
+
 def analyze(layout: SiloLayout) -> StabilityAnalysis:
     """Every mode's limit for the scene of ``layout`` (module docstring)."""
     s = layout.scene
@@ -380,6 +416,23 @@ def analyze(layout: SiloLayout) -> StabilityAnalysis:
                 f"closest approach of {f_where}, speed {v_f:.3g}: k = {k_f:.3g} at r = {r_f / g.r_c:.3g} r_c; "
                 f"{what} contacts (restitution {restitution:.2f} at first contact, >= {WEAK_RESTITUTION:g}) carry a "
                 f"deep impact's integration error into the next contacts of the flowing pile{damped}"))
+
+    # the flow's own collisions: elastic and weakly damped contacts resolved too coarsely dissipate more
+    # than they should, and a flow that has no other dissipation slows down (measured on the Fig. 8
+    # liquid, FLOW_ACCURACY_NOTE): an accuracy limit, a fraction of the many-contact impact limit at the
+    # speed with which recycled grains land on the surface
+    if g.model == "disk" and (elastic_contacts or weak_contacts) and s.protocol.flow.mode != "none":
+        v_c, c_keys, c_where = _flow_collision(layout)
+        r_c = distance_at_energy(0.5 * g.grain_mass * v_c * v_c, eps, sig, r_lo=R_SEARCH_LOAD)
+        k_c = wca_stiffness(r_c, eps, sig)
+        h_c = FLOW_ACCURACY_FRACTION * verlet_limit(NORMAL_PILE_FACTOR * k_c / m_r, NORMAL_PILE_FACTOR * g.gamma_n / m_r)
+        limits.append(Limit(
+            "flow-phase collisions", h_c, (("grains.gamma_n", g.gamma_n),) + c_keys + (("grains.epsilon", eps),),
+            f"{FLOW_ACCURACY_FRACTION:g} x the many-contact impact limit of {c_where}; beyond it the flow's weakly "
+            f"damped collisions (restitution {restitution:.2f}) are under-resolved and dissipate too much: the flow "
+            f"runs slow ({FLOW_ACCURACY_NOTE}); lower dt"
+            + (f"; protocol.settle.damping = {s.protocol.settle.damping:g} is off in the flow" if viscous > 0.0 else ""),
+            kind=ACCURACY))
 
     # transverse (spin) mode, disks with Eqs. (5)-(6)
     if g.model == "disk" and g.transverse and g.gamma_s > 0 and g.mu > 0:
