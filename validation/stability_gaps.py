@@ -1,6 +1,8 @@
 """Measured cells behind the stability check's last corrections (docs/stability.md, "The check's
 last gaps"): static friction's spring-dashpot mode and rest, the triangles' margin, a hole nearly
-as wide as the silo, a tall narrow column, and the flux at g = 100.
+as wide as the silo, a tall narrow column, the flux at g = 100, and the flow-phase accuracy of weakly damped grains
+(the Fig. 8 liquid at dt = 2.5e-4 ... 1e-3; weakly damped triangles in the Fig. 12 size check): exit speed and
+flux after a transient, with series_error errors (``flow_stats``).
 
     nice python validation/stability_gaps.py            # runs what is missing (resumable)
     nice python validation/stability_gaps.py --list     # the recorded cells
@@ -52,6 +54,92 @@ def tri_scene(dt=1e-3, **grains) -> Scene:
     return Scene(name="gaps", dt=dt, grains=Grains(model="triangle", n=60, **grains),
                  container=Container(width=24.0, hole=9.0),
                  protocol=Protocol(fill=Fill(packing=0.45))).normalised()
+
+
+def liquid_scene(n, dt) -> Scene:
+    """The Fig. 8 liquid (campaigns/fig08_head.yaml): W = 50, D = 10, no rotation, no transverse force,
+    gamma_n = 2, settled with viscous damping 1 (off in the flow), recycled flow."""
+    return Scene(name="liquid", dt=dt, grains=Grains(n=n, rotation=False, transverse=False, gamma_n=2.0),
+                 container=Container(width=50.0, hole=10.0),
+                 protocol=Protocol(flow=Flow(mode="recycle"), settle=Settle(damping=1.0))).normalised()
+
+
+def tri_flow_scene(dt) -> Scene:
+    """The Fig. 12 size check (scenes/fig12_triangles_periodic_D16_W40_N600.yaml): 600 of the paper's
+    triangles (gamma_n = 2, g = 1), W = 40, D = 16, periodic y, settled with damping 0.1."""
+    from silo_lmp.scene import load_scene
+
+    sc = load_scene(ROOT / "scenes" / "fig12_triangles_periodic_D16_W40_N600.yaml")
+    return dataclasses.replace(sc, dt=dt, outputs=dataclasses.replace(sc.outputs, dump=None)).normalised()
+
+
+#: flow-phase accuracy cells: (id, scene, flow time); the exit speed and flux after FLOW_TRANSIENT are
+#: measured with series_error over bins of FLOW_BIN time units (``flow_stats``)
+FLOW_TRANSIENT = 5.0
+FLOW_BIN = 0.5
+
+
+def flow_cases():
+    out = []
+    for n, dt in ((500, 1e-3), (2000, 1e-3), (500, 5e-4), (2000, 5e-4), (500, 7e-4), (2000, 7e-4),
+                  (500, 2.5e-4), (2000, 2.5e-4)):
+        out.append((f"liquid_N{n}_dt{dt:g}", f"Fig. 8 liquid, N = {n}", liquid_scene(n, dt), 20.0))
+    # weakly damped triangles (gamma_n = 2, restitution 0.65) in the Fig. 12 size check, periodic y: the
+    # paper's dt = 1e-3, 2e-3 and 2.6e-3 (accepted silently by the check; 1.4 and 1.8 x a flow-phase impact limit with the
+    # triangle pile factor, 1.41e-3) against 5e-4
+    for dt in (1e-3, 2e-3, 5e-4, 2.6e-3):
+        out.append((f"tri_fig12_N600_dt{dt:g}", "Fig. 12 size check: 600 triangles, W = 40, D = 16, periodic",
+                    tri_flow_scene(dt), 40.0))
+    # the two ends again with 2.5 x the flow (errors 1.6 x smaller)
+    for dt in (5e-4, 2.6e-3):
+        out.append((f"tri_fig12_N600_long_dt{dt:g}", "Fig. 12 size check, 100 time units of flow",
+                    tri_flow_scene(dt), 100.0))
+    return out
+
+
+def flow_stats(out: Path, opened: int | None, dt: float, flow_time: float, transient: float = FLOW_TRANSIENT,
+               bin_time: float = FLOW_BIN) -> dict:
+    """Mean exit speed -v_y and flux after ``transient`` with their errors (series_error over bins of
+    ``bin_time``: per-bin mean exit speed and exits per time)."""
+    from silo_lmp.analysis.statistics import series_error
+    from silo_lmp.run_folder.exit_log import read_exit_rows
+
+    f = out / F.EXIT_LOG
+    if not f.is_file() or opened is None:
+        return {}
+    rows = read_exit_rows(f)
+    nb = int((flow_time - transient) / bin_time + 1e-9)
+    counts = [0] * nb
+    sums = [0.0] * nb
+    for s, _, _, _, vy in rows:
+        k = int(((s - opened) * dt - transient) / bin_time)
+        if 0 <= k < nb:
+            counts[k] += 1
+            sums[k] -= vy
+    speed = series_error([sm / c for sm, c in zip(sums, counts) if c], bin_time)
+    flux = series_error([c / bin_time for c in counts], bin_time)
+    return {"exit_speed": round(speed.mean, 3), "exit_speed_err": round(speed.error, 3),
+            "flux_se": round(flux.mean, 2), "flux_se_err": round(flux.error, 2), "bins": nb,
+            "measured_time": [transient, flow_time]}
+
+
+def run_flow_case(scene: Scene, out: Path, flow_time) -> dict:
+    dt = scene.dt
+    st = analyze(SiloLayout(scene))
+    res: dict = {"dt": dt, "dt_max": st.dt_max, "binding": st.binding.mode,
+                 "limits": {lim.mode: lim.dt_max for lim in st.limits}}
+    t0 = time.time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            summ = run_scene(scene, out, engine="python", echo=False, check_dt=False,
+                             variables={"flow_steps": max(1, round(flow_time / dt))}).summary
+            res.update(cls="ran", detector=None, settle_state=summ.settle_state, flow=summ.flow.state,
+                       **flow_stats(out, summ.steps.hole_opened, dt, flow_time))
+        except RunError as exc:
+            res.update(cls="stopped", detector=exc.detector, message=str(exc)[:400])
+    res["wall_s"] = round(time.time() - t0, 1)
+    return res
 
 
 def cases():
@@ -148,13 +236,24 @@ def main(argv=None) -> int:
             print(json.dumps(r))
         return 0
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    for cid, note, sc, t_settle, t_chunk, t_flow in cases():
+    # the flow-phase accuracy cells alone need not build the older cells (whose scenes the scene checks
+    # added since, e.g. the feed's W >= 2 D rule for hole14_W15, now refuse)
+    flow_only = bool(a.only) and a.only.startswith(("liquid_", "tri_fig12"))
+    for cid, note, sc, t_settle, t_chunk, t_flow in ([] if flow_only else cases()):
         if cid in done or (a.only and not cid.startswith(a.only)):
             continue
         res = {"id": cid, "note": note, **run_case(sc, RUNS / cid, t_settle, t_chunk, t_flow)}
         with RESULTS.open("a") as f:
             f.write(json.dumps(res) + "\n")
         print(cid, res.get("cls"), res.get("detector"), res.get("settle_state"), res.get("ke", [])[-3:], flush=True)
+    for cid, note, sc, t_flow in flow_cases():
+        if cid in done or (a.only and not cid.startswith(a.only)):
+            continue
+        res = {"id": cid, "note": note, **run_flow_case(sc, RUNS / cid, t_flow)}
+        with RESULTS.open("a") as f:
+            f.write(json.dumps(res) + "\n")
+        print(cid, res.get("cls"), res.get("detector"), res.get("exit_speed"), res.get("exit_speed_err"),
+              res.get("flux_se"), res.get("wall_s"), flush=True)
     return 0
 
 

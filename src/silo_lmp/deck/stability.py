@@ -32,6 +32,9 @@ Modes (derivations in ``silo_lmp.physics.modes``):
   damped disks settled with it get the many-contact impact limit at the flow's fastest impact
   (``_flow_impact``: a recycled grain entering at the Torricelli exit speed above the settled
   column and falling through it).
+* **flow-phase collisions** (disks, ACCURACY): elastic and weakly damped contacts under-resolved in the
+  flow dissipate too much and the flow runs slow: warned above FLOW_ACCURACY_FRACTION of the many-contact
+  impact limit at the speed recycled grains land on the surface (``_flow_collision``; FLOW_ACCURACY_NOTE).
 * **rigid bodies** (triangles): the pile factor times RIGID_PILE_EXTRA (measured).
 * **transverse (spin) mode** of rotating disks: every disk spinning the same way,
   c = 4 z gamma_s / m for z contacts per disk (24 gamma_s/m in the lattice, z = 6;
@@ -394,8 +397,9 @@ def analyze(layout: SiloLayout) -> StabilityAnalysis:
 
     # the flow phase runs without the settling damping: elastic and weakly damped contacts get their
     # many-contact impact limit there too, for the flow's own fastest impact (_flow_impact). Disks
-    # only: measured on the Fig. 8 liquid (docs/stability.md); the paper's triangles (settled with
-    # damping, restitution ~0.6) ran their Fig. 12/14 flows at dt = 1e-3, up to 1.5 x such a limit
+    # only: measured on the Fig. 8 liquid (docs/stability.md); weakly damped triangles (gamma_n = 2,
+    # restitution 0.65, the Fig. 12 size check) flowed stably up to 1.84 x such a limit (with the
+    # triangle pile factor), with exit speeds within 1-4 +- 4-5 % of dt = 5e-4 and no trend with dt
     if g.model == "disk" and (elastic_contacts or weak_contacts):
         v_f, f_keys, f_where = _flow_impact(layout)
         e_f = 0.5 * g.grain_mass * v_f * v_f
@@ -421,6 +425,7 @@ def analyze(layout: SiloLayout) -> StabilityAnalysis:
     # than they should, and a flow that has no other dissipation slows down (measured on the Fig. 8
     # liquid, FLOW_ACCURACY_NOTE): an accuracy limit, a fraction of the many-contact impact limit at the
     # speed with which recycled grains land on the surface
+    # Disks only: for triangles no dt effect was resolved up to 5.2 x dt = 5e-4 (docs/stability.md)
     if g.model == "disk" and (elastic_contacts or weak_contacts) and s.protocol.flow.mode != "none":
         v_c, c_keys, c_where = _flow_collision(layout)
         r_c = distance_at_energy(0.5 * g.grain_mass * v_c * v_c, eps, sig, r_lo=R_SEARCH_LOAD)
