@@ -304,3 +304,25 @@ def test_damped_grains_get_no_flow_accuracy_limit():
     grains = Scene(name="g", dt=1e-3, grains=Grains(n=2000), container=Container(width=50, hole=10),
                    protocol=Protocol(flow=Flow(mode="recycle"), settle=Settle(damping=0.0))).normalised()
     assert _flow_accuracy(analyze(SiloLayout(grains))) is None
+
+
+def test_weakly_damped_triangles_get_no_flow_phase_limit():
+    """Measured (stability_gaps, tri_fig12_N600_*): the Fig. 12 size check (gamma_n = 2 triangles, periodic
+    y, settled with damping 0.1) flowed stably at 1e-3, 2e-3 and 2.6e-3, up to 1.84 x the flow-phase impact
+    limit the disks' rule would give, with exit speeds within 1-4 +- 3-5 % of dt = 5e-4 and no trend with dt.
+    The check adds neither flow-phase limit and accepts these dt silently (below the two-body accuracy limit)."""
+    import warnings
+    from pathlib import Path
+
+    from silo_lmp.scene import load_scene
+
+    base = load_scene(Path(__file__).resolve().parents[1] / "scenes" / "fig12_triangles_periodic_D16_W40_N600.yaml")
+    import dataclasses
+
+    for dt in (1e-3, 2e-3, 2.6e-3):
+        sc = dataclasses.replace(base, dt=dt).normalised()
+        st = analyze(SiloLayout(sc))
+        assert not [lim for lim in st.limits if lim.mode.startswith("flow-phase")]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_timestep(SiloLayout(sc))
