@@ -34,6 +34,7 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
 #include "fix_wca_history.h"
 #include "force.h"
@@ -97,12 +98,15 @@ struct PairForce {
 // and the torque -(r/2) n x f_s = -del x f_s / 2; the Coulomb cap is chosen by comparing
 // squares, so the viscous branch needs no sqrt.  (Statement order matters for speed:
 // quantities are formed where they are first needed, to keep register pressure low.)
-template <int SPIN>
+template <int SPIN, int FLAT = 0>
 SILO_ALWAYS_INLINE void pair_force(const double (&del)[3], double rsq, const double *vi,
                                    const double *wi, const double *const *v,
                                    const double *const *omega, int j, const CoeffRows &c,
                                    int jtype, double factor, PairForce &p)
 {
+  // FLAT = 1 (2D runs): every z coordinate, z velocity and x/y spin is zero, so the terms
+  // that only carry them are left out; the remaining terms keep their order, so the non-zero
+  // results are bit-identical to FLAT = 0 (tests/test_pair_flat.py)
   const double rinv = 1.0 / std::sqrt(rsq);
   const double r2inv = rinv * rinv;
   // Eq. (3): WCA repulsion
@@ -111,41 +115,63 @@ SILO_ALWAYS_INLINE void pair_force(const double (&del)[3], double rsq, const dou
   p.sr6 = sr2 * sr2 * sr2;
   p.fwca = 24.0 * c.eps[jtype] * p.sr6 * (2.0 * p.sr6 - 1.0) * rinv;
   // Eq. (4): normal viscous damping
-  const double dvx = vi[0] - v[j][0], dvy = vi[1] - v[j][1], dvz = vi[2] - v[j][2];
-  const double vn = (dvx * del[0] + dvy * del[1] + dvz * del[2]) * rinv;
+  const double dvx = vi[0] - v[j][0], dvy = vi[1] - v[j][1];
+  const double dvz = FLAT ? 0.0 : vi[2] - v[j][2];
+  const double vn = (FLAT ? dvx * del[0] + dvy * del[1]
+                          : dvx * del[0] + dvy * del[1] + dvz * del[2]) * rinv;
   const double gnvn = c.gamma_n[jtype] * vn;
   p.fdamp = -gnvn;
   const double fnormal = p.fwca - gnvn;    // = fwca + fdamp exactly
   const double fn_r = factor * fnormal * rinv;
   p.f[0] = fn_r * del[0];
   p.f[1] = fn_r * del[1];
-  p.f[2] = fn_r * del[2];
+  p.f[2] = FLAT ? 0.0 : fn_r * del[2];
   if (SPIN) {
     const double gs = c.gamma_s[jtype];
     const double fcap = c.mu[jtype] * std::fabs(fnormal);
     // Eq. (6): surface velocity difference v_ij - (r/2) (w_i + w_j) x n = v_ij - 1/2 w x del
-    const double wx = wi[0] + omega[j][0], wy = wi[1] + omega[j][1], wz = wi[2] + omega[j][2];
-    const double vsx = dvx - 0.5 * (wy * del[2] - wz * del[1]);
-    const double vsy = dvy - 0.5 * (wz * del[0] - wx * del[2]);
-    const double vsz = dvz - 0.5 * (wx * del[1] - wy * del[0]);
-    const double vsn_r = (vsx * del[0] + vsy * del[1] + vsz * del[2]) * r2inv;
-    const double vtx = vsx - vsn_r * del[0], vty = vsy - vsn_r * del[1],
-                 vtz = vsz - vsn_r * del[2];
-    p.vt2 = vtx * vtx + vty * vty + vtz * vtz;
+    const double wz = wi[2] + omega[j][2];
+    double vsx, vsy, vsz, vtx, vty, vtz;
+    if (FLAT) {
+      vsx = dvx - 0.5 * (0.0 - wz * del[1]);
+      vsy = dvy - 0.5 * (wz * del[0]);
+      const double vsn_r = (vsx * del[0] + vsy * del[1]) * r2inv;
+      vtx = vsx - vsn_r * del[0];
+      vty = vsy - vsn_r * del[1];
+      vtz = 0.0;
+      p.vt2 = vtx * vtx + vty * vty;
+    } else {
+      const double wx = wi[0] + omega[j][0], wy = wi[1] + omega[j][1];
+      vsx = dvx - 0.5 * (wy * del[2] - wz * del[1]);
+      vsy = dvy - 0.5 * (wz * del[0] - wx * del[2]);
+      vsz = dvz - 0.5 * (wx * del[1] - wy * del[0]);
+      const double vsn_r = (vsx * del[0] + vsy * del[1] + vsz * del[2]) * r2inv;
+      vtx = vsx - vsn_r * del[0];
+      vty = vsy - vsn_r * del[1];
+      vtz = vsz - vsn_r * del[2];
+      p.vt2 = vtx * vtx + vty * vty + vtz * vtz;
+    }
     // Eq. (5): -min(gamma_s |v_t|, mu |f_r + f_n|) v_t/|v_t|
     double scale = -gs;
     if (gs * gs * p.vt2 > fcap * fcap) scale = -fcap / std::sqrt(p.vt2);
     scale *= factor;
     p.ft[0] = scale * vtx;
     p.ft[1] = scale * vty;
-    p.ft[2] = scale * vtz;
     p.f[0] += p.ft[0];
     p.f[1] += p.ft[1];
-    p.f[2] += p.ft[2];
-    // torque on i and on j: -(r/2) n x f_s = -1/2 del x f_s
-    p.tor[0] = -0.5 * (del[1] * p.ft[2] - del[2] * p.ft[1]);
-    p.tor[1] = -0.5 * (del[2] * p.ft[0] - del[0] * p.ft[2]);
-    p.tor[2] = -0.5 * (del[0] * p.ft[1] - del[1] * p.ft[0]);
+    if (FLAT) {
+      p.ft[2] = 0.0;
+      // torque on i and on j: -(r/2) n x f_s = -1/2 del x f_s (z component only)
+      p.tor[0] = p.tor[1] = 0.0;
+      p.tor[2] = -0.5 * (del[0] * p.ft[1] - del[1] * p.ft[0]);
+    } else {
+      p.ft[2] = scale * vtz;
+      p.f[2] += p.ft[2];
+      // torque on i and on j: -(r/2) n x f_s = -1/2 del x f_s
+      p.tor[0] = -0.5 * (del[1] * p.ft[2] - del[2] * p.ft[1]);
+      p.tor[1] = -0.5 * (del[2] * p.ft[0] - del[0] * p.ft[2]);
+      p.tor[2] = -0.5 * (del[0] * p.ft[1] - del[1] * p.ft[0]);
+    }
   } else {
     p.ft[0] = p.ft[1] = p.ft[2] = p.tor[0] = p.tor[1] = p.tor[2] = p.vt2 = 0.0;
   }
@@ -301,12 +327,20 @@ void PairGranWCA::compute(int eflag, int vflag)
   if (friction) {
     if (evflag) { if (force->newton_pair) eval_friction<1,1>(); else eval_friction<1,0>(); }
     else { if (force->newton_pair) eval_friction<0,1>(); else eval_friction<0,0>(); }
+  } else if (domain->dimension == 2) {
+    if (evflag) {
+      if (force->newton_pair) { if (need_spin) eval<1,1,1,1>(); else eval<1,1,0,1>(); }
+      else { if (need_spin) eval<1,0,1,1>(); else eval<1,0,0,1>(); }
+    } else {
+      if (force->newton_pair) { if (need_spin) eval<0,1,1,1>(); else eval<0,1,0,1>(); }
+      else { if (need_spin) eval<0,0,1,1>(); else eval<0,0,0,1>(); }
+    }
   } else if (evflag) {
-    if (force->newton_pair) { if (need_spin) eval<1,1,1>(); else eval<1,1,0>(); }
-    else { if (need_spin) eval<1,0,1>(); else eval<1,0,0>(); }
+    if (force->newton_pair) { if (need_spin) eval<1,1,1,0>(); else eval<1,1,0,0>(); }
+    else { if (need_spin) eval<1,0,1,0>(); else eval<1,0,0,0>(); }
   } else {
-    if (force->newton_pair) { if (need_spin) eval<0,1,1>(); else eval<0,1,0>(); }
-    else { if (need_spin) eval<0,0,1>(); else eval<0,0,0>(); }
+    if (force->newton_pair) { if (need_spin) eval<0,1,1,0>(); else eval<0,1,0,0>(); }
+    else { if (need_spin) eval<0,0,1,0>(); else eval<0,0,0,0>(); }
   }
   if (vflag_fdotr) virial_fdotr_compute();
 }
@@ -314,16 +348,18 @@ void PairGranWCA::compute(int eflag, int vflag)
 // Newton's third law for a pair whose j forces are summed on this rank: -fp on j, and the same
 // torque as on i (Eqs. 5-6: the transverse force acts at the contact point, half way between two
 // disks of equal size); then the energy/virial tally (ev_tally_xyz: fp is the force on i).
-template <int EVFLAG, int NEWTON_PAIR, int SPIN>
+template <int EVFLAG, int NEWTON_PAIR, int SPIN, int FLAT>
 inline void PairGranWCA::react_and_tally(int i, int j, int nlocal, const double fp[3],
                                          const double tor[3], const double del[3], double evdwl)
 {
   if (NEWTON_PAIR || j < nlocal) {
     double *const fj = atom->f[j];
-    fj[0] -= fp[0]; fj[1] -= fp[1]; fj[2] -= fp[2];
+    fj[0] -= fp[0]; fj[1] -= fp[1];
+    if (!FLAT) fj[2] -= fp[2];
     if (SPIN) {
       double *const tj = atom->torque[j];
-      tj[0] += tor[0]; tj[1] += tor[1]; tj[2] += tor[2];
+      if (!FLAT) { tj[0] += tor[0]; tj[1] += tor[1]; }
+      tj[2] += tor[2];
     }
   }
   if (EVFLAG)
@@ -337,8 +373,9 @@ void PairGranWCA::same_position(int i, int j)
 }
 
 // The kernel keeps atom i's position, velocity, spin and coefficient rows in locals and
-// sums the force and torque on i locally, written once per i.
-template <int EVFLAG, int NEWTON_PAIR, int SPIN>
+// sums the force and torque on i locally, written once per i.  FLAT = 1 in 2D: the z
+// components (all zero there) are neither read nor written.
+template <int EVFLAG, int NEWTON_PAIR, int SPIN, int FLAT>
 void PairGranWCA::eval()
 {
   const double *const *const x = atom->x;
@@ -358,10 +395,13 @@ void PairGranWCA::eval()
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     const int itype = type[i];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const double vi[3] = {v[i][0], v[i][1], v[i][2]};
+    const double xi = x[i][0], yi = x[i][1], zi = FLAT ? 0.0 : x[i][2];
+    const double vi[3] = {v[i][0], v[i][1], FLAT ? 0.0 : v[i][2]};
     double wi[3] = {0.0, 0.0, 0.0};
-    if (SPIN) { wi[0] = omega[i][0]; wi[1] = omega[i][1]; wi[2] = omega[i][2]; }
+    if (SPIN) {
+      if (!FLAT) { wi[0] = omega[i][0]; wi[1] = omega[i][1]; }
+      wi[2] = omega[i][2];
+    }
     const double *const cutsqi = cutsq[itype];
     const CoeffRows c = {epsilon[itype], sigma[itype], gamma_n[itype], gamma_s[itype], mu[itype]};
     const int *const jlist = firstneigh[i];
@@ -372,21 +412,26 @@ void PairGranWCA::eval()
       int j = jlist[jj];
       const double factor = special_lj[sbmask(j)];
       j &= NEIGHMASK;
-      const double del[3] = {xi - x[j][0], yi - x[j][1], zi - x[j][2]};
-      const double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
+      const double del[3] = {xi - x[j][0], yi - x[j][1], FLAT ? 0.0 : zi - x[j][2]};
+      const double rsq = FLAT ? del[0] * del[0] + del[1] * del[1]
+                              : del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
       const int jtype = type[j];
       if (rsq >= cutsqi[jtype] || factor == 0.0) continue;
       if (rsq == 0.0) same_position(i, j);
       PairForce p;
-      pair_force<SPIN>(del, rsq, vi, wi, v, omega, j, c, jtype, factor, p);
+      pair_force<SPIN, FLAT>(del, rsq, vi, wi, v, omega, j, c, jtype, factor, p);
       if (SPIN) { txi += p.tor[0]; tyi += p.tor[1]; tzi += p.tor[2]; }
       fxi += p.f[0]; fyi += p.f[1]; fzi += p.f[2];
       const double evdwl =
           (EVFLAG && eflag_either) ? pair_energy(p.sr6, c.eps[jtype], factor) : 0.0;
-      react_and_tally<EVFLAG, NEWTON_PAIR, SPIN>(i, j, nlocal, p.f, p.tor, del, evdwl);
+      react_and_tally<EVFLAG, NEWTON_PAIR, SPIN, FLAT>(i, j, nlocal, p.f, p.tor, del, evdwl);
     }
-    f[i][0] += fxi; f[i][1] += fyi; f[i][2] += fzi;
-    if (SPIN) { torque[i][0] += txi; torque[i][1] += tyi; torque[i][2] += tzi; }
+    f[i][0] += fxi; f[i][1] += fyi;
+    if (!FLAT) f[i][2] += fzi;
+    if (SPIN) {
+      if (!FLAT) { torque[i][0] += txi; torque[i][1] += tyi; }
+      torque[i][2] += tzi;
+    }
   }
 }
 
@@ -460,7 +505,7 @@ void PairGranWCA::eval_friction()
       fxi += p.f[0]; fyi += p.f[1]; fzi += p.f[2];
       const double evdwl =
           (EVFLAG && eflag_either) ? pair_energy(p.sr6, c.eps[jtype], factor) + p.espring : 0.0;
-      react_and_tally<EVFLAG, NEWTON_PAIR, 1>(i, j, nlocal, p.f, p.tor, del, evdwl);
+      react_and_tally<EVFLAG, NEWTON_PAIR, 1, 0>(i, j, nlocal, p.f, p.tor, del, evdwl);
     }
     f[i][0] += fxi; f[i][1] += fyi; f[i][2] += fzi;
     torque[i][0] += txi; torque[i][1] += tyi; torque[i][2] += tzi;

@@ -49,13 +49,13 @@ class PairGranWCA : public Pair {
   class FixWCAHistory *history;    // per-atom contact storage (friction only)
 
   void allocate();
-  // compute() kernel, specialised on energy/virial tally, newton_pair and spin
-  template <int EVFLAG, int NEWTON_PAIR, int SPIN> void eval();
+  // compute() kernel, specialised on energy/virial tally, newton_pair, spin and 2D (FLAT)
+  template <int EVFLAG, int NEWTON_PAIR, int SPIN, int FLAT> void eval();
   // friction kernel: the spring needs history and spins
   template <int EVFLAG, int NEWTON_PAIR> void eval_friction();
   // both kernels: the reaction on j (force -fp, the same torque tor) when j's forces are
   // summed here, and the energy/virial tally of the pair
-  template <int EVFLAG, int NEWTON_PAIR, int SPIN>
+  template <int EVFLAG, int NEWTON_PAIR, int SPIN, int FLAT>
   void react_and_tally(int i, int j, int nlocal, const double fp[3], const double tor[3],
                        const double del[3], double evdwl);
   [[noreturn]] void same_position(int i, int j);

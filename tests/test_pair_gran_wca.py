@@ -217,6 +217,37 @@ def test_dense_packing_reference_and_momentum(make_lammps, tmp_path, newton):
     assert np.all(np.abs(f.sum(axis=0)) <= REL_ROUNDOFF * res["fscale"].sum())
 
 
+@pytest.mark.parametrize("newton", ["on", "off"])
+@pytest.mark.parametrize("params", [PAPER, SOFT], ids=["paper", "soft"])
+def test_2d_kernel_bit_identical_to_3d_kernel(make_lammps, tmp_path, params, newton):
+    """In 2D the kernel leaves out the z terms (zero there, pair_force<SPIN, FLAT>); the same
+    packing (z = 0, no z velocity, spins along z) run as a 3D system takes the full 3D kernel.
+    Forces, torques, per-atom energies and the virial must agree bit for bit, not just within
+    round-off: the terms left out are exact zeros and the others keep their order."""
+    disks = dense_lattice(np.random.default_rng(7), 16, 16)
+    out = {}
+    for dim in (2, 3):
+        data = write_data(tmp_path / f"dense{dim}.data", disks)
+        lmp = make_lammps()
+        lmp.commands_list(setup_commands(data, [coeff_line(params)], newton=newton, dim=dim,
+                                         boundary="p p p" if dim == 2 else "p p f")
+                          + ["compute pe all pe/atom", "compute p all pressure NULL pair",
+                             "thermo_style custom step c_p[1] c_p[2] c_p[4]", "run 0"])
+        out[dim] = (per_atom(lmp, "f"), per_atom(lmp, "torque"), per_atom_compute(lmp, "pe", 0),
+                    np.array([lmp.extract_compute("p", 0, 1)[k] for k in (0, 1, 3)]))
+    res = ref.all_pairs_2d(disks.x[:, :2], disks.v[:, :2], disks.omega[:, 2],
+                           disks.box[:2, 1] - disks.box[:2, 0], *params)
+    assert res["npairs"] >= 2.4 * len(out[2][0]) and res["ncapped"] >= 20   # both branches of Eq. (5)
+    f2, t2, e2, p2 = out[2]
+    f3, t3, e3, p3 = out[3]
+    assert np.array_equal(f2[:, :2], f3[:, :2]) and np.array_equal(t2[:, 2], t3[:, 2])
+    assert np.array_equal(e2, e3)
+    assert not np.any(f2[:, 2]) and not np.any(t2[:, :2])
+    assert np.all(np.abs(f2).sum(axis=1) > 0)   # every disk has contacts: the comparison is not vacuous
+    # pair virial (pressure tensor xx, yy, xy: divided by the same area x unit thickness)
+    assert np.array_equal(p2, p3) and np.all(p2 != 0)
+
+
 def test_pair_force_conserves_angular_momentum(make_lammps, tmp_path):
     """Non-periodic dense cluster: sum_i (x_i - p) x f_i + tau_i = 0 about the
     origin and about a random point (non-central transverse forces included)."""
