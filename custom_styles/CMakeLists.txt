@@ -28,6 +28,7 @@ set(SILO_STYLES
   fix_wca_history.cpp
   fix_silo_recycle.cpp
   fix_silo_wall_rough.cpp
+  fix_silo_nve2d.cpp
   recycle_options.cpp
   recycle_placement.cpp
   command_silo_recycle.cpp

@@ -10,6 +10,7 @@
 
 #include "lammps.h"
 #include "command_silo_recycle.h"
+#include "fix_silo_nve2d.h"
 #include "fix_silo_recycle.h"
 #include "fix_silo_wall_rough.h"
 #include "fix_wca_history.h"
@@ -26,6 +27,10 @@ void *fix_silo_recycle_creator(LAMMPS *lmp, int argc, char **argv)
 void *fix_silo_wall_rough_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSiloWallRough(lmp, argc, argv);
+}
+void *fix_silo_nve2d_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSiloNVE2D(lmp, argc, argv);
 }
 void *fix_wca_history_creator(LAMMPS *lmp, int argc, char **argv)
 {
@@ -60,6 +65,12 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.info = "silo-lmp randomly rough side walls: diffusive reflection, never divides by v_x "
                 "(Hirshfeld et al. 1997, Sec. III B)";
   plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &fix_silo_wall_rough_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "silo/nve2d";
+  plugin.info = "silo-lmp 2D disks: velocity Verlet in x, y, disc spin about z and gravity along -y in one fix";
+  plugin.creator.v2 = (silo_lammpsplugin_factory2 *) &fix_silo_nve2d_creator;
   (*reg)(&plugin, lmp);
 
   plugin.style = "fix";

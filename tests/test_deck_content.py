@@ -51,7 +51,8 @@ def test_disk_deck_has_nothing_it_does_not_use():
     for pat in (r"rigid", r"^molecule", r"property/atom", r"stress/atom", r"^dump", r"^restart",
                 r"viscous", r"wall/reflect", r"silo/wall", r"molecule/intra", r"^thermo \d"):
         assert not has(ls, pat), pat
-    assert has(ls, r"^fix integrate grains nve/sphere disc$")
+    assert has(ls, r"^fix integrate grains silo/nve2d gravity 10 spin disc$")
+    assert not has(ls, r"enforce2d") and not has(ls, r"^fix gravity")
     assert has(ls, r"^processors \* 1 1$")
     assert has(ls, r"^neigh_modify exclude type 2 2$")
     assert has(ls, r"^thermo_modify lost error")
@@ -59,7 +60,7 @@ def test_disk_deck_has_nothing_it_does_not_use():
 
 def test_norotation_variant_uses_plain_nve_and_no_transverse_force():
     ls = lines(disk(grains=Grains(n=200, rotation=False, transverse=False)))
-    assert has(ls, r"^fix integrate grains nve$")
+    assert has(ls, r"^fix integrate grains silo/nve2d gravity 10 spin none$")
     m = re.search(r"^pair_coeff \* \* 1 (\S+) 100 0 0$", "\n".join(ls), re.M)
     assert m, "pair_coeff * * epsilon sigma 100 0 0 (no transverse force)"
     # default disks: r_c = 2^(1/6) sigma = 1 is the unit of length (Sec. III D), so sigma^6 = 1/2
@@ -76,6 +77,7 @@ def test_triangle_deck_rigid_no_nve_sphere_and_ghost_cutoff():
     assert has(ls, r"^neigh_modify exclude molecule/intra grains$")
     assert has(ls, r"^pair_coeff \* \* 1 1 2 0 0$")  # normal damping only
     assert has(ls, r"^fix gravity grains gravity 1 vector 0 -1 0$")
+    assert has(ls, r"^fix 2d all enforce2d$")
     cut = float(re.search(r"^comm_modify vel yes cutoff (\S+)$", "\n".join(ls), re.M).group(1))
     assert cut >= s.grains.diameter + s.grains.r_c + SKIN * s.grains.sigma - 1e-9
     assert not has(ls, r"stress/atom")
@@ -120,8 +122,10 @@ def test_flow_modes():
     assert not has(none, r"silo/recycle") and not has(none, r"flow_steps\}")
     trig = lines(tri())
     assert has(trig, r"silo/recycle .* grain rigid integrate")
-    # the recycler must come after gravity (docs/recycler.md)
+    # the recycler must come after gravity (docs/recycler.md): for disks gravity is in fix silo/nve2d
     text = "\n".join(rec)
+    assert text.index("silo/nve2d gravity") < text.index("silo/recycle")
+    text = "\n".join(trig)
     assert text.index("fix gravity") < text.index("silo/recycle")
 
 

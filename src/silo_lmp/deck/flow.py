@@ -79,7 +79,8 @@ class RecyclerStage:
 
     def commands(self) -> list[Command]:
         fix = self.fix()
-        return [fix,
+        from .system import neigh_check   # system imports this module (jam_steps)
+        return [neigh_check(self.layout, "flow"), fix,
                 *thermo_output((f"f_{fix.fix_id}",), comment="thermo: + cumulative exits (the recycler's count)"),
                 Print(RESUMED.deck(step="$(step)", file="${resume_file}", chunk="${resume_chunk}",
                                    exits="$(f_recycle)") if self.resume

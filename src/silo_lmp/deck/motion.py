@@ -8,7 +8,13 @@ from .system import MOLECULE_FILE
 
 
 def integration(layout: SiloLayout) -> list[Command]:
-    """Grains integrate (walls and plug never do); gravity acts on grains only."""
+    """Grains integrate (walls and plug never do); gravity acts on grains only.
+
+    Disks: one fix of ours, ``silo/nve2d`` (custom_styles/fix_silo_nve2d.cpp): velocity Verlet in
+    x and y, the disc spin about z and gravity along -y with the arithmetic of ``nve/sphere disc``
+    (``nve`` without rotation) + ``gravity`` + ``enforce2d`` (bit-identical trajectories, one loop
+    over the atoms per half step instead of five; docs/benchmarks.md, "The flow step").
+    Triangles: ``rigid/small`` + ``gravity`` (+ ``enforce2d``, ``enforce2d()``)."""
     s = layout.scene
     g = s.grains
     cmds: list[Command] = [Blank(comment="equations of motion (velocity Verlet; the paper uses leapfrog / "
@@ -21,12 +27,15 @@ def integration(layout: SiloLayout) -> list[Command]:
                         comment="rigid bodies, Eq. (7); rigid/small gives each member disk a sphere's "
                         "inertia 0.4 m (r_c/2)^2"))
         cmds.append(thermo_temp_dof(g.n, g.disks_per_grain))
+        cmds.append(Fix("gravity", "grains", "gravity", (s.gravity, "vector", 0, -1, 0)))
     elif g.rotation:
-        cmds.append(Fix("integrate", "grains", "nve/sphere", ("disc",),
-                        comment="translation + rotation, disc inertia 0.5 m (r_c/2)^2"))
+        cmds.append(Fix("integrate", "grains", "silo/nve2d", ("gravity", s.gravity, "spin", "disc"),
+                        comment="translation in x, y + rotation about z (disc inertia 0.5 m (r_c/2)^2) + gravity "
+                        "along -y, 2D\n(as nve/sphere disc + gravity + enforce2d, in one fix)"))
     else:
-        cmds.append(Fix("integrate", "grains", "nve", comment="no rotation (Fig. 7 't' variant)"))
-    cmds.append(Fix("gravity", "grains", "gravity", (s.gravity, "vector", 0, -1, 0)))
+        cmds.append(Fix("integrate", "grains", "silo/nve2d", ("gravity", s.gravity, "spin", "none"),
+                        comment="no rotation (Fig. 7 't' variant): translation in x, y + gravity along -y, 2D\n"
+                        "(as nve + gravity + enforce2d, in one fix)"))
     return cmds
 
 
@@ -93,7 +102,11 @@ def side_walls(layout: SiloLayout) -> list[Command]:
     return []
 
 
-def enforce2d() -> list[Command]:
+def enforce2d(layout: SiloLayout) -> list[Command]:
+    """``fix enforce2d`` where the integrator is LAMMPS's (rigid triangles); fix silo/nve2d never
+    touches a z component, so disks need none."""
+    if layout.scene.grains.model != "triangle":
+        return []
     return [Fix("2d", "all", "enforce2d")]
 
 

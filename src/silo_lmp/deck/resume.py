@@ -70,7 +70,7 @@ def build_commands(layout: SiloLayout) -> list[Command]:
     cmds += system.interactions(layout)
     cmds += motion.integration(layout)
     cmds += motion.side_walls(layout)
-    cmds += motion.enforce2d()
+    cmds += motion.enforce2d(layout)
     cmds += control.monitor(layout)
     cmds += [Blank(comment="the hole is open: plug disks interact with nothing"),
              NeighExclude("type", (GRAIN_TYPE, PLUG_TYPE))]

@@ -237,6 +237,12 @@ def diagnose(text: str, ctx: RunContext | None = None) -> tuple[str | None, str]
     if m:
         return "rigid_missing", ("run stopped: a rigid grain's atoms flew apart (LAMMPS: " + m.group(0).strip()
                                  + "): the integration blew up" + dt_note)
+    m = re.search(r"Variable (ke_grain|ke_finite|dmin|e_mech|e_gain|ymax): Non-numeric variable value", text)
+    if m:
+        # LAMMPS itself refuses a NaN or infinite value when a guard evaluates its variable, before the
+        # guard's own test (guard_nan's v_ke_finite) can: the same protection, named the same way
+        return "guard_nan", (f"run stopped in the {phase} phase while the guards evaluated {m.group(1)}: it became NaN or "
+                             f"infinite (LAMMPS: non-numeric variable value): the integration blew up{dt_note}")
     if re.search(r"Non-numeric atom coords", text):
         return "nan_coords", "run stopped: atom coordinates became NaN (simulation unstable; lower dt)" + dt_note
     m = re.search(r"ERROR[^\n]*", text)
