@@ -6,9 +6,9 @@
 The default scene (disks, hole D = 10 d, continuous feed) scaled to N grains with the container
 width W = 50 d sqrt(N / 3000) (the same aspect ratio of the pile). Each size runs the real deck
 through ``silo-lmp run`` (``--np 2`` = mpich ``mpirun -np 2``, split along x) with a short
-protocol: one settle chunk of ``--settle`` steps (not at rest: ``settle_strict 0``) and
-``--flow`` flow steps, so the flow starts from a pile still compacting; that is the same for
-every size. Cost per atom-step = the flow phase's LAMMPS loop time (summed over its run chunks,
+protocol: the densest fill (packing 0.45), one settle chunk of ``--settle`` steps (10000: the
+largest pile has just landed, the smaller ones are near rest; ``settle_strict 0``) and ``--flow``
+flow steps. Cost per atom-step = the flow phase's LAMMPS loop time (summed over its run chunks,
 set-ups excluded) / (flow steps x atoms), and the same with the wall time of the whole flow phase
 (chunk set-ups included). Ratios against the smallest size are printed (goal: within 1.2x).
 The sizes run one after the other, smallest first, on the same machine in one invocation; the
@@ -28,6 +28,9 @@ import tempfile
 from pathlib import Path
 
 SECTIONS = ("Pair", "Neigh", "Comm", "Output", "Modify", "Other")
+#: the densest fill the scene allows (scene/checks.py): the shortest fall onto the pile (50k grains:
+#: a 430 d tall fill, about 9 time units = 9000 steps of fall)
+FILL_PACKING = 0.45
 
 
 def flow_costs(log: str) -> dict:
@@ -52,7 +55,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 25000, 50000])
     p.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
-    p.add_argument("--settle", type=int, default=2000)
+    p.add_argument("--settle", type=int, default=10000)
     p.add_argument("--flow", type=int, default=2000)
     p.add_argument("--work", default=None)
     p.add_argument("--json", default=None)
@@ -65,7 +68,8 @@ def main(argv=None) -> int:
     for n in args.sizes:
         w = round(50.0 * math.sqrt(n / 3000.0))
         scene = default_scene().replace({"grains.n": n, "container.width": float(w), "outputs.dump": None,
-                                         "protocol.flow.restart_every": "none"})
+                                         "protocol.flow.restart_every": "none",
+                                         "protocol.fill.packing": FILL_PACKING})
         for np_ in args.ranks:
             out = work / f"N{n}_np{np_}"
             run_scene(scene, out, np=np_, progress="off", overwrite=True,
