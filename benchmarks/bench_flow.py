@@ -47,10 +47,14 @@ def sh(cmd, **kw):
 
 
 def build_baseline(rev: str, work: Path) -> tuple[Path, Path]:
-    """A worktree of ``rev`` (its src/ on PYTHONPATH writes its decks) and its plugin folder."""
+    """The files of ``rev`` (git archive of src/ and custom_styles/: its src/ writes its decks; no
+    worktree is registered in the repository) and its plugin folder."""
     wt = work / "baseline_src"
     if not wt.exists():
-        sh(["git", "-C", str(REPO), "worktree", "add", "--detach", str(wt), rev])
+        wt.mkdir(parents=True)
+        archive = subprocess.run(["git", "-C", str(REPO), "archive", rev, "src", "custom_styles"],
+                                 check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(wt)], input=archive, check=True)
     plug = work / "baseline_plugin"
     build = work / "baseline_build"
     if not (plug / "silolmpplugin.so").exists():
