@@ -103,7 +103,8 @@ class RecyclerStage:
         fix = self.fix()
         wall_fix = "side_walls" if self.layout.scene.container.walls.type == "rough" else None
         budget = [] if self.resume else energy_budget(self.layout, fix.fix_id, wall_fix)
-        return [fix,
+        from .system import neigh_check   # system imports this module (jam_steps)
+        return [neigh_check(self.layout, "flow"), fix,
                 *thermo_output((f"f_{fix.fix_id}",), comment="thermo: + cumulative exits (the recycler's count)"),
                 *budget,
                 Print(RESUMED.deck(step="$(step)", file="${resume_file}", chunk="${resume_chunk}",
