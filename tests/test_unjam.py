@@ -19,7 +19,8 @@ import math
 import numpy as np
 import pytest
 
-from silo_lmp.deck.flow import RecyclerStage, jam_steps
+from silo_lmp.deck.flow import RecyclerStage
+from silo_lmp.deck.rates import jam_steps
 from silo_lmp.deck.writer import build
 from silo_lmp.run_folder import log_lines as L
 from silo_lmp.runner import run_scene

@@ -46,7 +46,7 @@ import numpy as np
 from silo_lmp.analysis.exits import read_exit_log
 from silo_lmp.analysis.flux import measure_flux
 from silo_lmp.deck import write_deck
-from silo_lmp.deck.flow import entry_speed_cap
+from silo_lmp.deck.rates import entry_speed_cap
 from silo_lmp.lmp import lammps_env
 from silo_lmp.scene import model as scene_model
 from silo_lmp.scene import scene_from_dict

@@ -25,7 +25,7 @@ from ..run_folder.jsonfile import atomic_write_text
 from ..scene.schema import differences, to_dict
 from .errors import CampaignError
 from .execute import check_rerun_folder, execute
-from .lifeline import driver_identity, register_plugin
+from .lifeline import driver_identity
 from .plan import Plan, build_plan
 from .resume import load_summary, pile_complete, run_complete
 from .spec import CampaignSpec
@@ -307,6 +307,8 @@ def _execute(spec: CampaignSpec, out: Path, plan: Plan, todo: list, index: Campa
                     kind="scheduler" if scheduler else (spec.cluster.kind if spec.cluster else "local"),
                     workers=n_workers if not (scheduler or spec.cluster) else None,
                     start_s=round(time.perf_counter() - t_engine, 3)))
+                from .worker_plugin import register_plugin   # imports distributed's plugin base
+
                 register_plugin(client)
                 _submit_and_wait(spec, out, plan, todo, index, client, view, display, n_workers, wait)
                 t_stop = time.perf_counter()

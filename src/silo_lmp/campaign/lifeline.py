@@ -113,7 +113,7 @@ def guard(parent: int | None, driver: dict | None) -> None:
 class RunGroups:
     """The process groups of the runs this Dask worker process has started and not yet reaped.
 
-    One per worker process (module-level ``GROUPS``); ``register_plugin`` installs a Dask
+    One per worker process (module-level ``GROUPS``); ``worker_plugin.register_plugin`` installs a Dask
     WorkerPlugin whose teardown (the worker closing: scheduler gone, nanny restart, SIGTERM)
     kills them all."""
 
@@ -146,12 +146,3 @@ def kill_group(pgid: int) -> None:
 
 
 GROUPS = RunGroups()
-
-
-def register_plugin(client) -> None:
-    """Install, on every worker of ``client`` (present and future), the Dask WorkerPlugin whose
-    teardown (the worker closing: scheduler gone, nanny restart, SIGTERM) kills the worker's run
-    process groups (``GROUPS``; ``worker_plugin``)."""
-    from .worker_plugin import KillRunsOnClose
-
-    client.register_plugin(KillRunsOnClose(), name=KillRunsOnClose.name)

@@ -18,3 +18,10 @@ class KillRunsOnClose(WorkerPlugin):
 
     def teardown(self, worker):
         GROUPS.kill_all()
+
+
+def register_plugin(client) -> None:
+    """Install, on every worker of ``client`` (present and future), the Dask WorkerPlugin whose
+    teardown (the worker closing: scheduler gone, nanny restart, SIGTERM) kills the worker's run
+    process groups (``lifeline.GROUPS``)."""
+    client.register_plugin(KillRunsOnClose(), name=KillRunsOnClose.name)

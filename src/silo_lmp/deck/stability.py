@@ -311,7 +311,7 @@ def _flow_collision(layout: SiloLayout) -> tuple[float, tuple[tuple[str, object]
     which the deck caps at sqrt(2 g D) (``deck.flow.entry_speed_cap``) and Torricelli bounds by
     sqrt(2 g H). Periodic y: the fall through the box (as ``_impact``). Single pass: no grain is put back;
     the exit speed, at most min(sqrt(2 g D), sqrt(2 g H))."""
-    from .flow import entry_speed_cap  # deck.flow imports deck.control, which imports this module
+    from .rates import entry_speed_cap
 
     s = layout.scene
     fl = s.protocol.flow

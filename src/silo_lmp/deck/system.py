@@ -7,7 +7,7 @@ import math
 from ..scene.geometry import SiloLayout
 from .commands import Blank, Command, Fix, Group, NeighExclude, PairCoeff, Setting, Variable
 from .datafile import GRAIN_TYPE, PLUG_TYPE, WALL_TYPE
-from .flow import jam_steps
+from .rates import jam_steps
 from .knobs import DECK_DIR_KNOB, KNOBS
 
 from ..run_folder.files import DATA_FILE, MOLECULE_FILE

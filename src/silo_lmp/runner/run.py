@@ -25,7 +25,8 @@ from pathlib import Path
 from .. import __version__
 from ..deck import write_deck
 from ..deck.control import energy_guard
-from ..deck.flow import RECYCLE_SEED_OFFSET, jam_steps
+from ..deck.flow import RECYCLE_SEED_OFFSET
+from ..deck.rates import jam_steps
 from ..deck.checkpoint import writes_checkpoints
 from ..deck.knobs import check_variables
 from ..deck.motion import ROUGH_SEED_OFFSET
