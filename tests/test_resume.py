@@ -13,9 +13,7 @@ compared within its error as the contract states it.
 
 from __future__ import annotations
 
-import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -30,6 +28,7 @@ from silo_lmp.run_folder.exit_log import read_exit_rows
 from silo_lmp.runner import run_scene
 from silo_lmp.runner.resume import ResumeError, checkpoints, cut_dump
 from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene, dump_scene
+from support.kill import kill_at_checkpoint
 
 #: flow chunks (jam windows) of this many steps; a checkpoint after every one
 CHUNK = 1000
@@ -62,22 +61,7 @@ def run_and_kill(sc: Scene, out: Path, engine: str, np_: int, after: int = 3, ti
     dump_scene(sc, scene_file)
     proc = subprocess.Popen([sys.executable, "-c", _runner_script(scene_file, out, engine, np_, variables)],
                             start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    t0 = time.monotonic()
-    try:
-        while time.monotonic() - t0 < timeout:
-            if len(checkpoints(out)) >= after:
-                break
-            if proc.poll() is not None:
-                raise AssertionError(f"the run ended before it could be killed: {proc.stderr.read().decode()[-2000:]}")
-            time.sleep(0.02)
-        else:
-            raise AssertionError("no checkpoint in time")
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
-    assert not (out / F.SUMMARY_FILE).exists(), "the run finished before the kill"
-    return len(checkpoints(out))
+    return len(kill_at_checkpoint(proc, out, lambda ck: len(ck) >= after, timeout, 0.02))
 
 
 def frames(path: Path) -> list[int]:

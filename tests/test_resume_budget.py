@@ -30,6 +30,7 @@ from silo_lmp.runner.blocks import FlowBudget, budget_hooks, budget_variables
 from silo_lmp.runner.resume import ResumeError, checkpoints
 from silo_lmp.runner.run import wall_parts
 from silo_lmp.scene import Container, Dump, Flow, Grains, Outputs, Protocol, Scene, dump_scene
+from support.kill import kill_at_checkpoint
 
 #: flow chunks (jam windows) of this many steps; a checkpoint after every one
 CHUNK = 1000
@@ -58,23 +59,8 @@ def run_and_kill(out: Path, after_chunk: int, timeout: float = 120) -> int:
     dump_scene(SCENE, scene_file)
     proc = subprocess.Popen([sys.executable, "-c", _script(scene_file, out)], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    t0 = time.monotonic()
-    try:
-        while time.monotonic() - t0 < timeout:
-            ck = checkpoints(out)
-            if ck and ck[-1].chunk >= after_chunk:
-                break
-            if proc.poll() is not None:
-                raise AssertionError(f"the run ended before it could be killed: {proc.stderr.read().decode()[-2000:]}")
-            time.sleep(0.01)
-        else:
-            raise AssertionError("no checkpoint in time")
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
-    assert not (out / F.SUMMARY_FILE).exists(), "the run finished before the kill"
-    return checkpoints(out)[-1].chunk
+    ck = kill_at_checkpoint(proc, out, lambda ck: bool(ck) and ck[-1].chunk >= after_chunk, timeout, 0.01)
+    return ck[-1].chunk
 
 
 def _budget(**kw):
